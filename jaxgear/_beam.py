@@ -1,0 +1,228 @@
+"""Curved Timoshenko beam: exact transfer matrices, bolted rings, free rings, arcs.
+
+An in-plane circular beam of centroidal radius $R$, radial thickness $h$,
+width $b$ (rectangular section, $A = bh$, $I = bh^3/12$, shear coefficient
+$\\kappa$). Along the angle $\\theta$ the state is
+$z = (u, w, \\varphi, N, V, M)$: circumferential and radial (outward)
+displacement, section rotation, hoop force, radial shear force, moment.
+Strains: $\\varepsilon = (u' + w)/R$, $\\gamma = (w' - u)/R + \\varphi$,
+$\\kappa_b = \\varphi'/R$; virtual work gives the equilibrium
+$N' = -V$, $V' = N$, $M' = RV$. The first-order system $z' = A z$ has
+constant coefficients, so the transfer matrix over an arc of angle $\\beta$ is
+exactly $T(\\beta) = e^{A\\beta}$: no discretisation, valid for any span and
+for $\\beta = 0$, differentiable through `jax.scipy.linalg.expm`.
+
+Nondimensional form (used internally, fine in float32): lengths by $R$,
+forces by $EI/R^2$, moments by $EI/R$; then
+$A$ depends only on $\\lambda_a = I/(AR^2)$ and $\\lambda_s = EI/(\\kappa G A R^2)$.
+
+A point load $(F_r, F_t, M)$ (radial outward, tangential in $+\\theta$,
+moment counter-clockwise) makes the jumps $N^+ = N^- - F_t$,
+$V^+ = V^- - F_r$, $M^+ = M^- - M$.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from ._checks import as_float, require_positive
+from ._custom_types import Array, Scalar
+from ._material import Material
+
+
+class RingSection(eqx.Module):
+    """Circular curved-beam geometry and material.
+
+    **Arguments:** `radius` $R$ of the centroidal axis (m); `thickness` $h$,
+    radial (m); `width` $b$, axial (m); `material`; `shear_coefficient`
+    $\\kappa$ (-, 5/6 for a rectangle).
+    """
+
+    radius: Array = eqx.field(converter=as_float)
+    thickness: Array = eqx.field(converter=as_float)
+    width: Array = eqx.field(converter=as_float)
+    material: Material
+    shear_coefficient: Array = eqx.field(converter=as_float, default=5.0 / 6.0)
+
+    def __check_init__(self):
+        require_positive("radius", self.radius)
+        require_positive("thickness", self.thickness)
+        require_positive("width", self.width)
+        require_positive("shear_coefficient", self.shear_coefficient)
+
+    @property
+    def bending_stiffness(self) -> Scalar:
+        """$EI = E b h^3 / 12$ (N·m²)."""
+        return self.material.youngs_modulus * self.width * self.thickness**3 / 12.0
+
+    @property
+    def extension_ratio(self) -> Scalar:
+        """$\\lambda_a = I/(AR^2) = h^2/(12R^2)$."""
+        return self.thickness**2 / (12.0 * self.radius**2)
+
+    @property
+    def shear_ratio(self) -> Scalar:
+        """$\\lambda_s = EI/(\\kappa G A R^2)$."""
+        m = self.material
+        return m.youngs_modulus * self.extension_ratio / (self.shear_coefficient * m.shear_modulus)
+
+    def scale_compliance(self, c_hat):
+        """Nondimensional compliance (rows $w,u,\\varphi$; columns $F_r,F_t,M$) to SI."""
+        r, ei = self.radius, self.bending_stiffness
+        sq = jnp.stack([r, r, jnp.ones_like(r)])
+        sp = jnp.stack([r**2, r**2, r]) / ei
+        return sq[:, None] * c_hat * sp[None, :]
+
+
+def state_matrix(section: RingSection) -> Array:
+    """The constant $6\\times 6$ matrix $A$ of $z' = Az$ (nondimensional)."""
+    la, ls = section.extension_ratio, section.shear_ratio
+    one, zero = jnp.ones_like(la), jnp.zeros_like(la)
+    rows = [
+        [zero, -one, zero, la, zero, zero],  # u' = la N - w
+        [one, zero, -one, zero, ls, zero],  # w' = u - phi + ls V
+        [zero, zero, zero, zero, zero, one],  # phi' = M
+        [zero, zero, zero, zero, -one, zero],  # N' = -V
+        [zero, zero, zero, one, zero, zero],  # V' = N
+        [zero, zero, zero, zero, one, zero],  # M' = V
+    ]
+    return jnp.stack([jnp.stack(r) for r in rows])
+
+
+_SQUARINGS = 6
+_TAYLOR_TERMS = 14
+
+
+def _expm(m):
+    # Matrix exponential by fixed scaling and squaring with a Taylor series.
+    # For the curved-beam matrix, ||A beta||_1 <= (2 + lambda_a + lambda_s) beta
+    # <= 13 for beta <= 2 pi and h/R <= 0.5, so ||A beta / 2^6|| <= 0.21 and 14
+    # terms leave a truncation error below 1e-22: exact in float64, and far
+    # cheaper to compile and differentiate than a general Pade expm.
+    x = m / 2.0**_SQUARINGS
+    eye = jnp.eye(m.shape[-1], dtype=m.dtype)
+    result = eye
+    for k in range(_TAYLOR_TERMS, 0, -1):
+        result = eye + (x @ result) / k
+    for _ in range(_SQUARINGS):
+        result = result @ result
+    return result
+
+
+def transfer_matrix(section: RingSection, angle) -> Array:
+    """Exact field transfer matrix $T(\\beta) = e^{A\\beta}$ over an arc of `angle` $\\beta$ (rad).
+
+    Valid for $|\\beta| \\le 2\\pi$ and $h/R \\le 0.5$ (see `_expm`).
+    """
+    return _expm(state_matrix(section) * angle)
+
+
+# Indices into the state z = (u, w, phi, N, V, M).
+_U, _W, _PHI, _N, _V, _M = range(6)
+# Order of generalised loads and displacements in the returned compliances.
+_DISP_ROWS = (_W, _U, _PHI)
+
+
+def _apply_load(z, col_r, col_t, col_m):
+    # Point-load jumps on columns of a state-influence matrix z (6, ncols).
+    if col_t is not None:
+        z = z.at[_N, col_t].add(-1.0)
+    if col_r is not None:
+        z = z.at[_V, col_r].add(-1.0)
+    if col_m is not None:
+        z = z.at[_M, col_m].add(-1.0)
+    return z
+
+
+def arc_compliance(section: RingSection, angle) -> Array:
+    """Tip compliance of a circular arc clamped at $\\theta = 0$, free at $\\theta = \\beta$.
+
+    **Returns:** $3\\times3$ matrix (SI), rows $(w, u, \\varphi)$ at the tip,
+    columns the tip loads $(F_r, F_t, M)$.
+    """
+    t = transfer_matrix(section, angle)
+    forces = jnp.array([_N, _V, _M])
+    # z(beta-) = T z0 with z0 = (0, 0, 0, N0, V0, M0); the free end needs
+    # (N, V, M)(beta-) = (F_t, F_r, M).
+    t_ff = t[forces][:, forces]
+    t_df = t[jnp.array(_DISP_ROWS)][:, forces]
+    load_to_end = jnp.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    c_hat = t_df @ jnp.linalg.solve(t_ff, load_to_end)
+    return section.scale_compliance(c_hat)
+
+
+def bolted_ring_compliance(section: RingSection, n_bolts: int, angle) -> Array:
+    """Compliance of a closed ring on `n_bolts` equally spaced bolts, loaded at `angle`.
+
+    Bolts at $\\theta_j = 2\\pi j/n_b$ hold $u = w = 0$ and leave the rotation
+    free (paper §III.B, Fig. 4b). A load $(F_r, F_t, M)$ acts at `angle`
+    $\\theta \\in [0, 2\\pi/n_b]$ from bolt 0 (periodicity covers the rest).
+
+    **Returns:** $3\\times3$ matrix (SI) of the load point's $(w, u, \\varphi)$
+    per unit $(F_r, F_t, M)$; symmetric (Maxwell–Betti).
+    """
+    span = 2.0 * jnp.pi / n_bolts
+    angle = jnp.mod(angle, span)
+    n_unknown = 4 + 2 * (n_bolts - 1)
+    ncol = n_unknown + 3
+    col_load = (n_unknown, n_unknown + 1, n_unknown + 2)  # F_r, F_t, M
+    # Start just after bolt 0: u = w = 0; phi0, N0, V0, M0 unknown.
+    z = jnp.zeros((6, ncol), dtype=jnp.result_type(angle, section.radius))
+    z = z.at[_PHI, 0].set(1.0).at[_N, 1].set(1.0).at[_V, 2].set(1.0).at[_M, 3].set(1.0)
+    z0 = z
+    z = transfer_matrix(section, angle) @ z
+    z_load = z
+    z = _apply_load(z, *col_load)
+    z = transfer_matrix(section, span - angle) @ z
+    t_span = transfer_matrix(section, span)
+
+    def past_bolt(z, j):
+        # Bolt j: record u = w = 0, apply its unknown reactions, cross one span.
+        eqs = jnp.stack([z[_U], z[_W]])
+        z = z.at[_V, 4 + 2 * j].add(-1.0).at[_N, 5 + 2 * j].add(-1.0)
+        return t_span @ z, eqs
+
+    z, bolt_eqs = jax.lax.scan(past_bolt, z, jnp.arange(n_bolts - 1))
+    equations = list(bolt_eqs.reshape(-1, ncol))
+    # Closure at bolt 0 (approached from below 2 pi): u = w = 0, phi and M continuous.
+    equations += [z[_U], z[_W], z[_PHI] - z0[_PHI], z[_M] - z0[_M]]
+    e = jnp.stack(equations)
+    x = jnp.linalg.solve(e[:, :n_unknown], -e[:, n_unknown:])
+    coeff = jnp.concatenate([x, jnp.eye(3, dtype=x.dtype)], axis=0)
+    c_hat = z_load[jnp.array(_DISP_ROWS)] @ coeff
+    return section.scale_compliance(c_hat)
+
+
+def free_ring_response(section: RingSection, angles, loads) -> Array:
+    """Displacements of a free closed ring under self-equilibrated point loads.
+
+    **Arguments:** `angles`, shape `(k,)`, sorted ascending in $[0, 2\\pi)$
+    with `angles[0] == 0` (add zero loads where displacements are wanted);
+    `loads`, shape `(k, 3)`, rows $(F_r, F_t, M)$ in N and N·m. The loads must
+    be self-equilibrated.
+
+    Rigid-body motion is removed by the gauge $u = w = \\varphi = 0$ at
+    $\\theta = 0$; quantities such as diameter changes do not depend on it.
+
+    **Returns:** shape `(k, 3)`, rows $(w, u, \\varphi)$ at each angle (m, m, rad).
+    """
+    r, ei = section.radius, section.bending_stiffness
+    scale = jnp.stack([r**2, r**2, r]) / ei
+    loads_hat = loads * scale
+    k = angles.shape[0]
+    z = jnp.zeros((6, 4), dtype=loads_hat.dtype)  # cols: N0, V0, M0, loads
+    z = z.at[_N, 0].set(1.0).at[_V, 1].set(1.0).at[_M, 2].set(1.0)
+    records = []
+    ends = jnp.concatenate([angles[1:], jnp.array([2.0 * jnp.pi])])
+    for i in range(k):
+        records.append(z)
+        jump = jnp.zeros((6,), dtype=z.dtype)
+        jump = jump.at[_N].set(-loads_hat[i, 1]).at[_V].set(-loads_hat[i, 0]).at[_M].set(-loads_hat[i, 2])
+        z = z.at[:, 3].add(jump)
+        z = transfer_matrix(section, ends[i] - angles[i]) @ z
+    # Closure: displacements return to the gauge at 2 pi.
+    disp = jnp.array([_U, _W, _PHI])
+    x = jnp.linalg.solve(z[disp][:, :3], -z[disp][:, 3])
+    coeff = jnp.concatenate([x, jnp.ones((1,), dtype=x.dtype)])
+    out = jnp.stack([rec[jnp.array(_DISP_ROWS)] @ coeff for rec in records])
+    return out * jnp.stack([r, r, jnp.ones_like(r)])

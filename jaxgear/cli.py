@@ -1,0 +1,85 @@
+"""Command-line interface: `jaxgear [command]` (default: the paper's case).
+
+x64 is turned on here (the library itself never flips global JAX config).
+"""
+
+import argparse
+import math
+import pathlib
+import sys
+
+
+def _setup():
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+
+
+def _stiffness_report(system, out: pathlib.Path, n: int) -> None:
+    import jaxgear as jg
+    from jaxgear import plots
+
+    print("Mesh stiffness (potential-energy method), paper preset")
+    print(f"{'mesh':<26}{'eps':>7}{'min':>9}{'mean':>9}{'max':>9}   (1e9 N/m)   mean/B (N/(mm·µm))")
+    rows = [
+        ("sun–planet", jg.mesh_stiffness(system, "sun", n=n)),
+        ("ring–planet, rigid ring", jg.mesh_stiffness(system, "ring", n=n, rigid_ring=True)),
+    ]
+    mid = math.pi / system.ring_structure.n_bolts
+    rows.append((f"ring–planet, t={float(system.ring_structure.sleeve_thickness) * 1e3:g} mm",
+                 jg.mesh_stiffness(system, "ring", n=n, bolt_angle=mid)))
+    width_mm = float(system.gears.sun.face_width) * 1e3
+    for name, r in rows:
+        print(f"{name:<26}{float(r.contact_ratio):7.3f}{float(r.minimum) / 1e9:9.3f}"
+              f"{float(r.mean) / 1e9:9.3f}{float(r.maximum) / 1e9:9.3f}"
+              f"{float(r.mean) / width_mm / 1e6:14.2f}")
+    path = plots.save(plots.plot_mesh_stiffness([r for _, r in rows]), out / "mesh_stiffness.png")
+    print(f"saved {path}")
+
+
+def _sleeve_report(system, out: pathlib.Path, n: int) -> None:
+    import jaxgear as jg
+    from jaxgear import plots
+
+    study = jg.sleeve_study(system, n=n)
+    print("\nRing–planet mesh vs sleeve thickness (paper Fig. 7), mesh point mid-way between bolts")
+    print(f"{'t (mm)':>7}{'K_fr (1e9 N/m)':>16}{'mean k_rp (1e9 N/m)':>21}")
+    for t, kfr, km in zip(study.thickness, study.k_fr, study.mean):
+        print(f"{float(t) * 1e3:7.0f}{float(kfr) / 1e9:16.4f}{float(km) / 1e9:21.4f}")
+    print(f"{'rigid sleeve':>23}{float(study.rim_only_mean) / 1e9:21.4f}")
+    print(f"{'rigid ring':>23}{float(study.rigid_mean) / 1e9:21.4f}")
+    path = plots.save(plots.plot_sleeve_study(study), out / "sleeve_study.png")
+    print(f"saved {path}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="jaxgear", description=__doc__.splitlines()[0])
+    parser.add_argument("command", nargs="?", default="paper", choices=["paper", "stiffness", "ring"],
+                        help="paper: the paper's case (default); stiffness: TVMS of both meshes; "
+                             "ring: ring mesh vs sleeve thickness (Fig. 7)")
+    parser.add_argument("--out", default="jaxgear-out", help="folder for figures (default: jaxgear-out)")
+    parser.add_argument("--n", type=int, default=400, help="grid points per mesh cycle")
+    parser.add_argument("--sleeve-thickness", type=float, default=None, help="sleeve thickness in mm")
+    args = parser.parse_args(argv)
+    _setup()
+    import jaxgear as jg
+
+    overrides = {}
+    if args.sleeve_thickness is not None:
+        overrides["sleeve_thickness"] = args.sleeve_thickness * 1e-3
+    try:
+        system = jg.paper_system(**overrides)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.command in ("paper", "stiffness"):
+        _stiffness_report(system, out, args.n)
+    if args.command in ("paper", "ring"):
+        _sleeve_report(system, out, args.n)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
