@@ -84,11 +84,11 @@ class SpurGear(eqx.Module):
         require("fillet_radius_coefficient", self.fillet_radius_coefficient,
                 lambda a: a >= 0, "it must be >= 0")
         # Tip and root radii must make sense; rim radius on the right side.
-        rf, ra, rb = (concrete_values(v) for v in
-                      (self.root_radius, self.tip_radius, self.base_radius))
-        rim = concrete_values(self.rim_radius)
-        if rf is None or ra is None or rim is None:
-            return
+        values = [concrete_values(v) for v in (self.root_radius, self.tip_radius, self.base_radius,
+                                                self.rim_radius, self.pressure_angle, self.profile_shift)]
+        if any(v is None for v in values):
+            return  # traced: checked where the values are consumed
+        rf, ra, rb, rim = values[:4]
         if self.internal:
             if np.any(ra <= rb):
                 raise ValueError(

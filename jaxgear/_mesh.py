@@ -16,7 +16,7 @@ import jax.numpy as jnp
 from ._custom_types import Array, MeshName, Scalar
 from ._geometry import _check_mesh_name, mesh_geometry
 from ._ring import ring_structural_compliance
-from ._stiffness import _gauss_legendre, rigid_mesh_stiffness_at
+from ._stiffness import _gauss_legendre, pair_positions, rigid_mesh_stiffness_at
 
 
 def ring_structural_stiffness(system, angle, *, rigid_rim: bool = False, rigid_sleeve: bool = False):
@@ -37,7 +37,8 @@ def ring_structural_stiffness(system, angle, *, rigid_rim: bool = False, rigid_s
     return 1.0 / c
 
 
-def mesh_stiffness_at(system, mesh: MeshName, phase, bolt_angle=0.0, *, rigid_ring: bool = False):
+def mesh_stiffness_at(system, mesh: MeshName, phase, bolt_angle=0.0, *, rigid_ring: bool = False,
+                      rigid_rim: bool = False, rigid_sleeve: bool = False):
     """Mesh stiffness (N/m) at mesh `phase` — the pure evaluator used inside jitted code.
 
     **Arguments:**
@@ -49,14 +50,15 @@ def mesh_stiffness_at(system, mesh: MeshName, phase, bolt_angle=0.0, *, rigid_ri
       $\\varepsilon - 1$. The stiffness is right-continuous at both jumps.
     - `bolt_angle`: angle of the mesh point from a bolt (rad), broadcast with
       `phase`; ring mesh only.
-    - `rigid_ring`: ignore the ring's structural compliance.
+    - `rigid_ring`: ignore the ring's structural compliance (the limit of a
+      rigid rim and a rigid sleeve); `rigid_rim`, `rigid_sleeve`: only one part.
     """
     _check_mesh_name(mesh)
     k = rigid_mesh_stiffness_at(system.gears, system.material, mesh, phase, system.quadrature_order)
-    if mesh == "sun" or rigid_ring:
+    if mesh == "sun" or rigid_ring or (rigid_rim and rigid_sleeve):
         return k
     # K_fr depends on the bolt angle only: evaluate it once per angle, not per phase.
-    k_fr = ring_structural_stiffness(system, bolt_angle)
+    k_fr = ring_structural_stiffness(system, bolt_angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
     return 1.0 / (1.0 / k + 1.0 / k_fr)
 
 
@@ -74,6 +76,7 @@ def _cycle_mean(system, mesh: MeshName, stiffness_of_phase, order: int | None = 
 
 
 def mean_mesh_stiffness(system, mesh: MeshName, bolt_angle=0.0, *, rigid_ring: bool = False,
+                        rigid_rim: bool = False, rigid_sleeve: bool = False,
                         order: int | None = None) -> Scalar:
     """Mean over one mesh cycle (N/m), exact to quadrature precision.
 
@@ -82,7 +85,9 @@ def mean_mesh_stiffness(system, mesh: MeshName, bolt_angle=0.0, *, rigid_ring: b
     default `system.quadrature_order`).
     """
     return _cycle_mean(
-        system, mesh, lambda ph: mesh_stiffness_at(system, mesh, ph, bolt_angle, rigid_ring=rigid_ring),
+        system, mesh,
+        lambda ph: mesh_stiffness_at(system, mesh, ph, bolt_angle, rigid_ring=rigid_ring,
+                                     rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve),
         order,
     )
 
@@ -91,13 +96,14 @@ class MeshStiffness(eqx.Module):
     """Mesh stiffness sampled over one mesh cycle.
 
     **Fields:** `phase` (n,) in [0, 1); `stiffness` (n,) in N/m;
-    `contact_ratio`; `jump_phases` (2,), where pairs enter (0) and leave
+    `pairs_in_contact` (n,), tooth pairs in contact; `contact_ratio`; `jump_phases` (2,), where pairs enter (0) and leave
     ($\\varepsilon - \\lfloor\\varepsilon\\rfloor$); `mean`, the exact cycle mean
     (N/m); `mesh`, `"sun"` or `"ring"`; `bolt_angle` (rad); `rigid_ring`.
     """
 
     phase: Array
     stiffness: Array
+    pairs_in_contact: Array
     contact_ratio: Scalar
     jump_phases: Array
     mean: Scalar
@@ -137,6 +143,7 @@ def _mesh_stiffness(system, mesh, n, bolt_angle, rigid_ring) -> MeshStiffness:
     return MeshStiffness(
         phase=phase,
         stiffness=k,
+        pairs_in_contact=jnp.sum(pair_positions(system.gears, mesh, phase)[1], axis=-1),
         contact_ratio=geo.contact_ratio,
         jump_phases=jnp.stack([jnp.zeros_like(geo.length), geo.double_contact_fraction]),
         mean=mean_mesh_stiffness(system, mesh, bolt_angle, rigid_ring=rigid_ring),
@@ -212,10 +219,7 @@ def _sleeve_row(system, phase, bolt_angle):
 @eqx.filter_jit
 def _sleeve_limits(system, bolt_angle):
     # Cycle means of the ring mesh with a rigid ring and with a rigid sleeve.
-    k_rim = ring_structural_stiffness(system, bolt_angle, rigid_sleeve=True)
-    rigid = lambda ph: rigid_mesh_stiffness_at(  # noqa: E731
-        system.gears, system.material, "ring", ph, system.quadrature_order)
     return (
-        _cycle_mean(system, "ring", rigid),
-        _cycle_mean(system, "ring", lambda ph: 1.0 / (1.0 / rigid(ph) + 1.0 / k_rim)),
+        mean_mesh_stiffness(system, "ring", rigid_ring=True),
+        mean_mesh_stiffness(system, "ring", bolt_angle, rigid_sleeve=True),
     )

@@ -209,10 +209,12 @@ def pair_positions(gears, mesh: str, phase) -> tuple[Array, Array]:
     right-continuous stiffness.
     """
     geo = mesh_geometry(gears, mesh)
-    phase = jnp.mod(phase, 1.0)
+    phase = jnp.mod(phase, 1.0)[..., None]
     k = jnp.arange(MAX_PAIRS, dtype=jnp.result_type(phase))
-    s = (phase[..., None] + k) * geo.base_pitch
-    active = s < geo.length
+    s = (phase + k) * geo.base_pitch
+    # Compared in phase, as eps - k: the same expression as the reported jump
+    # phase, so the jumps are exact in floating point too.
+    active = phase < geo.contact_ratio - k
     return s, active
 
 

@@ -60,8 +60,8 @@ PAPER_ASSUMPTIONS: tuple[Assumption, ...] = (
                "Not stated. Three planets is the usual count for this ratio; (48+162)/3 = 70 assembles "
                "and it leaves a 112 mm gap between planet tips. N = 5, 6, 7 also assemble."),
     Assumption("youngs_modulus", 206e9, "Pa", "Through-hardened gear steel (the paper gives no material)."),
-    Assumption("poisson_ratio", 0.3, "-", "Steel."),
-    Assumption("density", 7850.0, "kg/m^3", "Steel."),
+    Assumption("poisson_ratio", 0.3, "-", "Gear steels have 0.28-0.30; 0.3 as in ISO 6336."),
+    Assumption("density", 7850.0, "kg/m^3", "Carbon and alloy steels (not used by the stiffness)."),
     Assumption("fillet_radius_coefficient", 0.25, "-",
                "ISO 53 basic rack profile C (h_fP = 1.25 m, rho_fP = 0.25 m). With profile A "
                "(rho_fP = 0.38 m) the ring's tip would reach 0.13 mm below the planet's form circle "

@@ -11,6 +11,9 @@ import sys
 
 def _setup():
     import jax
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only, no display needed
 
     jax.config.update("jax_enable_x64", True)
 

@@ -4,16 +4,14 @@ import numpy as np
 
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    # The backend is the caller's choice (the CLI picks Agg; notebooks keep inline).
     import matplotlib.pyplot as plt
 
     return plt
 
 
 def plot_mesh_stiffness(results, cycles: int = 2, ax=None):
-    """Plot `MeshStiffness` results over `cycles` mesh cycles (stiffness in N/(mm·µm) per the face width is not applied: N/m)."""
+    """Plot `MeshStiffness` results over `cycles` mesh cycles (stiffness in 1e9 N/m)."""
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3.5))

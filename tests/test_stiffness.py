@@ -1,0 +1,164 @@
+"""Potential-energy tooth stiffness (VALIDATION.md B, C, E)."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+
+M, ALPHA, B = 3.5e-3, math.radians(20.0), 88e-3
+
+# VALIDATION.md C (Sainsot, Velex & Duverger 2004), typed again here from the table.
+TABLE_C = {
+    "L": (-5.574e-5, -1.9986e-3, -2.3015e-4, 4.7702e-3, 0.0271, 6.8045),
+    "M": (60.111e-5, 28.100e-3, -83.431e-4, -9.9256e-3, 0.1624, 0.9086),
+    "P": (-50.952e-5, 185.50e-3, 0.0538e-4, 53.300e-3, 0.2895, 0.9236),
+    "Q": (-6.2042e-5, 9.0889e-3, -4.0964e-4, 7.8297e-3, -0.1472, 0.6904),
+}
+
+
+@pytest.mark.parametrize("theta_f, h_f", [(0.1, 1.5), (0.2, 2.0), (0.35, 3.0), (0.05, 6.0)])
+def test_sainsot_polynomials_match_table(theta_f, h_f):
+    for name, (a, b, c, d, e, f) in TABLE_C.items():
+        expected = a / theta_f**2 + b * h_f**2 + c * h_f / theta_f + d / theta_f + e * h_f + f
+        assert float(jg.sainsot_coefficient(name, theta_f, h_f)) == pytest.approx(expected, rel=1e-13)
+
+
+def test_hertz_closed_form(paper):
+    e, nu, b = 206e9, 0.3, 88e-3
+    assert float(1 / jg.hertz_compliance(paper.material, b)) == pytest.approx(
+        math.pi * e * b / (4 * (1 - nu**2)), rel=1e-13)
+
+
+def test_quadrature_converged(paper):
+    # Doubling the Gauss-Legendre order changes the cycle mean by < 1e-6 (relative).
+    fine = jg.paper_system(quadrature_order=32)
+    for mesh in ("sun", "ring"):
+        k16 = float(jg.mean_mesh_stiffness(paper, mesh, rigid_ring=True))
+        k32 = float(jg.mean_mesh_stiffness(fine, mesh, rigid_ring=True))
+        assert abs(k16 / k32 - 1) < 1e-6
+
+
+def test_linear_in_face_width():
+    # VALIDATION.md E: every energy-method term scales as 1/B.
+    phase = jnp.linspace(0.0, 0.99, 37)
+    for mesh in ("sun", "ring"):
+        k1 = jg.mesh_stiffness_at(jg.paper_system(face_width=0.05), mesh, phase, rigid_ring=True)
+        k2 = jg.mesh_stiffness_at(jg.paper_system(face_width=0.15), mesh, phase, rigid_ring=True)
+        np.testing.assert_allclose(np.asarray(k2), 3.0 * np.asarray(k1), rtol=1e-12)
+
+
+def _iso_c_gamma_alpha(z1, z2, eps):
+    # VALIDATION.md B: ISO 6336-1 method B, x = 0, solid blanks, standard rack.
+    q = 0.04723 + 0.15551 / z1 + (0.25791 / z2 if z2 else 0.0)
+    c_prime = (1 / q) * 0.8 * 1.0 * 0.975
+    return c_prime * (0.75 * eps + 0.25)  # N/(mm um)
+
+
+def test_mean_stiffness_in_iso_band(paper):
+    # Band: within a factor 1.5 of ISO c_gamma_alpha (VALIDATION.md B). The energy
+    # method differs from ISO's fitted formula by its foundation model; for the
+    # ring (z_n2 -> infinity in ISO for internal gears) our rigid rim makes it stiffer.
+    width_mm = 88.0
+    eps_s = float(jg.contact_ratio(paper, "sun"))
+    eps_r = float(jg.contact_ratio(paper, "ring"))
+    for mesh, iso in (("sun", _iso_c_gamma_alpha(48, 57, eps_s)), ("ring", _iso_c_gamma_alpha(57, None, eps_r))):
+        ours = float(jg.mean_mesh_stiffness(paper, mesh, rigid_ring=True)) / width_mm / 1e6  # N/(mm um)
+        assert 1 / 1.5 < ours / iso < 1.5, (mesh, ours, iso)
+
+
+def test_double_contact_fraction(paper):
+    n = 4000
+    for mesh in ("sun", "ring"):
+        res = jg.mesh_stiffness(paper, mesh, n=n, rigid_ring=True)
+        frac = float(jnp.mean(res.pairs_in_contact == 2))
+        assert abs(frac - (float(res.contact_ratio) - 1)) <= 1.0 / n
+        assert set(np.unique(np.asarray(res.pairs_in_contact))) == {1, 2}
+        # Jumps exactly where geometry puts them: stiffness steps up at phase 0
+        # (pair enters) and down at eps - 1 (pair leaves).
+        # The jump phase from the same (eager) evaluation mode as the probes:
+        # jit and eager may differ in the last bits of eps.
+        f = float(jg.mesh_geometry(paper, mesh).double_contact_fraction)
+        assert f == pytest.approx(float(res.jump_phases[1]), abs=1e-14)
+        below = jg.mesh_stiffness_at(paper, mesh, f - 1e-9, rigid_ring=True)
+        above = jg.mesh_stiffness_at(paper, mesh, f, rigid_ring=True)
+        assert float(below) > 1.3 * float(above)
+
+
+def test_single_pair_stiffness_is_smooth(paper):
+    # The single-pair stiffness along the path has no jumps: second differences small.
+    geo = jg.mesh_geometry(paper, "sun")
+    s = jnp.linspace(0.0, float(geo.length), 201)
+    k = jax.vmap(lambda x: jg.pair_stiffness(paper.gears, paper.material, "sun", x))(s)
+    d2 = np.diff(np.asarray(k), 2)
+    assert np.max(np.abs(d2)) < 1e-3 * float(jnp.max(k))
+
+
+def test_internal_and_external_teeth_meet_in_the_rack_limit():
+    mat = jg.steel()
+    gaps = []
+    for z in (200, 800, 3200):
+        r = M * z / 2
+        ext = jg.SpurGear(z, module=M, pressure_angle=ALPHA, face_width=B, rim_radius=r - 10 * M)
+        itn = jg.SpurGear(z, module=M, pressure_angle=ALPHA, face_width=B, rim_radius=r + 10 * M, internal=True)
+        # Load at the same height above the root: external pitch circle, internal pitch circle.
+        ce = jg.tooth_compliances(ext, mat, ext.pitch_radius)
+        ci = jg.tooth_compliances(itn, mat, itn.pitch_radius)
+        te = float(ce["bending"] + ce["shear"] + ce["axial"])
+        ti = float(ci["bending"] + ci["shear"] + ci["axial"])
+        gaps.append(abs(te / ti - 1))
+    # First-order convergence to the rack: the gap shrinks ~4x when z grows 4x.
+    assert 3.0 < gaps[0] / gaps[1] < 5.0
+    assert 3.0 < gaps[1] / gaps[2] < 5.0
+    assert gaps[2] < 5e-3
+
+
+
+def test_root_below_base_circle_includes_radial_flank():
+    # z = 30 < 42: root circle below the base circle; the radial segment adds compliance.
+    mat = jg.steel()
+    g = jg.SpurGear(30, module=M, pressure_angle=ALPHA, face_width=B, rim_radius=0.02)
+    assert float(g.root_radius) < float(g.base_radius)
+    c = jg.tooth_compliances(g, mat, g.pitch_radius)
+    c_more = jg.tooth_compliances(g, mat, g.pitch_radius, order=40)
+    for k in ("bending", "shear", "axial"):
+        assert float(c[k]) > 0
+        assert float(c[k]) == pytest.approx(float(c_more[k]), rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    "name, mesh",
+    # The ring mesh for the module: with the bores scaled, the teeth alone are
+    # size-invariant (see the next test); the ring's rim and sleeve are not.
+    [("module", "ring"), ("face_width", "sun"), ("pressure_angle", "sun"), ("pressure_angle", "ring")],
+)
+def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
+    x0 = {"module": 3.5e-3, "face_width": 88e-3, "pressure_angle": math.radians(20.0)}[name]
+
+    def f(x):
+        return jg.mean_mesh_stiffness(jg.paper_system(**{name: x}), mesh, bolt_angle=0.05)
+
+    g = float(jax.grad(f)(jnp.asarray(x0)))
+    h = 1e-5 * x0
+    fd = (float(f(x0 + h)) - float(f(x0 - h))) / (2 * h)
+    assert g == pytest.approx(fd, rel=1e-6)
+
+
+def test_tooth_stiffness_is_size_invariant():
+    # k/B depends on the tooth shape only: scaling the module (bores scale with
+    # it in the preset) leaves the sun mesh unchanged, d ln k / d ln m = 0.
+    f = lambda m: jg.mean_mesh_stiffness(jg.paper_system(module=m), "sun")  # noqa: E731
+    m0 = 3.5e-3
+    elasticity = float(jax.grad(f)(m0)) * m0 / float(f(m0))
+    assert abs(elasticity) < 1e-9
+
+
+def test_vmap_over_face_widths_equals_loop():
+    widths = jnp.linspace(0.04, 0.12, 8)
+    f = jax.jit(lambda b: jg.mean_mesh_stiffness(jg.paper_system(face_width=b), "sun"))
+    batched = jax.vmap(f)(widths)
+    looped = jnp.stack([f(b) for b in widths])
+    np.testing.assert_allclose(np.asarray(batched), np.asarray(looped), rtol=1e-13)
