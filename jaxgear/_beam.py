@@ -27,6 +27,7 @@ import jax.numpy as jnp
 
 from ._checks import as_float, require_positive
 from ._custom_types import Array, Scalar
+from ._linalg import solve
 from ._material import Material
 
 
@@ -147,7 +148,7 @@ def arc_compliance(section: RingSection, angle) -> Array:
     t_ff = t[forces][:, forces]
     t_df = t[jnp.array(_DISP_ROWS)][:, forces]
     load_to_end = jnp.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    c_hat = t_df @ jnp.linalg.solve(t_ff, load_to_end)
+    c_hat = t_df @ solve(t_ff, load_to_end)
     return section.scale_compliance(c_hat)
 
 
@@ -187,7 +188,7 @@ def bolted_ring_compliance(section: RingSection, n_bolts: int, angle) -> Array:
     # Closure at bolt 0 (approached from below 2 pi): u = w = 0, phi and M continuous.
     equations += [z[_U], z[_W], z[_PHI] - z0[_PHI], z[_M] - z0[_M]]
     e = jnp.stack(equations)
-    x = jnp.linalg.solve(e[:, :n_unknown], -e[:, n_unknown:])
+    x = solve(e[:, :n_unknown], -e[:, n_unknown:])
     coeff = jnp.concatenate([x, jnp.eye(3, dtype=x.dtype)], axis=0)
     c_hat = z_load[jnp.array(_DISP_ROWS)] @ coeff
     return section.scale_compliance(c_hat)
@@ -222,7 +223,7 @@ def free_ring_response(section: RingSection, angles, loads) -> Array:
         z = transfer_matrix(section, ends[i] - angles[i]) @ z
     # Closure: displacements return to the gauge at 2 pi.
     disp = jnp.array([_U, _W, _PHI])
-    x = jnp.linalg.solve(z[disp][:, :3], -z[disp][:, 3])
+    x = solve(z[disp][:, :3], -z[disp][:, 3])
     coeff = jnp.concatenate([x, jnp.ones((1,), dtype=x.dtype)])
     out = jnp.stack([rec[jnp.array(_DISP_ROWS)] @ coeff for rec in records])
     return out * jnp.stack([r, r, jnp.ones_like(r)])

@@ -9,9 +9,22 @@ import dataclasses
 import math
 
 import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
 
+from ._checks import as_float, require_finite
+from ._custom_types import Array
 from ._geometry import PlanetaryGears, SpurGear
+from ._lumped import LumpedStage
 from ._material import Material, steel
+from ._parameters import (
+    CentralMember,
+    ErrorModel,
+    OperatingPoint,
+    PlanetMember,
+    StageDynamics,
+    check_errors_fit,
+)
 from ._ring import RingStructure, check_sleeve_fits
 
 
@@ -23,16 +36,31 @@ class PlanetarySystem(eqx.Module):
     - `gears`: the `PlanetaryGears` (sun, planet, ring, number of planets).
     - `material`: the gears' and ring's `Material`.
     - `ring_structure`: the `RingStructure` (sleeve and bolts).
+    - `dynamics`: the `StageDynamics` (masses, supports, damping).
+    - `operating`: the `OperatingPoint` (input speed and torque).
+    - `errors`: the `ErrorModel`.
+    - `bolt_phase`: angle of planet 1 from bolt 0 at time 0 (rad).
     - `quadrature_order`: Gauss–Legendre points per tooth segment (static).
     """
 
     gears: PlanetaryGears
     material: Material
     ring_structure: RingStructure
+    dynamics: StageDynamics
+    operating: OperatingPoint
+    errors: ErrorModel
+    bolt_phase: Array = eqx.field(converter=as_float, default=0.0)
     quadrature_order: int = eqx.field(static=True, default=16)
 
     def __check_init__(self):
         check_sleeve_fits(self.gears.ring, self.ring_structure)
+        if self.ring_structure.n_bolts > self.gears.ring.n_teeth:
+            raise ValueError(
+                f"n_bolts={self.ring_structure.n_bolts} is invalid: at most one bolt per ring tooth "
+                f"(z_r = {self.gears.ring.n_teeth})."
+            )
+        check_errors_fit(self.errors, self.gears.n_planets)
+        require_finite("bolt_phase", self.bolt_phase)
         if not isinstance(self.quadrature_order, int) or self.quadrature_order < 2:
             raise ValueError(
                 f"quadrature_order={self.quadrature_order!r} is invalid: it must be an int >= 2."
@@ -75,6 +103,30 @@ PAPER_ASSUMPTIONS: tuple[Assumption, ...] = (
                "2001's limit for a rim that does not weaken the tooth) and thick enough to carry the "
                "paper's thickest sleeve (18 mm)."),
     Assumption("sleeve_thickness", 6e-3, "m", "Table II's first row (the paper studies 3-18 mm)."),
+    Assumption("ring_rotation", 0.0, "-",
+               "Table I gives the ring 0 torsional stiffness and the paper holds it by bolts: its rotation "
+               "is removed from the model (held), its translation rides on the 5e9 N/m support."),
+    Assumption("ring_rotational_mass", 30.618, "kg",
+               "Table I gives no ring inertia; unused while the ring's rotation is held (set to its mass)."),
+    Assumption("mesh_damping_ratio", 0.07, "-",
+               "Not stated. Measured mesh damping ratios of spur gears lie in 0.03-0.17 (Li & Kahraman); "
+               "0.07 is a common mid value."),
+    Assumption("support_damping_ratio", 0.05, "-",
+               "Not stated. Rolling-bearing supports, a few per cent of critical."),
+    Assumption("input_speed", 1500 * 2 * math.pi / 60, "rad/s",
+               "Not stated. The stage is driven by a motor (paper Fig. 1a); 1500 rpm is a 4-pole motor "
+               "at 50 Hz. Mesh frequency 925 Hz."),
+    Assumption("input_torque", 3000.0, "N m",
+               "Not stated. 3000 N m on the sun (471 kW at 1500 rpm, a helicopter-class stage): 12.7 kN "
+               "tangential load per sun mesh, 143 N/mm of face width, 7 um static sun-mesh deflection."),
+    Assumption("pin_tangential_error", 20e-6, "m",
+               "Not stated. A 20 um tangential pin-hole position error on planet 1 (carrier position "
+               "tolerances are 10-30 um); the other planets exact. Table II's unequal sharing needs an "
+               "asymmetry; this is the usual one (Bodas & Kahraman 2004)."),
+    Assumption("mesh_error", 2e-6, "m",
+               "Not stated. Comprehensive mesh error amplitude of both meshes, at mesh frequency, each "
+               "planet with its own mesh phase; 2 um keeps the teeth in contact at the preset load "
+               "(static sun-mesh deflection 7 um)."),
     Assumption("n_bolts", 24, "-",
                "Not stated. 24 bolts on the ~0.64 m bolt circle give an 84 mm bolt pitch, about 5-7 "
                "bolt diameters (M12-M16), a usual flange spacing; a multiple of 3 so that every planet "
@@ -92,6 +144,8 @@ def _assumption(name: str) -> float:
 _PAPER_OVERRIDES = (
     "face_width", "module", "pressure_angle", "n_planets", "sleeve_thickness", "sleeve_height",
     "n_bolts", "rim_thickness", "youngs_modulus", "poisson_ratio", "quadrature_order",
+    "errors", "input_torque", "input_speed", "mesh_damping_ratio", "support_damping_ratio",
+    "pin_tangential_error", "mesh_error", "bolt_phase", "planet_bearing_stiffness",
 )
 
 
@@ -106,7 +160,12 @@ def paper_system(**overrides) -> PlanetarySystem:
     `jax.grad` of a function of `paper_system(face_width=b)` works):
     `face_width` (all three gears), `module`, `pressure_angle` (rad),
     `n_planets`, `sleeve_thickness`, `sleeve_height`, `n_bolts`,
-    `rim_thickness`, `youngs_modulus`, `poisson_ratio`, `quadrature_order`.
+    `rim_thickness`, `youngs_modulus`, `poisson_ratio`, `quadrature_order`,
+    `input_torque` (N·m), `input_speed` (rad/s), `mesh_damping_ratio`,
+    `support_damping_ratio`, `planet_bearing_stiffness` (N/m),
+    `pin_tangential_error` (planet 1, m), `mesh_error` (both meshes, m),
+    `bolt_phase` (rad), and `errors`: `False` zeroes every error, an
+    `ErrorModel` replaces them.
     The sun and planet bores scale with the module (the Sainsot ratio
     $h_f = r_f/r_{int}$ stays fixed); the ring rim keeps its thickness.
     """
@@ -139,7 +198,57 @@ def paper_system(**overrides) -> PlanetarySystem:
         sleeve_height=o("sleeve_height", 66e-3),
         n_bolts=o("n_bolts", int(_assumption("n_bolts"))),
     )
-    return PlanetarySystem(gears, material, structure, quadrature_order=o("quadrature_order", 16))
+    n_p = gears.n_planets
+    a = gears.center_distance
+    rbs, rbp = sun.base_radius, planet.base_radius
+    k_p = o("planet_bearing_stiffness", 4.5e7)
+    dynamics = StageDynamics(
+        # Table I: masses (kg), inertias (kg m^2) as I / r^2, support and torsional stiffness (N/m).
+        sun=CentralMember(9.503, 0.056 / rbs**2, 1e8, 1e8),
+        ring=CentralMember(30.618, _assumption("ring_rotational_mass"), 5e9, 0.0),
+        carrier=CentralMember(10.749, 0.392 / a**2, 1e8, 0.0),
+        planet=PlanetMember(8.835, 0.063 / rbp**2, k_p),
+        mesh_damping_ratio=o("mesh_damping_ratio", _assumption("mesh_damping_ratio")),
+        support_damping_ratio=o("support_damping_ratio", _assumption("support_damping_ratio")),
+        ring_rotation_held=True,
+    )
+    operating = OperatingPoint(
+        input_speed=o("input_speed", _assumption("input_speed")),
+        input_torque=o("input_torque", _assumption("input_torque")),
+    )
+    errors = o("errors", True)
+    if errors is False:
+        errors = ErrorModel.none(n_p)
+    elif errors is True:
+        e_mesh = o("mesh_error", _assumption("mesh_error"))
+        pin = np.zeros(n_p)
+        pin_t = o("pin_tangential_error", _assumption("pin_tangential_error"))
+        pin_t = jnp.asarray(pin).at[0].set(pin_t)
+        errors = ErrorModel(e_mesh, e_mesh, 0.0, 0.0, np.zeros(n_p), pin_t)
+    elif not isinstance(errors, ErrorModel):
+        raise ValueError(f"errors={errors!r} is invalid: it must be True, False or an ErrorModel.")
+    return PlanetarySystem(gears, material, structure, dynamics, operating, errors,
+                           bolt_phase=o("bolt_phase", 0.0), quadrature_order=o("quadrature_order", 16))
 
 
-__all__ = ["PAPER_ASSUMPTIONS", "Assumption", "PlanetarySystem", "paper_system", "steel"]
+def lin_parker_1999(n_planets: int = 3) -> LumpedStage:
+    """The example system of Lin & Parker (1999), VALIDATION.md A.
+
+    Constant mesh stiffnesses $k_{sp} = k_{rp}$ = 5e8 N/m, pressure angles 24.6°,
+    carrier at rest, equally spaced identical planets; ring rotation on a
+    1e9 N/m torsional spring.
+    """
+    dyn = StageDynamics(
+        sun=CentralMember(0.40, 0.39, 1e8, 0.0),
+        ring=CentralMember(2.35, 3.00, 1e8, 1e9),
+        carrier=CentralMember(5.43, 6.29, 1e8, 0.0),
+        planet=PlanetMember(0.66, 0.61, 1e8),
+        mesh_damping_ratio=0.0,
+        support_damping_ratio=0.0,
+        ring_rotation_held=False,
+    )
+    alpha = math.radians(24.6)
+    return LumpedStage(dyn, 5e8, 5e8, alpha, alpha, n_planets)
+
+
+__all__ = ["PAPER_ASSUMPTIONS", "Assumption", "PlanetarySystem", "lin_parker_1999", "paper_system", "steel"]

@@ -55,11 +55,24 @@ def _sleeve_report(system, out: pathlib.Path, n: int) -> None:
     print(f"saved {path}")
 
 
+def _paper_report(out: pathlib.Path) -> None:
+    import jaxgear as jg
+
+    print()
+    table = jg.paper_table()
+    print(table.format())
+    print("Both coefficients rise with t (thinner sleeve shares better), as the paper states. In our model "
+          "the sun and ring mesh of a planet carry the same mean load (planet torque balance), so the "
+          "mean-based coefficients of both meshes coincide; their max-based values differ only by the "
+          "meshes' dynamic fluctuation.")
+    out.joinpath("table_ii.txt").write_text(table.format() + "\n")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="jaxgear", description=__doc__.splitlines()[0])
     parser.add_argument("command", nargs="?", default="paper", choices=["paper", "stiffness", "ring"],
-                        help="paper: the paper's case (default); stiffness: TVMS of both meshes; "
-                             "ring: ring mesh vs sleeve thickness (Fig. 7)")
+                        help="paper: the paper's case, stiffness, Fig. 7 and Table II (default); "
+                             "stiffness: TVMS of both meshes; ring: ring mesh vs sleeve thickness (Fig. 7)")
     parser.add_argument("--out", default="jaxgear-out", help="folder for figures (default: jaxgear-out)")
     parser.add_argument("--n", type=int, default=400, help="grid points per mesh cycle")
     parser.add_argument("--sleeve-thickness", type=float, default=None, help="sleeve thickness in mm")
@@ -81,6 +94,8 @@ def main(argv=None) -> int:
         _stiffness_report(system, out, args.n)
     if args.command in ("paper", "ring"):
         _sleeve_report(system, out, args.n)
+    if args.command == "paper":
+        _paper_report(out)
     return 0
 
 

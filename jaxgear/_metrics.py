@@ -1,0 +1,94 @@
+"""Dynamic load-sharing coefficients and the dynamic factor (paper §III.C, DESIGN.md §2.5).
+
+Per planet $n$ and mesh, $b_n(t) = N F_n(t) / \\sum_j F_j(t)$ over the
+steady-state window.
+
+- max-based (the paper's, and jaxgear's headline `external` / `internal`):
+  $\\Omega = \\max_n \\max_t b_n(t)$, on the saved grid;
+- mean-based: $N \\max_n \\bar F_n / \\sum_j \\bar F_j$ with exact time means;
+- peak-based (Kahraman 1994): $N \\max_n \\hat F_n / \\sum_j \\hat F_j$,
+  $\\hat F_n = \\max_t F_n(t)$;
+- dynamic factor: $\\max_{n,t} F_n(t) / F_{ref}$, $F_{ref} = T_{in}/(N r_{b,s})$.
+
+`smooth_max` (log-sum-exp at a stated temperature) is offered for
+optimisation objectives; it is never the reported value.
+"""
+
+import equinox as eqx
+import jax.numpy as jnp
+from jax.scipy.special import logsumexp
+
+from ._custom_types import Array
+from ._solve import DEFAULT_TRANSIENT_PERIODS, Simulation, simulate
+
+
+def smooth_max(values, temperature):
+    """$T\\log\\frac{1}{n}\\sum e^{v/T}$: a smooth lower-or-equal stand-in for $\\max v$ (exact as $T\\to 0$)."""
+    v = jnp.ravel(values)
+    return temperature * (logsumexp(v / temperature) - jnp.log(v.shape[0]))
+
+
+class LoadSharing(eqx.Module):
+    """Load-sharing coefficients of both meshes.
+
+    **Fields:** `external`, `internal` (max-based, the paper's definition);
+    `per_planet_external`, `per_planet_internal` (planets,), $\\max_t b_n$;
+    `mean_based_external`, `mean_based_internal`; `peak_based_external`,
+    `peak_based_internal`; `dynamic_factor_external`,
+    `dynamic_factor_internal`; `status` (0 ok); `contact_lost`;
+    `simulation` (the `Simulation` they come from).
+    """
+
+    external: Array
+    internal: Array
+    per_planet_external: Array
+    per_planet_internal: Array
+    mean_based_external: Array
+    mean_based_internal: Array
+    peak_based_external: Array
+    peak_based_internal: Array
+    dynamic_factor_external: Array
+    dynamic_factor_internal: Array
+    status: Array
+    contact_lost: Array
+    simulation: Simulation
+
+
+def coefficients(sim: Simulation) -> LoadSharing:
+    """Load-sharing coefficients from a `Simulation`'s steady-state window."""
+    n_p = sim.mesh_forces_sun.shape[-1]
+    f_ref = sim.model.force_scale
+
+    def one(f, f_mean):
+        b = n_p * f / jnp.sum(f, axis=-1, keepdims=True)
+        per_planet = jnp.max(b, axis=0)
+        peaks = jnp.max(f, axis=0)
+        return (
+            jnp.max(per_planet),
+            per_planet,
+            n_p * jnp.max(f_mean) / jnp.sum(f_mean),
+            n_p * jnp.max(peaks) / jnp.sum(peaks),
+            jnp.max(f) / f_ref,
+        )
+
+    ext = one(sim.mesh_forces_sun, sim.mean_force_sun)
+    itn = one(sim.mesh_forces_ring, sim.mean_force_ring)
+    return LoadSharing(
+        external=ext[0], internal=itn[0],
+        per_planet_external=ext[1], per_planet_internal=itn[1],
+        mean_based_external=ext[2], mean_based_internal=itn[2],
+        peak_based_external=ext[3], peak_based_internal=itn[3],
+        dynamic_factor_external=ext[4], dynamic_factor_internal=itn[4],
+        status=sim.status, contact_lost=sim.contact_lost, simulation=sim,
+    )
+
+
+def load_sharing(system, *, transient_periods: int = DEFAULT_TRANSIENT_PERIODS, **simulate_kwargs) -> LoadSharing:
+    """Dynamic load-sharing coefficients of `system` (a `PlanetarySystem`).
+
+    Runs `simulate(system, transient_periods=..., **simulate_kwargs)` and
+    reduces its window (see `coefficients`). Differentiable in every float
+    leaf of `system`, e.g.
+    `jax.grad(lambda t: load_sharing(paper_system(sleeve_thickness=t)).internal)(6e-3)`.
+    """
+    return coefficients(simulate(system, transient_periods=transient_periods, **simulate_kwargs))

@@ -1,0 +1,142 @@
+"""Dynamics and load sharing (paper §III.C; VALIDATION.md E, F)."""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import jaxgear as jg
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return jg.load_sharing(jg.paper_system())
+
+
+def test_identical_in_phase_planets_share_equally():
+    # VALIDATION.md E: no errors, N = 3 divides z_s and z_r (in phase), 24 bolts.
+    ls = jg.load_sharing(jg.paper_system(errors=False))
+    for v in (ls.external, ls.internal, ls.mean_based_external, ls.mean_based_internal,
+              ls.peak_based_external, ls.peak_based_internal):
+        assert abs(float(v) - 1.0) < 1e-8
+
+
+def test_torque_balance(nominal):
+    # VALIDATION.md E: time-mean sum F_sn r_bs = T_in (exact means over whole periods).
+    s = jg.paper_system()
+    torque = float(jnp.sum(nominal.simulation.mean_force_sun)) * float(s.gears.sun.base_radius)
+    assert torque == pytest.approx(3000.0, rel=1e-4)
+    # Planet torque balance: each planet's sun and ring meshes carry the same mean load.
+    np.testing.assert_allclose(np.asarray(nominal.simulation.mean_force_sun),
+                               np.asarray(nominal.simulation.mean_force_ring), rtol=1e-4)
+
+
+def test_transient_has_died(nominal):
+    # The window starts 216 mesh periods in: the slowest mode is down by > 1e5,
+    # and doubling the transient changes the coefficients by < 1e-7.
+    assert nominal.simulation.transient_decay() < 1e-5
+    longer = jg.load_sharing(jg.paper_system(), transient_periods=400)
+    assert abs(float(longer.external) - float(nominal.external)) < 1e-7
+    assert abs(float(longer.internal) - float(nominal.internal)) < 1e-7
+
+
+def test_grid_converged():
+    s = jg.paper_system()
+    a = jg.load_sharing(s, steps_per_period=128)
+    b = jg.load_sharing(s, steps_per_period=256)
+    assert abs(float(a.external) - float(b.external)) < 1e-8
+    assert abs(float(a.internal) - float(b.internal)) < 1e-8
+
+
+def test_matches_scipy_dop853():
+    # Same vector field, same y0, 27 mesh periods from rest; scipy restarts at
+    # every stiffness jump (the RHS is discontinuous there).
+    s = jg.paper_system()
+    sim = jg.simulate(s, transient_periods=0, steps_per_period=256)
+    model = sim.model
+    f = jax.jit(lambda t, y: model.vector_field(t, y))
+    rhs = lambda t, y: np.asarray(f(t, jnp.asarray(y)))  # noqa: E731
+    t1 = float(sim.window[1])
+    offsets = np.sort(np.asarray(jg.jump_phases(model)))
+    cuts = np.unique(np.concatenate([k + offsets for k in range(int(t1))] + [[0.0, t1]]))
+    cuts = cuts[(cuts >= 0) & (cuts <= t1)]
+    ts = np.asarray(sim.ts)
+    y = np.asarray(model.y0)
+    out = np.empty((ts.size, y.size))
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        inside = (ts >= a) & (ts < b)
+        r = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=1e-10, atol=1e-12, dense_output=True)
+        if inside.any():
+            out[inside] = r.sol(ts[inside]).T
+        y = r.y[:, -1]
+    ref = np.asarray(sim.ys)
+    rel = np.linalg.norm(ref[-1] - out[-1]) / np.linalg.norm(out[-1])
+    assert rel < 1e-6
+    scipy_sim = eqx.tree_at(lambda x: x.ys, sim, jnp.asarray(out))
+    fs, fr = model.mesh_forces(sim.ts, jnp.asarray(out))
+    scipy_sim = eqx.tree_at(lambda x: (x.mesh_forces_sun, x.mesh_forces_ring), scipy_sim, (fs, fr))
+    a, b = jg.coefficients(sim), jg.coefficients(scipy_sim)
+    assert abs(float(a.external) - float(b.external)) < 1e-6
+    assert abs(float(a.internal) - float(b.internal)) < 1e-6
+
+
+def test_thinner_sleeve_shares_better(nominal):
+    # Paper (abstract, conclusion, Table II): both coefficients rise with t.
+    thick = jg.load_sharing(jg.paper_system(sleeve_thickness=9e-3))
+    assert float(thick.external) > float(nominal.external)
+    assert float(thick.internal) > float(nominal.internal)
+    assert float(thick.mean_based_external) > float(nominal.mean_based_external)
+    # Our model's finding (not the paper's claim): the external coefficient moves
+    # more. Mean loads of a planet's two meshes are equal (planet torque balance),
+    # so only the meshes' dynamic fluctuation can separate them.
+    d_ext = float(thick.external) - float(nominal.external)
+    d_int = float(thick.internal) - float(nominal.internal)
+    assert d_ext > d_int > 0
+
+
+def test_pin_error_makes_planet_one_lag(nominal):
+    # Planet 1's pin sits 20 um along +eta, the way its mesh forces push it:
+    # it engages late and carries the least; the other two share the excess.
+    ls = nominal
+    assert int(jnp.argmin(ls.per_planet_external)) == 0
+    assert int(jnp.argmin(ls.simulation.mean_force_sun)) == 0
+    assert float(ls.mean_based_external) > 1.0 and float(ls.dynamic_factor_external) > 1.0
+
+
+def test_gradient_with_respect_to_sleeve_thickness():
+    def f(t):
+        return jg.load_sharing(jg.paper_system(sleeve_thickness=t), transient_periods=54).internal
+
+    g = float(jax.grad(f)(6e-3))
+    h = 6e-8
+    fd = (float(f(6e-3 + h)) - float(f(6e-3 - h))) / (2 * h)
+    assert g == pytest.approx(fd, rel=1e-4)
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: jg.CentralMember(-1.0, 1.0, 1e8, 0.0), r"mass=-1.*> 0"),
+        (lambda: jg.CentralMember(1.0, 1.0, -1e8, 0.0), r"support_stiffness=-1e\+08.*>= 0"),
+        (lambda: jg.PlanetMember(1.0, 1.0, float("nan")), r"bearing_stiffness=nan.*finite"),
+        (lambda: jg.paper_system(mesh_damping_ratio=-0.1), r"mesh_damping_ratio=-0.1.*>= 0"),
+        (lambda: jg.paper_system(input_torque=0.0), r"input_torque=0.*> 0"),
+        (lambda: jg.paper_system(input_speed=float("inf")), r"input_speed=inf.*finite"),
+        (lambda: jg.paper_system(n_planets=4), r"n_planets=4"),
+        (lambda: jg.paper_system(errors="yes"), r"errors='yes'"),
+    ],
+)
+def test_invalid_systems(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_failed_solve_is_reported_not_silent():
+    # An unstable system (negative damping, set past the checks) blows up:
+    # the result says so instead of handing back NaNs as numbers.
+    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, jg.paper_system(), jnp.asarray(-40.0))
+    sim = jg.simulate(s, transient_periods=0)
+    assert int(sim.status) == 2 and sim.message == "non-finite state"
+    assert int(jg.coefficients(sim).status) == 2
