@@ -142,7 +142,9 @@ def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
         return jg.mean_mesh_stiffness(jg.paper_system(**{name: x}), mesh, bolt_angle=0.05)
 
     g = float(jax.grad(f)(jnp.asarray(x0)))
-    h = 1e-5 * x0
+    # Step 1e-4: truncation ~1e-8; smaller steps meet round-off of the bolted-ring
+    # solve in the flexible ring mesh.
+    h = 1e-4 * x0
     fd = (float(f(x0 + h)) - float(f(x0 - h))) / (2 * h)
     assert g == pytest.approx(fd, rel=1e-6)
 
