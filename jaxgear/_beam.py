@@ -10,7 +10,7 @@ $\\kappa_b = \\varphi'/R$; virtual work gives the equilibrium
 $N' = -V$, $V' = N$, $M' = RV$. The first-order system $z' = A z$ has
 constant coefficients, so the transfer matrix over an arc of angle $\\beta$ is
 exactly $T(\\beta) = e^{A\\beta}$: no discretisation, valid for any span and
-for $\\beta = 0$, differentiable through `jax.scipy.linalg.expm`.
+for $\\beta = 0$, and differentiable (a fixed scaling-and-squaring series, `_expm`).
 
 Nondimensional form (used internally, fine in float32): lengths by $R$,
 forces by $EI/R^2$, moments by $EI/R$; then
