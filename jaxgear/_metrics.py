@@ -21,6 +21,8 @@ from jax.scipy.special import logsumexp
 from ._custom_types import Array
 from ._solve import DEFAULT_TRANSIENT_PERIODS, Simulation, simulate
 
+UNLOADED = 1e-9  # total mesh load below this fraction of the nominal counts as none
+
 
 def smooth_max(values, temperature):
     """$T\\log\\frac{1}{n}\\sum e^{v/T}$: a smooth lower-or-equal stand-in for $\\max v$ (exact as $T\\to 0$)."""
@@ -35,7 +37,11 @@ class LoadSharing(eqx.Module):
     `per_planet_external`, `per_planet_internal` (planets,), $\\max_t b_n$;
     `mean_based_external`, `mean_based_internal`; `peak_based_external`,
     `peak_based_internal`; `dynamic_factor_external`,
-    `dynamic_factor_internal`; `status` (0 ok); `contact_lost`;
+    `dynamic_factor_internal`; `unloaded_external`, `unloaded_internal`:
+    fraction of saved instants at which every mesh of that kind was
+    unloaded (teeth apart; left out of the max-based values); `status`
+    (0 ok, as the simulation's, or 5 when a mesh is never loaded);
+    `contact_lost`;
     `simulation` (the `Simulation` they come from).
     """
 
@@ -49,6 +55,8 @@ class LoadSharing(eqx.Module):
     peak_based_internal: Array
     dynamic_factor_external: Array
     dynamic_factor_internal: Array
+    unloaded_external: Array
+    unloaded_internal: Array
     status: Array
     contact_lost: Array
     simulation: Simulation
@@ -60,15 +68,20 @@ def coefficients(sim: Simulation) -> LoadSharing:
     f_ref = sim.model.force_scale
 
     def one(f, f_mean):
-        b = n_p * f / jnp.sum(f, axis=-1, keepdims=True)
+        # Instants where the mesh carries no load at all (every planet's teeth
+        # apart, with tooth separation) have no sharing ratio: left out.
+        total = jnp.sum(f, axis=-1, keepdims=True)
+        loaded = total > UNLOADED * n_p * f_ref
+        b = jnp.where(loaded, n_p * f / jnp.where(loaded, total, 1.0), 0.0)
         per_planet = jnp.max(b, axis=0)
         peaks = jnp.max(f, axis=0)
         return (
-            jnp.max(per_planet),
+            jnp.where(jnp.any(loaded), jnp.max(per_planet), jnp.nan),
             per_planet,
             n_p * jnp.max(f_mean) / jnp.sum(f_mean),
             n_p * jnp.max(peaks) / jnp.sum(peaks),
             jnp.max(f) / f_ref,
+            1.0 - jnp.mean(loaded),
         )
 
     ext = one(sim.mesh_forces_sun, sim.mean_force_sun)
@@ -79,7 +92,9 @@ def coefficients(sim: Simulation) -> LoadSharing:
         mean_based_external=ext[2], mean_based_internal=itn[2],
         peak_based_external=ext[3], peak_based_internal=itn[3],
         dynamic_factor_external=ext[4], dynamic_factor_internal=itn[4],
-        status=sim.status, contact_lost=sim.contact_lost, simulation=sim,
+        unloaded_external=ext[5], unloaded_internal=itn[5],
+        status=jnp.where((sim.status == 0) & ~(jnp.isfinite(ext[0]) & jnp.isfinite(itn[0])), 5, sim.status),
+        contact_lost=sim.contact_lost, simulation=sim,
     )
 
 

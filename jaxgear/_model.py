@@ -266,6 +266,27 @@ class PlanetaryModel(eqx.Module):
         q = self.f_const - self.k_lin @ x - self.c_lin @ v - self.b_sun.T @ f_s - self.b_ring.T @ f_r
         return jnp.concatenate([v, q / self.mass])
 
+    def affine_field(self, t, x, v, forced):
+        """The contact-kept (linear) vector field on a matrix of states, for the monodromy.
+
+        `x`, `v` (dof, columns) at one time `t`; `forced` (columns,) is 1 for
+        a column that carries the forcing (constant loads and mesh errors) and
+        0 for a homogeneous (tangent) column. Returns `(dx, dv, F_sun, F_ring)`,
+        forces nondimensional with shape (planets, columns). For a single
+        forced column and no tooth separation this equals `vector_field`.
+        """
+        k_s, k_r = self.stiffness(t)
+        e_s, de_s, e_r, de_r = self.excitation(t)
+
+        def mesh(b, k, c, e, de):
+            return k[:, None] * (b @ x + e[:, None] * forced) + c * (b @ v + de[:, None] * forced)
+
+        f_s = mesh(self.b_sun, k_s, self.c_sun, e_s, de_s)
+        f_r = mesh(self.b_ring, k_r, self.c_ring, e_r, de_r)
+        q = (self.f_const[:, None] * forced - self.k_lin @ x - self.c_lin @ v
+             - self.b_sun.T @ f_s - self.b_ring.T @ f_r)
+        return v, q / self.mass[:, None], f_s, f_r
+
     def mesh_forces(self, t, y):
         """Dynamic mesh forces `(F_sun, F_ring)` in N, shape `(..., planets)`, for states `y` at times `t`."""
         n = self.layout.size

@@ -71,6 +71,7 @@ def paper_table(system_factory=None, *, tol: float = 1e-5, max_iter: int = 8, **
     """
     if system_factory is None:
         from ._system import paper_system as system_factory
+    load_sharing_kwargs.setdefault("method", "periodic")
     target = PAPER_TABLE_II[6e-3][1]
     e0, e1 = 20e-6, 100e-6
     f0 = _internal(system_factory, e0, 6e-3, **load_sharing_kwargs) - target

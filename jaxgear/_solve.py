@@ -69,7 +69,10 @@ class Simulation(eqx.Module):
     - `transient_decay()`: estimated amplitude left of the slowest mode after
       the transient, $e^{-\\sigma_{min} t}$ (modal damping estimate).
     - `num_steps`, `result` (diffrax), `status` (0 ok, 1 solver failure,
-      2 non-finite state), `model`.
+      2 non-finite state, 3 periodic orbit parametrically unstable), `model`.
+    - `method`: `"transient"` or `"periodic"`; for periodic solves also
+      `monodromy` (2·dof, 2·dof), the one-window map $\\Phi$, and
+      `floquet_radius`, its spectral radius; `floquet_multipliers()` (eager).
     """
 
     ts: Array
@@ -87,10 +90,26 @@ class Simulation(eqx.Module):
     status: Array
     model: PlanetaryModel
     transient_periods: int = eqx.field(static=True)
+    monodromy: Array | None = None
+    floquet_radius: Array | None = None
+    method: str = eqx.field(static=True, default="transient")
 
     def transient_decay(self) -> float:
-        """Amplitude left of the slowest mode after the transient, $e^{-\\sigma_{min} t}$ (eager, numpy)."""
+        """Amplitude left of the slowest mode after the transient, $e^{-\\sigma_{min} t}$ (eager, numpy).
+
+        0 for a periodic solve (no transient: the window starts on the periodic orbit).
+        """
+        if self.method == "periodic":
+            return 0.0
         return float(np.exp(-slowest_decay_rate(self.model) * self.transient_periods))
+
+    def floquet_multipliers(self) -> np.ndarray:
+        """Eigenvalues of the one-window map (periodic solves only; eager numpy), by modulus, largest first."""
+        if self.monodromy is None:
+            raise ValueError("floquet_multipliers: this Simulation is a transient march; "
+                             "run simulate(..., method='periodic') for the monodromy matrix.")
+        mu = np.linalg.eigvals(np.asarray(self.monodromy))
+        return mu[np.argsort(-np.abs(mu))]
 
     @property
     def contact_lost(self) -> Array:
@@ -100,6 +119,8 @@ class Simulation(eqx.Module):
     @property
     def message(self) -> str:
         s = int(self.status)
+        if s == 3:
+            return f"parametrically unstable: Floquet multiplier of modulus {float(self.floquet_radius):.4g} >= 1"
         return {0: "ok", 1: f"solver failed: {self.result}", 2: "non-finite state"}.get(s, "unknown")
 
 
@@ -165,7 +186,9 @@ def slowest_decay_rate(model: PlanetaryModel) -> float:
 def simulate(system, *, periods: int | None = None, transient_periods: int = DEFAULT_TRANSIENT_PERIODS,
              saves_per_period: int = 64, steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
              solver: diffrax.AbstractSolver | None = None, tooth_separation: bool = False,
-             rigid_ring: bool = False, throw: bool = False) -> Simulation:
+             rigid_ring: bool = False, method: str = "transient",
+             adjoint: diffrax.AbstractAdjoint | str | None = None, fundamental: int | None = None,
+             throw: bool = False) -> Simulation:
     """March the stage through time and return its steady-state window.
 
     **Arguments:**
@@ -186,18 +209,50 @@ def simulate(system, *, periods: int | None = None, transient_periods: int = DEF
     - `solver`: a diffrax solver (default `Tsit5()`, 5th order).
     - `tooth_separation`: mesh forces never tensile (nonlinear).
     - `rigid_ring`: ring without its structural compliance.
+    - `method`: `"transient"` (march from the static deflection through
+      `transient_periods`, then the window) or `"periodic"` (the periodic
+      orbit directly, by shooting with the monodromy matrix over the window;
+      `transient_periods` is ignored; see `jaxgear._periodic`). Both give the
+      same window to the integrator's accuracy once the transient has died.
+    - `adjoint`: how to differentiate through the solves: `"reverse"`
+      (default, `diffrax.RecursiveCheckpointAdjoint`, for `jax.grad`),
+      `"forward"` (`diffrax.ForwardMode`, for `jax.jvp` / `jax.jacfwd`, far
+      cheaper with few parameters) or a diffrax adjoint.
+    - `fundamental`: the fundamental period in mesh periods; default
+      `fundamental_period(system)`. Give it when `system` is traced (inside
+      `jit` / `vmap` over the system), where the sun's run-out cannot be read
+      and the default would assume it non-zero.
     - `throw`: raise on failure instead of returning `status` != 0.
     """
-    tf = fundamental_period(system)
+    if method not in ("transient", "periodic"):
+        raise ValueError(f"method={method!r} is invalid: it must be 'transient' or 'periodic'.")
+    adjoint = _adjoint(adjoint)
+    tf = fundamental_period(system) if fundamental is None else int(fundamental)
     window = tf * max(1, math.ceil((periods or tf) / tf))
+    solver = solver if solver is not None else diffrax.Tsit5()
+    if method == "periodic":
+        from ._periodic import _periodic
+
+        return _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_separation,
+                         rigid_ring, adjoint, throw)
     transient = tf * math.ceil(transient_periods / tf)
     return _simulate(system, transient, window, saves_per_period, steps_per_period,
-                     solver if solver is not None else diffrax.Tsit5(), tooth_separation, rigid_ring, throw)
+                     solver, tooth_separation, rigid_ring, adjoint, throw)
+
+
+def _adjoint(adjoint):
+    if adjoint is None or adjoint == "reverse":
+        return diffrax.RecursiveCheckpointAdjoint()
+    if adjoint == "forward":
+        return diffrax.ForwardMode()
+    if isinstance(adjoint, diffrax.AbstractAdjoint):
+        return adjoint
+    raise ValueError(f"adjoint={adjoint!r} is invalid: it must be 'reverse', 'forward' or a diffrax adjoint.")
 
 
 @eqx.filter_jit
 def _simulate(system, transient, window, saves_per_period, steps_per_period, solver, tooth_separation,
-              rigid_ring, throw) -> Simulation:
+              rigid_ring, adjoint, throw) -> Simulation:
     model = PlanetaryModel(system, rigid_ring=rigid_ring, tooth_separation=tooth_separation)
     n = model.layout.size
     n_p = model.layout.n_planets
@@ -219,7 +274,7 @@ def _simulate(system, transient, window, saves_per_period, steps_per_period, sol
         diffrax.ODETerm(field), solver, t0, t1, None, z0,
         saveat=diffrax.SaveAt(ts=jnp.concatenate([jnp.array([t_start]), ts, jnp.array([t1])])),
         stepsize_controller=diffrax.StepTo(grid),
-        max_steps=grid.shape[0], throw=throw,
+        max_steps=grid.shape[0], adjoint=adjoint, throw=throw,
     )
     zs = sol.ys
     ys = zs[1:-1, : 2 * n]

@@ -34,18 +34,19 @@ def test_torque_balance(nominal):
 
 
 def test_transient_has_died(nominal):
-    # The window starts 216 mesh periods in: the slowest mode is down by > 1e5,
-    # and doubling the transient changes the coefficients by < 1e-7.
+    # The window starts 216 mesh periods in: the slowest mode is down by > 1e5
+    # (modal estimate). tests/test_periodic.py checks the window against the
+    # periodic orbit itself (every coefficient within 1e-7).
     assert nominal.simulation.transient_decay() < 1e-5
-    longer = jg.load_sharing(jg.paper_system(), transient_periods=400)
-    assert abs(float(longer.external) - float(nominal.external)) < 1e-7
-    assert abs(float(longer.internal) - float(nominal.internal)) < 1e-7
+    assert nominal.simulation.transient_periods == 216
 
 
 def test_grid_converged():
+    # Doubling the steps per mesh period moves the coefficients by < 1e-8
+    # (on the periodic orbit, so no transient enters the comparison).
     s = jg.paper_system()
-    a = jg.load_sharing(s, steps_per_period=128)
-    b = jg.load_sharing(s, steps_per_period=256)
+    a = jg.load_sharing(s, method="periodic", steps_per_period=128)
+    b = jg.load_sharing(s, method="periodic", steps_per_period=256)
     assert abs(float(a.external) - float(b.external)) < 1e-8
     assert abs(float(a.internal) - float(b.internal)) < 1e-8
 
@@ -113,6 +114,10 @@ def test_gradient_with_respect_to_sleeve_thickness():
     h = 6e-8
     fd = (float(f(6e-3 + h)) - float(f(6e-3 - h))) / (2 * h)
     assert g == pytest.approx(fd, rel=1e-4)
+    # Forward mode through the same transient march (diffrax.ForwardMode).
+    _, tangent = jax.jvp(lambda t: jg.load_sharing(jg.paper_system(sleeve_thickness=t), transient_periods=54,
+                                                   adjoint="forward").internal, (6e-3,), (1.0,))
+    assert float(tangent) == pytest.approx(g, rel=1e-9)
 
 
 @pytest.mark.parametrize(

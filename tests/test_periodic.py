@@ -1,0 +1,98 @@
+"""Periodic steady state by monodromy shooting (DESIGN.md §2.6)."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+
+COEFFICIENTS = ("external", "internal", "mean_based_external", "mean_based_internal", "peak_based_external",
+                "peak_based_internal", "dynamic_factor_external", "dynamic_factor_internal")
+
+
+@pytest.fixture(scope="module")
+def periodic():
+    return jg.load_sharing(jg.paper_system(), method="periodic")
+
+
+def test_periodic_equals_long_transient(periodic):
+    # The default transient (216 mesh periods, slowest mode down to 1.6e-6)
+    # against the orbit itself: every coefficient within 1e-7 (issue 5), and
+    # the transient has died, so the window is the same periodic orbit.
+    transient = jg.load_sharing(jg.paper_system())
+    for name in COEFFICIENTS:
+        assert abs(float(getattr(periodic, name)) - float(getattr(transient, name))) < 1e-7, name
+    np.testing.assert_allclose(np.asarray(periodic.simulation.mean_force_sun),
+                               np.asarray(transient.simulation.mean_force_sun), rtol=1e-7)
+    assert periodic.simulation.transient_decay() == 0.0 and transient.simulation.transient_decay() < 2e-6
+
+
+def test_orbit_is_periodic():
+    # Shooting over two fundamental periods (54 mesh periods) finds the same
+    # orbit: its second period repeats its first.
+    sim = jg.simulate(jg.paper_system(), method="periodic", periods=54, saves_per_period=8)
+    half = sim.ys.shape[0] // 2
+    assert float(sim.window[1]) == 54.0
+    ys = np.asarray(sim.ys)
+    assert np.max(np.abs(ys[half:] - ys[:half])) < 1e-10 * np.max(np.abs(ys))
+
+
+def test_floquet_multipliers(periodic):
+    # Damped and contact kept: stable orbit. The largest multiplier equals
+    # exp(-sigma T) to the modal estimate's accuracy (sigma: slowest modal
+    # decay rate from the mean-stiffness modes, 0.0617 per mesh period).
+    from jaxgear._solve import slowest_decay_rate
+
+    sim = periodic.simulation
+    mu = sim.floquet_multipliers()
+    assert mu.shape == (34,)
+    assert np.all(np.abs(mu) < 1.0) and int(sim.status) == 0
+    expected = np.exp(-slowest_decay_rate(sim.model) * float(sim.window[1]))
+    assert abs(mu[0]) == pytest.approx(expected, rel=0.05)
+    # In-jit estimate by repeated squaring agrees with the eigenvalues.
+    assert float(sim.floquet_radius) == pytest.approx(abs(mu[0]), rel=1e-3)
+
+
+def test_spectral_radius_estimate():
+    a = jnp.array([[0.5, 10.0], [0.0, -0.9]])
+    assert float(jg.spectral_radius(a)) == pytest.approx(0.9, rel=1e-3)
+    rot = 1.2 * jnp.array([[0.0, -1.0], [1.0, 0.0]])
+    assert float(jg.spectral_radius(rot)) == pytest.approx(1.2, rel=1e-3)  # error log(sqrt 2)/4096
+
+
+def test_unstable_orbit_is_flagged():
+    # Negative mesh damping (set past the construction checks): a multiplier
+    # leaves the unit circle; the periodic "orbit" exists algebraically but is
+    # unstable, so the solve reports status 3 instead of numbers that look fine.
+    import equinox as eqx
+
+    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, jg.paper_system(), jnp.asarray(-0.05))
+    sim = jg.simulate(s, method="periodic", saves_per_period=8)
+    assert float(sim.floquet_radius) > 1.0
+    assert int(sim.status) == 3 and "Floquet" in sim.message
+    assert abs(sim.floquet_multipliers()[0]) == pytest.approx(float(sim.floquet_radius), rel=1e-3)
+
+
+def test_method_is_checked():
+    with pytest.raises(ValueError, match=r"method='shoot'.*'transient' or 'periodic'"):
+        jg.simulate(jg.paper_system(), method="shoot")
+    with pytest.raises(ValueError, match=r"adjoint='sideways'"):
+        jg.simulate(jg.paper_system(), adjoint="sideways")
+    with pytest.raises(ValueError, match="transient march"):
+        jg.simulate(jg.paper_system(), transient_periods=0, saves_per_period=4).floquet_multipliers()
+
+
+@pytest.mark.slow  # ~60 s: Newton shooting compile + a 500-period transient
+def test_newton_shooting_with_tooth_separation():
+    # Light load (100 N m) with the 2 um mesh errors: the ring meshes open
+    # periodically. Newton shooting on the nonlinear map equals a 500-period
+    # transient with the same contact-loss law.
+    s = jg.paper_system(input_torque=100.0)
+    p = jg.load_sharing(s, method="periodic", tooth_separation=True, saves_per_period=16)
+    t = jg.load_sharing(s, tooth_separation=True, transient_periods=500, saves_per_period=16)
+    assert bool(p.contact_lost) and int(p.status) == 0
+    # At some instants every ring mesh is open: no sharing ratio exists there,
+    # those instants are counted and left out (not a silent NaN).
+    assert 0 < float(p.unloaded_internal) < 0.5 and float(p.unloaded_external) == 0.0
+    for name in ("external", "internal", "dynamic_factor_external", "mean_based_internal", "unloaded_internal"):
+        assert abs(float(getattr(p, name)) - float(getattr(t, name))) < 1e-7, name
