@@ -1,0 +1,60 @@
+"""optax design optimisation and calibration (issue 5)."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+
+SETTINGS = dict(steps_per_period=64, saves_per_period=8)  # the same objective for optimiser and sweep
+
+
+@pytest.mark.slow  # ~100 s on 2 cores: 25 forward-mode steps + a 31-point sweep
+def test_optimiser_matches_brute_force_sweep():
+    # The most flexible sleeve whose ring-planet mesh stiffness stays above a
+    # limit: the limit is the stiffness at t = 10.3 mm, between sweep points.
+    s = jg.paper_system()
+    k_min = float(jg.ring_mesh_stiffness(s, "sleeve_thickness", 10.3e-3))
+    bounds = (3e-3, 18e-3)
+    res = jg.optimise(s, bounds=bounds, min_stiffness=k_min, steps=25, **SETTINGS)
+    grid = np.linspace(*bounds, 31)  # 0.5 mm resolution
+    table = jg.sweep(s, sleeve_thickness=grid, chunk_size=8, **SETTINGS)  # shares test_sweep.py's compile
+    k = np.array([float(jg.ring_mesh_stiffness(s, "sleeve_thickness", t)) for t in grid])
+    feasible = k >= k_min
+    best = grid[feasible][np.argmin(table.column("internal")[feasible])]
+    assert abs(res.value - best) <= grid[1] - grid[0]
+    assert bounds[0] <= res.value <= bounds[1] and np.all((res.history_value >= bounds[0])
+                                                          & (res.history_value <= bounds[1]))
+    assert res.violation < 1e-3  # penalty 100 on the squared relative violation
+    assert res.status == 0
+    # The objective at the optimum is the swept coefficient there (same settings).
+    ref = jg.load_sharing(jg.set_parameter(s, "sleeve_thickness", res.value), method="periodic", **SETTINGS)
+    assert res.objective == pytest.approx(float(ref.internal), rel=1e-10)
+
+
+@pytest.mark.slow  # ~110 s: L-BFGS iterations with forward-mode gradients
+def test_calibration_recovers_a_known_error():
+    # Synthetic targets from a known pin-hole error of 45 um; start at 20 um.
+    s = jg.paper_system()
+    truth = jg.set_parameter(s, "pin_tangential_error", 45e-6)
+    ls = jg.load_sharing(truth, method="periodic", **SETTINGS)
+    targets = {"external": float(ls.external), "internal": float(ls.internal)}
+    cal = jg.calibrate(s, targets, ["pin_tangential_error"], initial=[20e-6], **SETTINGS)
+    assert cal.status == 0
+    assert cal.values[0] == pytest.approx(45e-6, rel=1e-4)
+    assert cal.residual < 1e-6
+
+
+def test_design_inputs_are_checked():
+    s = jg.paper_system()
+    with pytest.raises(ValueError, match=r"bounds=.*upper bound must exceed"):
+        jg.optimise(s, bounds=(9e-3, 6e-3))
+    with pytest.raises(ValueError, match=r"sleeve_thickness=-0.001 is invalid"):
+        jg.optimise(s, bounds=(-1e-3, 6e-3))
+    with pytest.raises(ValueError, match=r"min_stiffness=-1"):
+        jg.optimise(s, min_stiffness=-1.0)
+    with pytest.raises(ValueError, match=r"initial=0.02 is invalid"):
+        jg.optimise(s, initial=0.02)
+    with pytest.raises(ValueError, match=r"initial has shape"):
+        jg.calibrate(s, {"internal": 1.07}, ["pin_tangential_error"], initial=[1e-5, 2e-5])
+    assert jnp.isfinite(jg.ring_mesh_stiffness(s))

@@ -1,0 +1,85 @@
+"""Batch sweeps (issue 5): vmap chunks equal a loop; sharded over 4 host devices equals 1 device."""
+
+import csv
+import os
+import pathlib
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+
+THICKNESSES = np.linspace(3e-3, 18e-3, 32)
+SETTINGS = dict(steps_per_period=64, saves_per_period=8)  # lighter than the defaults; same for every path
+
+
+@pytest.fixture(scope="module")
+def table():
+    return jg.sweep(jg.paper_system(), sleeve_thickness=THICKNESSES, chunk_size=8, **SETTINGS)
+
+
+def test_vmap_sweep_equals_loop(table):
+    s = jg.paper_system()
+    f = jax.jit(jg.coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], method="periodic",
+                                        **SETTINGS))
+    loop = np.array([np.asarray(f(jnp.array([t]))[0]) for t in THICKNESSES])
+    assert table.coefficients.shape == (32, 2) and np.all(table.ok)
+    np.testing.assert_allclose(table.coefficients, loop, rtol=1e-10, atol=0)
+    np.testing.assert_array_equal(table.column("sleeve_thickness"), THICKNESSES)
+    # Planet 1's 20 um pin error: unequal sharing everywhere. (The max-based
+    # coefficients are not monotone in t: the dynamic part moves with the modes.)
+    assert np.all(table.coefficients > 1.004)
+
+
+_SHARDED = """
+import sys, jax
+jax.config.update("jax_enable_x64", True)
+import numpy as np, jaxgear as jg
+assert len(jax.local_devices()) == 4, jax.local_devices()
+t = jg.sweep(jg.paper_system(), sleeve_thickness=np.linspace(3e-3, 18e-3, 32), chunk_size=8,
+             steps_per_period=64, saves_per_period=8, progress=False)
+assert t.devices == 4
+t.to_npz(sys.argv[1])
+"""
+
+
+def test_sharded_sweep_equals_single_device(table, tmp_path):
+    out = tmp_path / "sharded.npz"
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu")
+    cache = pathlib.Path(__file__).resolve().parent.parent / ".jax_cache"
+    env.setdefault("JAX_COMPILATION_CACHE_DIR", str(cache))
+    r = subprocess.run([sys.executable, "-c", _SHARDED, str(out)], env=env, capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    data = np.load(out)
+    np.testing.assert_allclose(data["coefficients"], table.coefficients, rtol=1e-10, atol=0)
+    np.testing.assert_array_equal(data["status"], table.status)
+
+
+def test_failed_and_invalid_designs_are_marked(tmp_path):
+    values = np.array([6e-3, -1e-3, np.nan, 9e-3, 6e-3, 7e-3, 8e-3, 9e-3])
+    t = jg.sweep(jg.paper_system(), sleeve_thickness=values, chunk_size=8, **SETTINGS)
+    assert list(t.status) == [0, 4, 4, 0, 0, 0, 0, 0]
+    assert "sleeve_thickness=-0.001 is invalid: it must be > 0" in t.messages[1]
+    assert "must be finite" in t.messages[2]
+    assert np.all(np.isnan(t.coefficients[1:3])) and np.all(np.isfinite(t.coefficients[[0, 3]]))
+    assert np.isnan(t.values[2, 0]) and t.values[1, 0] == -1e-3  # the user's values are kept
+    t.to_csv(tmp_path / "sweep.csv")
+    t.to_npz(tmp_path / "sweep.npz")
+    rows = list(csv.reader(open(tmp_path / "sweep.csv")))
+    assert rows[0] == ["sleeve_thickness", "external", "internal", "status", "message"]
+    assert float(rows[1][1]) == t.coefficients[0, 0] and rows[2][3] == "4"
+    np.testing.assert_array_equal(np.load(tmp_path / "sweep.npz")["status"], t.status)
+
+
+def test_grid_of_two_parameters_and_errors():
+    with pytest.raises(ValueError, match="name at least one parameter"):
+        jg.sweep(jg.paper_system())
+    with pytest.raises(ValueError, match=r"chunk_size=0"):
+        jg.sweep(jg.paper_system(), sleeve_thickness=[6e-3], chunk_size=0)
+    with pytest.raises(ValueError, match=r"outputs: 'worst'"):
+        jg.sweep(jg.paper_system(), sleeve_thickness=[6e-3], outputs=["worst"])
