@@ -68,11 +68,44 @@ def _paper_report(out: pathlib.Path) -> None:
     out.joinpath("table_ii.txt").write_text(table.format() + "\n")
 
 
+def _sensitivity_report(system) -> None:
+    import jaxgear as jg
+
+    names = ["sleeve_thickness", "pin_tangential_error", "mesh_damping_ratio", "input_speed", "input_torque"]
+    print(f"Sensitivity of the load-sharing coefficients (forward-mode AD through the periodic orbit), "
+          f"t = {float(system.ring_structure.sleeve_thickness) * 1e3:g} mm")
+    print(jg.sensitivity(system, names).format())
+
+
+def _sweep_report(system, out: pathlib.Path, points: int, steps: int, saves: int) -> None:
+    import numpy as np
+
+    import jaxgear as jg
+
+    t = np.linspace(3e-3, 18e-3, points)
+    table = jg.sweep(system, sleeve_thickness=t, chunk_size=8, steps_per_period=steps, saves_per_period=saves)
+    print("Load-sharing coefficients (max-based, periodic steady state) against sleeve thickness")
+    print(f"{'t (mm)':>7}{'external':>10}{'internal':>10}{'status':>8}")
+    for i in range(len(t)):
+        c = table.coefficients[i]
+        print(f"{t[i] * 1e3:7.2f}{c[0]:10.5f}{c[1]:10.5f}{int(table.status[i]):8d}")
+    table.to_csv(out / "sweep.csv")
+    table.to_npz(out / "sweep.npz")
+    print(f"{len(t)} designs in {table.elapsed:.1f} s on {table.devices} device(s); saved {out / 'sweep.csv'}, "
+          f"{out / 'sweep.npz'}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="jaxgear", description=__doc__.splitlines()[0])
-    parser.add_argument("command", nargs="?", default="paper", choices=["paper", "stiffness", "ring"],
+    parser.add_argument("command", nargs="?", default="paper",
+                        choices=["paper", "stiffness", "ring", "sensitivity", "sweep"],
                         help="paper: the paper's case, stiffness, Fig. 7 and Table II (default); "
-                             "stiffness: TVMS of both meshes; ring: ring mesh vs sleeve thickness (Fig. 7)")
+                             "stiffness: TVMS of both meshes; ring: ring mesh vs sleeve thickness (Fig. 7); "
+                             "sensitivity: d(coefficients)/d(parameters); sweep: coefficients over "
+                             "t = 3-18 mm, saved as CSV and NPZ")
+    parser.add_argument("--points", type=int, default=16, help="designs in the sweep command")
+    parser.add_argument("--steps-per-period", type=int, default=128, help="solver steps per mesh period (sweep)")
+    parser.add_argument("--saves-per-period", type=int, default=64, help="saved points per mesh period (sweep)")
     parser.add_argument("--out", default="jaxgear-out", help="folder for figures (default: jaxgear-out)")
     parser.add_argument("--n", type=int, default=400, help="grid points per mesh cycle")
     parser.add_argument("--sleeve-thickness", type=float, default=None, help="sleeve thickness in mm")
@@ -96,6 +129,10 @@ def main(argv=None) -> int:
         _sleeve_report(system, out, args.n)
     if args.command == "paper":
         _paper_report(out)
+    if args.command == "sensitivity":
+        _sensitivity_report(system)
+    if args.command == "sweep":
+        _sweep_report(system, out, args.points, args.steps_per_period, args.saves_per_period)
     return 0
 
 

@@ -23,3 +23,15 @@ def test_stiffness_and_ring_commands(tmp_path, capsys):
 def test_bad_input_is_reported(capsys):
     assert cli.main(["stiffness", "--sleeve-thickness", "-3"]) == 2
     assert "sleeve_thickness=-0.003" in capsys.readouterr().err
+
+
+def test_sweep_command_writes_tables(tmp_path, capsys):
+    # Same settings as tests/test_sweep.py (shares its compiled chunk).
+    args = ["sweep", "--out", str(tmp_path), "--points", "8", "--steps-per-period", "64", "--saves-per-period", "8"]
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    rows = re.findall(r"^\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+0$", out, flags=re.M)
+    assert len(rows) == 8
+    internal = [float(r[2]) for r in rows]
+    assert all(1.0 < v < 1.1 for v in internal)
+    assert (tmp_path / "sweep.csv").read_text().count("\n") == 9 and (tmp_path / "sweep.npz").exists()

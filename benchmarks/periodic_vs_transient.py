@@ -1,0 +1,138 @@
+"""Periodic shooting against the transient march, scipy and a hand-written loop (issue 5).
+
+Run: `.venv/bin/python benchmarks/periodic_vs_transient.py [--json out.json]`
+
+What is measured, on the paper's stage (`paper_system()`, float64, CPU):
+
+1. reference: the periodic orbit at 256 steps per mesh period;
+2. `simulate(method="periodic")` at the default 128 steps: wall time (jitted,
+   median of repeats, compile excluded and reported apart) and its error
+   in the coefficients against the reference;
+3. `simulate()` (transient march) with the transient grown one fundamental
+   period at a time, until its coefficients are as close to the reference
+   as the periodic solve's ("equal accuracy"), and until within 1e-7: wall
+   time of each;
+4. scipy `solve_ivp` (DOP853, rtol 1e-10, restarted at every stiffness
+   jump) and a hand-written fixed-step RK4 Python loop over the same
+   jump-aligned grid, both calling the jitted vector field: wall time over
+   one fundamental period (27 mesh periods) from the orbit, and that per
+   period times the periods the equal-accuracy transient needs (marked
+   "projected": linear in the number of periods).
+"""
+
+import argparse
+import json
+import platform
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
+
+import jaxgear as jg  # noqa: E402
+
+NAMES = ("external", "internal", "mean_based_external", "dynamic_factor_external")
+
+
+def timed(fn, repeats):
+    t = time.perf_counter()
+    out = fn()
+    jax.block_until_ready(out)
+    first = time.perf_counter() - t
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t)
+    return out, first, float(np.median(times))
+
+
+def error(ls, ref):
+    return max(abs(float(getattr(ls, n)) - float(getattr(ref, n))) for n in NAMES)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", help="write the results here as JSON")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+
+    s = jg.paper_system()
+    tf = jg.fundamental_period(s)
+    ref = jg.load_sharing(s, method="periodic", steps_per_period=256)
+    per, per_compile, per_time = timed(lambda: jg.load_sharing(s, method="periodic"), args.repeats)
+    per_err = error(per, ref)
+    print(f"periodic: {per_time * 1e3:.0f} ms (first call {per_compile:.1f} s), error {per_err:.2e}, "
+          f"{int(per.simulation.num_steps)} steps, Floquet radius {float(per.simulation.floquet_radius):.4f}")
+
+    rows = []
+    equal = within = None
+    for k in range(1, 31):
+        ls, _, t = timed(lambda k=k: jg.load_sharing(s, transient_periods=k * tf), max(1, args.repeats // 2))
+        e = error(ls, ref)
+        rows.append({"transient_periods": k * tf, "seconds": t, "error": e})
+        print(f"transient {k * tf:4d} + {tf} periods: {t * 1e3:6.0f} ms, error {e:.2e}")
+        if within is None and e <= 1e-7:
+            within = rows[-1]
+        if e <= max(per_err, 1e-13):
+            equal = rows[-1]
+            break
+
+    # Baselines outside jaxgear's solver, on the same vector field.
+    model = per.simulation.model
+    f = jax.jit(model.vector_field)
+    rhs = lambda t, y: np.asarray(f(t, jnp.asarray(y)))  # noqa: E731
+    y0 = np.asarray(jg.simulate(s, method="periodic").ys[0])
+    offsets = np.sort(np.asarray(jg.jump_phases(model)))
+    cuts = np.unique(np.concatenate([k + offsets for k in range(tf)] + [[0.0, float(tf)]]))
+    t = time.perf_counter()
+    y, nfev = y0.copy(), 0
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        r = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=1e-10, atol=1e-12)
+        y, nfev = r.y[:, -1], nfev + r.nfev
+    scipy_time = time.perf_counter() - t
+    grid = np.asarray(jg.time_grid(model, tf, 128))
+    t = time.perf_counter()
+    y = jnp.asarray(y0)
+    for a, b in zip(grid[:-1], grid[1:]):
+        h = b - a
+        k1 = f(a, y)
+        k2 = f(a + h / 2, y + h / 2 * k1)
+        k3 = f(a + h / 2, y + h / 2 * k2)
+        k4 = f(b, y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    y.block_until_ready()
+    loop_time = time.perf_counter() - t
+    need = (equal or rows[-1])["transient_periods"] + tf
+    print(f"scipy DOP853 over {tf} periods: {scipy_time:.2f} s ({nfev} evaluations); projected to {need}: "
+          f"{scipy_time * need / tf:.1f} s")
+    print(f"hand-written RK4 loop over {tf} periods: {loop_time:.2f} s; projected to {need}: "
+          f"{loop_time * need / tf:.1f} s")
+
+    result = {
+        "machine": platform.platform(), "processor": platform.processor(), "jax": jax.__version__,
+        "device": str(jax.devices()[0]), "fundamental_period": tf,
+        "periodic": {"seconds": per_time, "first_call_seconds": per_compile, "error": per_err},
+        "transient_scan": rows,
+        "transient_equal_accuracy": equal,
+        "transient_within_1e-7": within,
+        "speedup_equal_accuracy": None if equal is None else equal["seconds"] / per_time,
+        "speedup_within_1e-7": None if within is None else within["seconds"] / per_time,
+        "scipy_dop853_one_period_seconds": scipy_time,
+        "scipy_dop853_projected_seconds": scipy_time * need / tf,
+        "hand_rk4_loop_one_period_seconds": loop_time,
+        "hand_rk4_loop_projected_seconds": loop_time * need / tf,
+    }
+    print(f"speed-up of the periodic solve: {result['speedup_equal_accuracy']:.1f}x at equal accuracy, "
+          f"{result['speedup_within_1e-7']:.1f}x against a transient within 1e-7")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(result, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
