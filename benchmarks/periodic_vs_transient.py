@@ -4,14 +4,15 @@ Run: `.venv/bin/python benchmarks/periodic_vs_transient.py [--json out.json]`
 
 What is measured, on the paper's stage (`paper_system()`, float64, CPU):
 
-1. reference: the periodic orbit at 256 steps per mesh period;
-2. `simulate(method="periodic")` at the default 128 steps: wall time (jitted,
-   median of repeats, compile excluded and reported apart) and its error
-   in the coefficients against the reference;
-3. `simulate()` (transient march) with the transient grown one fundamental
-   period at a time, until its coefficients are as close to the reference
-   as the periodic solve's ("equal accuracy"), and until within 1e-7: wall
-   time of each;
+1. `simulate(method="periodic")` at the default 128 steps per mesh period:
+   wall time (jitted, median of repeats, compile excluded and reported
+   apart); also its discretisation error against 256 steps, for context;
+2. `simulate()` (transient march, same grid) with the transient grown one
+   fundamental period at a time: its coefficients converge to the periodic
+   orbit's (the limit of the same discretisation). "Equal accuracy" is the
+   first transient within 1e-11 of the orbit (the orbit itself matches a
+   500-period transient to ~3e-13, so 1e-11 is above both round-off floors);
+   also reported: the first within 1e-7;
 4. scipy `solve_ivp` (DOP853, rtol 1e-10, restarted at every stiffness
    jump) and a hand-written fixed-step RK4 Python loop over the same
    jump-aligned grid, both calling the jitted vector field: wall time over
@@ -59,26 +60,28 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="write the results here as JSON")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--max-fundamental-periods", type=int, default=30)
     args = ap.parse_args()
 
     s = jg.paper_system()
     tf = jg.fundamental_period(s)
-    ref = jg.load_sharing(s, method="periodic", steps_per_period=256)
+    fine = jg.load_sharing(s, method="periodic", steps_per_period=256)
     per, per_compile, per_time = timed(lambda: jg.load_sharing(s, method="periodic"), args.repeats)
-    per_err = error(per, ref)
-    print(f"periodic: {per_time * 1e3:.0f} ms (first call {per_compile:.1f} s), error {per_err:.2e}, "
-          f"{int(per.simulation.num_steps)} steps, Floquet radius {float(per.simulation.floquet_radius):.4f}")
+    disc = error(per, fine)
+    print(f"periodic: {per_time * 1e3:.0f} ms (first call {per_compile:.1f} s), {int(per.simulation.num_steps)} "
+          f"steps, Floquet radius {float(per.simulation.floquet_radius):.4f}; 128 vs 256 steps: {disc:.2e}")
+    ref, target = per, 1e-11
 
     rows = []
     equal = within = None
-    for k in range(1, 31):
+    for k in range(1, args.max_fundamental_periods + 1):
         ls, _, t = timed(lambda k=k: jg.load_sharing(s, transient_periods=k * tf), max(1, args.repeats // 2))
         e = error(ls, ref)
         rows.append({"transient_periods": k * tf, "seconds": t, "error": e})
         print(f"transient {k * tf:4d} + {tf} periods: {t * 1e3:6.0f} ms, error {e:.2e}")
         if within is None and e <= 1e-7:
             within = rows[-1]
-        if e <= max(per_err, 1e-13):
+        if e <= target:
             equal = rows[-1]
             break
 
@@ -116,7 +119,9 @@ def main():
     result = {
         "machine": platform.platform(), "processor": platform.processor(), "jax": jax.__version__,
         "device": str(jax.devices()[0]), "fundamental_period": tf,
-        "periodic": {"seconds": per_time, "first_call_seconds": per_compile, "error": per_err},
+        "periodic": {"seconds": per_time, "first_call_seconds": per_compile,
+                     "discretisation_error_128_vs_256_steps": disc},
+        "equal_accuracy_tolerance": target,
         "transient_scan": rows,
         "transient_equal_accuracy": equal,
         "transient_within_1e-7": within,

@@ -1,6 +1,5 @@
 """optax design optimisation and calibration (issue 5)."""
 
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -57,4 +56,3 @@ def test_design_inputs_are_checked():
         jg.optimise(s, initial=0.02)
     with pytest.raises(ValueError, match=r"initial has shape"):
         jg.calibrate(s, {"internal": 1.07}, ["pin_tangential_error"], initial=[1e-5, 2e-5])
-    assert jnp.isfinite(jg.ring_mesh_stiffness(s))

@@ -39,8 +39,11 @@ def test_transient_has_died(nominal):
     # periodic orbit itself (every coefficient within 1e-7).
     assert nominal.simulation.transient_decay() < 1e-5
     assert nominal.simulation.transient_periods == 216
+    with pytest.raises(ValueError, match="transient march"):
+        nominal.simulation.floquet_multipliers()
 
 
+@pytest.mark.slow  # ~40 s: a 256-step compile
 def test_grid_converged():
     # Doubling the steps per mesh period moves the coefficients by < 1e-8
     # (on the periodic orbit, so no transient enters the comparison).
@@ -51,6 +54,7 @@ def test_grid_converged():
     assert abs(float(a.internal) - float(b.internal)) < 1e-8
 
 
+@pytest.mark.slow  # ~80 s: scipy DOP853 restarted at ~100 jumps
 def test_matches_scipy_dop853():
     # Same vector field, same y0, 27 mesh periods from rest; scipy restarts at
     # every stiffness jump (the RHS is discontinuous there).
@@ -106,6 +110,7 @@ def test_pin_error_makes_planet_one_lag(nominal):
     assert float(ls.mean_based_external) > 1.0 and float(ls.dynamic_factor_external) > 1.0
 
 
+@pytest.mark.slow  # ~120 s: reverse- and forward-mode compiles of the transient march
 def test_gradient_with_respect_to_sleeve_thickness():
     def f(t):
         return jg.load_sharing(jg.paper_system(sleeve_thickness=t), transient_periods=54).internal

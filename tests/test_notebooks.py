@@ -14,8 +14,8 @@ def test_there_are_notebooks():
     assert NOTEBOOKS
 
 
-# Notebooks that take minutes on two cores run in the slow suite.
-SLOW = {"02_design_gradients.ipynb"}
+# Notebooks take most of a minute or more on two cores: they run in the slow suite.
+SLOW = {"01_mesh_stiffness.ipynb", "02_design_gradients.ipynb"}
 PARAMS = [pytest.param(p, id=p.name, marks=[pytest.mark.slow] if p.name in SLOW else []) for p in NOTEBOOKS]
 
 

@@ -27,6 +27,7 @@ def test_periodic_equals_long_transient(periodic):
     assert periodic.simulation.transient_decay() == 0.0 and transient.simulation.transient_decay() < 2e-6
 
 
+@pytest.mark.slow  # ~30 s: a 54-period compile
 def test_orbit_is_periodic():
     # Shooting over two fundamental periods (54 mesh periods) finds the same
     # orbit: its second period repeats its first.
@@ -78,8 +79,6 @@ def test_method_is_checked():
         jg.simulate(jg.paper_system(), method="shoot")
     with pytest.raises(ValueError, match=r"adjoint='sideways'"):
         jg.simulate(jg.paper_system(), adjoint="sideways")
-    with pytest.raises(ValueError, match="transient march"):
-        jg.simulate(jg.paper_system(), transient_periods=0, saves_per_period=4).floquet_multipliers()
 
 
 @pytest.mark.slow  # ~60 s: Newton shooting compile + a 500-period transient

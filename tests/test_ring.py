@@ -89,6 +89,7 @@ def test_flexible_ring_is_in_series(paper):
     np.testing.assert_allclose(np.asarray(1 / k), np.asarray(1 / k_rigid + 1 / k_fr), rtol=1e-13)
 
 
+@pytest.mark.slow  # ~60 s on 2 cores
 def test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness():
     def f(t):
         return jg.mean_mesh_stiffness(jg.paper_system(sleeve_thickness=t), "ring", bolt_angle=0.05)

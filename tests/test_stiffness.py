@@ -133,7 +133,8 @@ def test_root_below_base_circle_includes_radial_flank():
     "name, mesh",
     # The ring mesh for the module: with the bores scaled, the teeth alone are
     # size-invariant (see the next test); the ring's rim and sleeve are not.
-    [("module", "ring"), ("face_width", "sun"), ("pressure_angle", "sun"), ("pressure_angle", "ring")],
+    [pytest.param("module", "ring", marks=pytest.mark.slow), ("face_width", "sun"), ("pressure_angle", "sun"),
+     pytest.param("pressure_angle", "ring", marks=pytest.mark.slow)],  # ring variants ~50 s each
 )
 def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
     x0 = {"module": 3.5e-3, "face_width": 88e-3, "pressure_angle": math.radians(20.0)}[name]
