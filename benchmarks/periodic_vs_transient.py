@@ -10,8 +10,9 @@ What is measured, on the paper's stage (`paper_system()`, float64, CPU):
 2. `simulate()` (transient march, same grid) with the transient grown one
    fundamental period at a time: its coefficients converge to the periodic
    orbit's (the limit of the same discretisation). "Equal accuracy" is the
-   first transient within 1e-11 of the orbit (the orbit itself matches a
-   500-period transient to ~3e-13, so 1e-11 is above both round-off floors);
+   first transient within 1e-9 of the orbit: the transient's coefficients
+   scatter by ~1e-9 from one window position to the next (saved maxima near
+   the stiffness jumps), so a tighter target is not reachable by marching;
    also reported: the first within 1e-7;
 4. scipy `solve_ivp` (DOP853, rtol 1e-10, restarted at every stiffness
    jump) and a hand-written fixed-step RK4 Python loop over the same
@@ -70,7 +71,7 @@ def main():
     disc = error(per, fine)
     print(f"periodic: {per_time * 1e3:.0f} ms (first call {per_compile:.1f} s), {int(per.simulation.num_steps)} "
           f"steps, Floquet radius {float(per.simulation.floquet_radius):.4f}; 128 vs 256 steps: {disc:.2e}")
-    ref, target = per, 1e-11
+    ref, target = per, 1e-9
 
     rows = []
     equal = within = None
@@ -87,7 +88,7 @@ def main():
 
     # Baselines outside jaxgear's solver, on the same vector field.
     model = per.simulation.model
-    f = jax.jit(model.vector_field)
+    f = jax.jit(lambda t, y: model.vector_field(t, y))
     rhs = lambda t, y: np.asarray(f(t, jnp.asarray(y)))  # noqa: E731
     y0 = np.asarray(jg.simulate(s, method="periodic").ys[0])
     offsets = np.sort(np.asarray(jg.jump_phases(model)))
@@ -132,8 +133,11 @@ def main():
         "hand_rk4_loop_one_period_seconds": loop_time,
         "hand_rk4_loop_projected_seconds": loop_time * need / tf,
     }
-    print(f"speed-up of the periodic solve: {result['speedup_equal_accuracy']:.1f}x at equal accuracy, "
-          f"{result['speedup_within_1e-7']:.1f}x against a transient within 1e-7")
+    def fmt(x):
+        return "n/a (not reached)" if x is None else f"{x:.1f}x"
+
+    print(f"speed-up of the periodic solve: {fmt(result['speedup_equal_accuracy'])} at equal accuracy "
+          f"({target:g}), {fmt(result['speedup_within_1e-7'])} against a transient within 1e-7")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=2)
