@@ -61,10 +61,13 @@ def _paper_report(out: pathlib.Path) -> None:
     print()
     table = jg.paper_table()
     print(table.format())
-    print("Both coefficients rise with t (thinner sleeve shares better), as the paper states. In our model "
-          "the sun and ring mesh of a planet carry the same mean load (planet torque balance), so the "
-          "mean-based coefficients of both meshes coincide; their max-based values differ only by the "
-          "meshes' dynamic fluctuation.")
+    d_ext = table.external[1] - table.external[0]
+    d_int = table.internal[1] - table.internal[0]
+    print(f"From t = 6 to 9 mm both coefficients rise, as the paper states (external {d_ext:+.4f}, internal "
+          f"{d_int:+.4f}: in our model the external moves more, unlike Table II). The sun and ring mesh of a "
+          "planet carry the same mean load (planet torque balance), so the mean-based coefficients of both "
+          "meshes coincide; their max-based values differ only by the meshes' dynamic fluctuation, which is "
+          "not monotone in t over 3-18 mm (see `jaxgear sweep`).")
     out.joinpath("table_ii.txt").write_text(table.format() + "\n")
 
 
