@@ -257,14 +257,18 @@ class PlanetaryModel(eqx.Module):
             f_r = jnp.where(d_r > 0, jnp.maximum(f_r, 0.0), 0.0)
         return f_s, f_r, d_s, d_r
 
-    def vector_field(self, t, y, args=None):
-        """$dy/d\\tau$ for $y = (x, x')$; `t` in mesh periods. Signature for `diffrax.ODETerm`."""
-        del args
+    def field_and_forces(self, t, y):
+        """`(dy/dtau, F_sun, F_ring)`: the vector field and the nondimensional mesh forces it used."""
         n = self.layout.size
         x, v = y[:n], y[n:]
         f_s, f_r, _, _ = self._forces(t, x, v)
         q = self.f_const - self.k_lin @ x - self.c_lin @ v - self.b_sun.T @ f_s - self.b_ring.T @ f_r
-        return jnp.concatenate([v, q / self.mass])
+        return jnp.concatenate([v, q / self.mass]), f_s, f_r
+
+    def vector_field(self, t, y, args=None):
+        """$dy/d\\tau$ for $y = (x, x')$; `t` in mesh periods. Signature for `diffrax.ODETerm`."""
+        del args
+        return self.field_and_forces(t, y)[0]
 
     def affine_field(self, t, x, v, forced):
         """The contact-kept (linear) vector field on a matrix of states, for the monodromy.

@@ -29,7 +29,7 @@ import jax.numpy as jnp
 
 from ._linalg import solve
 from ._model import PlanetaryModel
-from ._solve import Simulation, time_grid
+from ._solve import Simulation, time_grid, window_simulation
 
 NEWTON_ITERATIONS = 8
 NEWTON_TOL = 1e-12  # relative size of the shooting defect
@@ -93,9 +93,8 @@ def _window_march(model, y, window, ts, steps_per_period, solver, adjoint):
     n_p = model.layout.n_planets
 
     def field(t, z, args):
-        y = z[: 2 * n]
-        f_s, f_r, _, _ = model._forces(t, y[:n], y[n:])
-        return jnp.concatenate([model.vector_field(t, y), f_s, f_r])
+        dy, f_s, f_r = model.field_and_forces(t, z[: 2 * n])
+        return jnp.concatenate([dy, f_s, f_r])
 
     grid = time_grid(model, window, steps_per_period)
     z0 = jnp.concatenate([y, jnp.zeros(2 * n_p, dtype=y.dtype)])
@@ -112,7 +111,6 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
               adjoint, throw) -> Simulation:
     model = PlanetaryModel(system, rigid_ring=rigid_ring, tooth_separation=tooth_separation)
     n = model.layout.size
-    n_p = model.layout.n_planets
     dtype = model.mass.dtype
     ts = (jnp.arange(window * saves_per_period, dtype=dtype) + 0.5) / saves_per_period
 
@@ -150,8 +148,6 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
         phi = jax.jacfwd(p_map)(y_star)
 
     radius = spectral_radius(phi)
-    f_s, f_r = model.mesh_forces(ts, ys)
-    d_s, d_r = model.mesh_deflections(ts, ys)
     finite = jnp.all(jnp.isfinite(ys)) & jnp.all(jnp.isfinite(phi))
     ok = finite & (defect < 1e3 * NEWTON_TOL) if tooth_separation else finite
     status = jnp.where(result == diffrax.RESULTS.successful,
@@ -159,23 +155,6 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
     if throw:
         ys = eqx.error_if(ys, status != 0, "simulate(method='periodic'): the periodic solve failed "
                           "(non-finite state, unconverged shooting or a Floquet multiplier >= 1).")
-    return Simulation(
-        ts=ts,
-        ys=ys,
-        time=ts * model.time_scale,
-        mesh_forces_sun=f_s,
-        mesh_forces_ring=f_r,
-        mean_force_sun=integrals[:n_p] / window * model.force_scale,
-        mean_force_ring=integrals[n_p:] / window * model.force_scale,
-        window=jnp.array([0.0, float(window)], dtype=dtype),
-        min_deflection_sun=jnp.min(d_s),
-        min_deflection_ring=jnp.min(d_r),
-        transient_periods=0,
-        num_steps=num_steps,
-        result=result,
-        status=status,
-        model=model,
-        monodromy=phi,
-        floquet_radius=radius,
-        method="periodic",
-    )
+    return window_simulation(model, ts, ys, integrals, 0.0, float(window), transient_periods=0,
+                             num_steps=num_steps, result=result, status=status, monodromy=phi,
+                             floquet_radius=radius, method="periodic")

@@ -260,11 +260,9 @@ def _simulate(system, transient, window, saves_per_period, steps_per_period, sol
     t1 = float(transient + window)
 
     def field(t, z, args):
-        y = z[: 2 * n]
-        dy = model.vector_field(t, y, args)
-        f_s, f_r, _, _ = model._forces(t, y[:n], y[n:])
         # Running integrals of the mesh forces; their difference between two
         # grid points (window start and end) is exact to the solver's order.
+        dy, f_s, f_r = model.field_and_forces(t, z[: 2 * n])
         return jnp.concatenate([dy, f_s, f_r])
 
     z0 = jnp.concatenate([model.y0, jnp.zeros(2 * n_p, dtype=model.y0.dtype)])
@@ -279,28 +277,32 @@ def _simulate(system, transient, window, saves_per_period, steps_per_period, sol
     zs = sol.ys
     ys = zs[1:-1, : 2 * n]
     integrals = zs[-1, 2 * n:] - zs[0, 2 * n:]
-    f_s, f_r = model.mesh_forces(ts, ys)
-    d_s, d_r = model.mesh_deflections(ts, ys)
     finite = jnp.all(jnp.isfinite(zs))
     status = jnp.where(sol.result == diffrax.RESULTS.successful, jnp.where(finite, 0, 2), 1)
     if throw:
         ys = eqx.error_if(ys, ~finite, "simulate: the state became non-finite.")
+    return window_simulation(model, ts, ys, integrals, t_start, t1, transient_periods=transient,
+                             num_steps=sol.stats["num_steps"], result=sol.result, status=status)
+
+
+def window_simulation(model, ts, ys, integrals, t_start, t1, **fields) -> Simulation:
+    """A `Simulation` from window states `ys` at `ts` and the force integrals over [t_start, t1]."""
+    n = model.layout.size
+    n_p = model.layout.n_planets
+    f_s, f_r, d_s, d_r = model._forces(ts, ys[..., :n], ys[..., n:])
     return Simulation(
         ts=ts,
         ys=ys,
         time=ts * model.time_scale,
-        mesh_forces_sun=f_s,
-        mesh_forces_ring=f_r,
-        mean_force_sun=integrals[:n_p] / window * model.force_scale,
-        mean_force_ring=integrals[n_p:] / window * model.force_scale,
-        window=jnp.array([t_start, t1]),
-        min_deflection_sun=jnp.min(d_s),
-        min_deflection_ring=jnp.min(d_r),
-        transient_periods=transient,
-        num_steps=sol.stats["num_steps"],
-        result=sol.result,
-        status=status,
+        mesh_forces_sun=f_s * model.force_scale,
+        mesh_forces_ring=f_r * model.force_scale,
+        mean_force_sun=integrals[:n_p] / (t1 - t_start) * model.force_scale,
+        mean_force_ring=integrals[n_p:] / (t1 - t_start) * model.force_scale,
+        window=jnp.array([t_start, t1], dtype=ys.dtype),
+        min_deflection_sun=jnp.min(d_s) * model.displacement_scale,
+        min_deflection_ring=jnp.min(d_r) * model.displacement_scale,
         model=model,
+        **fields,
     )
 
 
