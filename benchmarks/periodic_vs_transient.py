@@ -4,7 +4,9 @@ Run: `.venv/bin/python benchmarks/periodic_vs_transient.py [--json out.json]`
 
 What is measured, on the paper's stage (`paper_system()`, float64, CPU):
 
-1. `simulate(method="periodic")` at the default 128 steps per mesh period:
+1. `simulate(method="periodic")` at the default 128 steps per mesh period
+   (the window's one-period segments integrated side by side, reduced by the
+   planets' cyclic symmetry, with `StagedTsit5`; see `jaxgear._periodic`):
    wall time (jitted, median of repeats, compile excluded and reported
    apart); also its discretisation error against 256 steps, for context;
 2. `simulate()` (transient march, same grid) with the transient grown one
@@ -13,7 +15,9 @@ What is measured, on the paper's stage (`paper_system()`, float64, CPU):
    first transient within 1e-9 of the orbit: the transient's coefficients
    scatter by ~1e-9 from one window position to the next (saved maxima near
    the stiffness jumps), so a tighter target is not reachable by marching;
-   also reported: the first within 1e-7;
+   also reported: the first within 1e-7. The equal-accuracy transient is
+   timed with both `Tsit5` (its default) and `StagedTsit5`, and the faster
+   is the baseline of the speed-up;
 4. scipy `solve_ivp` (DOP853, rtol 1e-10, restarted at every stiffness
    jump) and a hand-written fixed-step RK4 Python loop over the same
    jump-aligned grid, both calling the jitted vector field: wall time over
@@ -86,6 +90,17 @@ def main():
             equal = rows[-1]
             break
 
+    # The transient with the periodic solve's solver too (same method, stages
+    # unrolled): the baseline is the faster of the two.
+    staged_seconds = None
+    if equal is not None:
+        _, _, staged_seconds = timed(lambda: jg.load_sharing(s, transient_periods=equal["transient_periods"],
+                                                             solver=jg.StagedTsit5()), max(1, args.repeats // 2))
+        print(f"transient at equal accuracy with StagedTsit5: {staged_seconds * 1e3:.0f} ms "
+              f"(Tsit5: {equal['seconds'] * 1e3:.0f} ms)")
+        equal = dict(equal, staged_tsit5_seconds=staged_seconds,
+                     best_seconds=min(equal["seconds"], staged_seconds))
+
     # Baselines outside jaxgear's solver, on the same vector field.
     model = per.simulation.model
     f = jax.jit(lambda t, y: model.vector_field(t, y))
@@ -126,7 +141,7 @@ def main():
         "transient_scan": rows,
         "transient_equal_accuracy": equal,
         "transient_within_1e-7": within,
-        "speedup_equal_accuracy": None if equal is None else equal["seconds"] / per_time,
+        "speedup_equal_accuracy": None if equal is None else equal["best_seconds"] / per_time,
         "speedup_within_1e-7": None if within is None else within["seconds"] / per_time,
         "scipy_dop853_one_period_seconds": scipy_time,
         "scipy_dop853_projected_seconds": scipy_time * need / tf,

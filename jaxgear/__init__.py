@@ -62,6 +62,7 @@ from ._periodic import spectral_radius as spectral_radius
 from ._ring import RingStructure as RingStructure
 from ._ring import ring_sections as ring_sections
 from ._ring import ring_structural_compliance as ring_structural_compliance
+from ._rk import StagedTsit5 as StagedTsit5
 from ._sensitivity import Sensitivity as Sensitivity
 from ._sensitivity import coefficient_function as coefficient_function
 from ._sensitivity import finite_difference as finite_difference

@@ -124,17 +124,6 @@ _U, _W, _PHI, _N, _V, _M = range(6)
 _DISP_ROWS = (_W, _U, _PHI)
 
 
-def _apply_load(z, col_r, col_t, col_m):
-    # Point-load jumps on columns of a state-influence matrix z (6, ncols).
-    if col_t is not None:
-        z = z.at[_N, col_t].add(-1.0)
-    if col_r is not None:
-        z = z.at[_V, col_r].add(-1.0)
-    if col_m is not None:
-        z = z.at[_M, col_m].add(-1.0)
-    return z
-
-
 def arc_compliance(section: RingSection, angle) -> Array:
     """Tip compliance of a circular arc clamped at $\\theta = 0$, free at $\\theta = \\beta$.
 
@@ -157,25 +146,32 @@ def bolted_ring_compliance(section: RingSection, n_bolts: int, angle) -> Array:
 
     Bolts at $\\theta_j = 2\\pi j/n_b$ hold $u = w = 0$ and leave the rotation
     free (paper §III.B, Fig. 4b). A load $(F_r, F_t, M)$ acts at `angle`
-    $\\theta \\in [0, 2\\pi/n_b]$ from bolt 0 (periodicity covers the rest).
+    $\\theta \\in [0, 2\\pi/n_b]$ from bolt 0 (periodicity covers the rest);
+    `angle` may be an array of any shape (the bolt equations are the same for
+    every load position, so they are eliminated once for all of them).
 
-    **Returns:** $3\\times3$ matrix (SI) of the load point's $(w, u, \\varphi)$
-    per unit $(F_r, F_t, M)$; symmetric (Maxwell–Betti).
+    **Returns:** `angle.shape + (3, 3)`: the load point's $(w, u, \\varphi)$
+    per unit $(F_r, F_t, M)$ (SI); symmetric (Maxwell–Betti).
     """
     span = 2.0 * jnp.pi / n_bolts
-    angle = jnp.mod(angle, span)
+    angle = jnp.mod(jnp.asarray(angle, dtype=jnp.result_type(angle, section.radius)), span)
+    shape = angle.shape
+    theta = angle.reshape(-1)
+    k = theta.shape[0]
     n_unknown = 4 + 2 * (n_bolts - 1)
-    ncol = n_unknown + 3
-    col_load = (n_unknown, n_unknown + 1, n_unknown + 2)  # F_r, F_t, M
-    # Start just after bolt 0: u = w = 0; phi0, N0, V0, M0 unknown.
-    z = jnp.zeros((6, ncol), dtype=jnp.result_type(angle, section.radius))
-    z = z.at[_PHI, 0].set(1.0).at[_N, 1].set(1.0).at[_V, 2].set(1.0).at[_M, 3].set(1.0)
-    z0 = z
-    z = transfer_matrix(section, angle) @ z
-    z_load = z
-    z = _apply_load(z, *col_load)
-    z = transfer_matrix(section, span - angle) @ z
+    dtype = theta.dtype
+    # Start just after bolt 0: u = w = 0; phi0, N0, V0, M0 unknown (columns 0-3),
+    # then the reactions of bolts 1..n_b-1 (two columns each).
+    z0 = jnp.zeros((6, n_unknown), dtype=dtype)
+    z0 = z0.at[_PHI, 0].set(1.0).at[_N, 1].set(1.0).at[_V, 2].set(1.0).at[_M, 3].set(1.0)
+    # The load's jumps (columns F_r, F_t, M), applied at theta and carried to bolt 1.
+    jumps = jnp.zeros((6, 3), dtype=dtype).at[_V, 0].set(-1.0).at[_N, 1].set(-1.0).at[_M, 2].set(-1.0)
+    to_load = jax.vmap(lambda a: transfer_matrix(section, a))(theta)  # (k, 6, 6)
+    past_load = jax.vmap(lambda a: transfer_matrix(section, span - a))(theta)
     t_span = transfer_matrix(section, span)
+    load_cols = jnp.einsum("kij,jc->ikc", past_load, jumps).reshape(6, 3 * k)
+    # The unknowns cross the whole first span: T(span - theta) T(theta) = T(span).
+    z = jnp.concatenate([t_span @ z0, load_cols], axis=1)
 
     def past_bolt(z, j):
         # Bolt j: record u = w = 0, apply its unknown reactions, cross one span.
@@ -184,14 +180,15 @@ def bolted_ring_compliance(section: RingSection, n_bolts: int, angle) -> Array:
         return t_span @ z, eqs
 
     z, bolt_eqs = jax.lax.scan(past_bolt, z, jnp.arange(n_bolts - 1))
-    equations = list(bolt_eqs.reshape(-1, ncol))
-    # Closure at bolt 0 (approached from below 2 pi): u = w = 0, phi and M continuous.
-    equations += [z[_U], z[_W], z[_PHI] - z0[_PHI], z[_M] - z0[_M]]
+    equations = list(bolt_eqs.reshape(-1, z.shape[1]))
+    # Closure at bolt 0 (approached from below 2 pi): u = w = 0, phi and M
+    # continuous (the load columns start from zero).
+    equations += [z[_U], z[_W], z[_PHI] - jnp.pad(z0[_PHI], (0, 3 * k)), z[_M] - jnp.pad(z0[_M], (0, 3 * k))]
     e = jnp.stack(equations)
-    x = solve(e[:, :n_unknown], -e[:, n_unknown:])
-    coeff = jnp.concatenate([x, jnp.eye(3, dtype=x.dtype)], axis=0)
-    c_hat = z_load[jnp.array(_DISP_ROWS)] @ coeff
-    return section.scale_compliance(c_hat)
+    x = solve(e[:, :n_unknown], -e[:, n_unknown:]).reshape(n_unknown, k, 3)
+    at_load = jnp.einsum("kij,jn->kin", to_load, z0)[:, jnp.array(_DISP_ROWS)]  # (k, 3, n_unknown)
+    c_hat = jnp.einsum("kdn,nkc->kdc", at_load, x)
+    return section.scale_compliance(c_hat).reshape(shape + (3, 3))
 
 
 def free_ring_response(section: RingSection, angles, loads) -> Array:

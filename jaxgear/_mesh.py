@@ -10,7 +10,6 @@ with $\\varphi$ the mesh phase and $\\theta$ the mesh point's angle from a bolt.
 """
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 
 from ._custom_types import Array, MeshName, Scalar
@@ -29,11 +28,8 @@ def ring_structural_stiffness(system, angle, *, rigid_rim: bool = False, rigid_s
     Paper §III.B: $K_{fr} = F/(\\delta_r + \\delta_t)$.
     """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
-    f = lambda a: ring_structural_compliance(  # noqa: E731
-        system.gears.ring, system.material, system.ring_structure, a,
-        rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve,
-    )
-    c = jax.vmap(f)(angle.reshape(-1)).reshape(angle.shape)
+    c = ring_structural_compliance(system.gears.ring, system.material, system.ring_structure, angle,
+                                   rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
     return 1.0 / c
 
 

@@ -214,13 +214,24 @@ class PlanetaryModel(eqx.Module):
         self.tooth_separation = tooth_separation
 
     # --- pieces of the vector field ------------------------------------
-    def stiffness(self, t):
-        """Nondimensional mesh stiffnesses `(k_sun, k_ring)`, shape `(..., planets)`, at time `t`."""
+    def stiffness(self, t, offsets=None):
+        """Nondimensional mesh stiffnesses `(k_sun, k_ring)`, shape `(..., planets)`, at time `t`.
+
+        `offsets` (segments,), optional: whole numbers of mesh periods added to
+        a scalar `t`; the tooth-pair stiffness repeats every mesh period, so it
+        is evaluated once and only the bolt-dependent ring compliance per
+        offset. Shape then `(segments, planets)`.
+        """
         t = jnp.asarray(t)[..., None]
         k_s = self.sun_table(t + self.gamma_sun)
         k_r = self.ring_table(t + self.gamma_ring)
+        t_bolt = t[..., 0]
+        if offsets is not None:
+            shape = offsets.shape + k_s.shape[-1:]
+            k_s, k_r = jnp.broadcast_to(k_s, shape), jnp.broadcast_to(k_r, shape)
+            t_bolt = t_bolt + offsets
         if self.ring_flex is not None:
-            k_fr = self.ring_flex(self.bolt_angles(t[..., 0]))
+            k_fr = self.ring_flex(self.bolt_angles(t_bolt))
             k_r = 1.0 / (1.0 / k_r + 1.0 / k_fr)
         return k_s, k_r
 
@@ -229,20 +240,28 @@ class PlanetaryModel(eqx.Module):
         t = jnp.asarray(t)[..., None]
         return jnp.mod(self.bolt_angle0 + self.bolt_rate * t, self.bolt_span)
 
-    def excitation(self, t):
-        """Mesh errors $(e_s, \\dot e_s, e_r, \\dot e_r)$ per planet, nondimensional, at time `t`."""
+    def excitation(self, t, offsets=None):
+        """Mesh errors $(e_s, \\dot e_s, e_r, \\dot e_r)$ per planet, nondimensional, at time `t`.
+
+        `offsets` as in `stiffness`: the mesh-frequency errors are evaluated
+        once, the sun's run-out per offset.
+        """
         t = jnp.asarray(t)[..., None]
         w = 2 * jnp.pi
         arg_s = w * (t + self.gamma_sun) + self.sun_error_phase
         arg_r = w * (t + self.gamma_ring) + self.ring_error_phase
         e_s = self.sun_error * jnp.sin(arg_s)
         de_s = self.sun_error * w * jnp.cos(arg_s)
+        e_r = self.ring_error * jnp.sin(arg_r)
+        de_r = self.ring_error * w * jnp.cos(arg_r)
+        if offsets is not None:
+            t = t + offsets[:, None]
+            shape = offsets.shape + e_s.shape[-1:]
+            e_r, de_r = jnp.broadcast_to(e_r, shape), jnp.broadcast_to(de_r, shape)
         # Sun run-out rotating with the sun: delta_sn += E sin(phi_e - psi_sn).
         arg_e = self.ecc_phase + self.ecc_rate * t - self.sun_mesh_angles
         e_s = e_s + self.ecc * jnp.sin(arg_e)
         de_s = de_s + self.ecc * self.ecc_rate * jnp.cos(arg_e)
-        e_r = self.ring_error * jnp.sin(arg_r)
-        de_r = self.ring_error * w * jnp.cos(arg_r)
         return e_s, de_s, e_r, de_r
 
     def _forces(self, t, x, v):
@@ -273,23 +292,32 @@ class PlanetaryModel(eqx.Module):
     def affine_field(self, t, x, v, forced):
         """The contact-kept (linear) vector field on a matrix of states, for the monodromy.
 
-        `x`, `v` (dof, columns) at one time `t`; `forced` (columns,) is 1 for
-        a column that carries the forcing (constant loads and mesh errors) and
-        0 for a homogeneous (tangent) column. Returns `(dx, dv, F_sun, F_ring)`,
-        forces nondimensional with shape (planets, columns). For a single
-        forced column and no tooth separation this equals `vector_field`.
+        `x`, `v` (dof, *batch, columns) at times `t` (*batch); `forced`
+        (columns,) is 1 for a column that carries the forcing (constant loads
+        and mesh errors) and 0 for a homogeneous (tangent) column. Returns
+        `(dx, dv, F_sun, F_ring)`, forces nondimensional with shape
+        (planets, *batch, columns). The batch axes hold independent time
+        segments (the periodic solve's), so every product with a constant
+        matrix is one GEMM over all of them. For a single forced column and
+        no tooth separation this equals `vector_field`.
         """
         k_s, k_r = self.stiffness(t)
         e_s, de_s, e_r, de_r = self.excitation(t)
 
+        def lead(a):  # (*batch, planets) -> (planets, *batch, 1)
+            return jnp.moveaxis(a, -1, 0)[..., None]
+
         def mesh(b, k, c, e, de):
-            return k[:, None] * (b @ x + e[:, None] * forced) + c * (b @ v + de[:, None] * forced)
+            return (lead(k) * (jnp.tensordot(b, x, 1) + lead(e) * forced)
+                    + c * (jnp.tensordot(b, v, 1) + lead(de) * forced))
 
         f_s = mesh(self.b_sun, k_s, self.c_sun, e_s, de_s)
         f_r = mesh(self.b_ring, k_r, self.c_ring, e_r, de_r)
-        q = (self.f_const[:, None] * forced - self.k_lin @ x - self.c_lin @ v
-             - self.b_sun.T @ f_s - self.b_ring.T @ f_r)
-        return v, q / self.mass[:, None], f_s, f_r
+        col = (-1,) + (1,) * (x.ndim - 1)
+        q = (self.f_const.reshape(col) * forced - jnp.tensordot(self.k_lin, x, 1)
+             - jnp.tensordot(self.c_lin, v, 1)
+             - jnp.tensordot(self.b_sun.T, f_s, 1) - jnp.tensordot(self.b_ring.T, f_r, 1))
+        return v, q / self.mass.reshape(col), f_s, f_r
 
     def mesh_forces(self, t, y):
         """Dynamic mesh forces `(F_sun, F_ring)` in N, shape `(..., planets)`, for states `y` at times `t`."""

@@ -5,11 +5,28 @@ $y' = A(\\tau)\\,y + g(\\tau)$, both of period $T$ = the fundamental period of
 the excitation (`fundamental_period`: mesh phasing, bolt passing, run-out).
 The map over one period is affine, $y(T) = \\Phi\\,y(0) + c$, so the periodic
 orbit is one linear solve, $(I - \\Phi)\\,y^* = c$, with no transient to
-march through. $\\Phi$ and $c$ come from one diffrax solve of the matrix
-state $[\\,\\Phi(\\tau) \\mid c(\\tau)\\,]$ (2·dof homogeneous columns and one
-forced column) on the same jump-aligned grid as the transient march; the
-states in the window are then $\\Phi(\\tau)\\,y^* + c(\\tau)$ and the exact
-force means come from integral rows carried in the same solve.
+march through.
+
+How it is computed (parallel in time: two diffrax solves over one mesh
+period each, on one period's jump-aligned step grid; the mesh jumps repeat
+every period and the bolt passings of all segments are folded onto it):
+
+1. The window is cut into its $T$ one-period segments, and every segment's
+   affine map $(\\Phi_j, c_j)$ is integrated from the identity, all segments
+   side by side as one state (a middle axis), so each product with a
+   constant matrix is one GEMM over all of them. With the planets' cyclic
+   symmetry (`_symmetry`: planets in phase and the same bolts behind each,
+   as in the paper's stage) the homogeneous dynamics split into invariant
+   blocks, each integrated in its own coordinates, and a 2-D block only on
+   half its basis ($\\Phi J u = J \\Phi u$): 23 columns in blocks of 10 and
+   24 states instead of 35 columns of 34. The forcing (errors) need not be
+   symmetric.
+2. $\\Phi = \\Phi_T\\cdots\\Phi_1$, $c$ likewise; $y^* = (I - \\Phi)^{-1} c$ and
+   the orbit's state at every segment start follow.
+3. Every segment is marched again from its start state (a vector per
+   segment, side by side), saving the window's states and integrating the
+   mesh forces for exact means. Each segment's end must meet the next
+   segment's start: their largest relative gap (`SEGMENT_TOL`) is checked.
 
 The eigenvalues of $\\Phi$ are the Floquet multipliers: the orbit is
 parametrically stable when all lie inside the unit circle. Inside jit the
@@ -26,13 +43,17 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ._linalg import solve
 from ._model import PlanetaryModel
-from ._solve import Simulation, time_grid, window_simulation
+from ._solve import Simulation, bolt_passings, time_grid, window_simulation
+from ._symmetry import cyclic_symmetric, symmetry_blocks
 
 NEWTON_ITERATIONS = 8
 NEWTON_TOL = 1e-12  # relative size of the shooting defect
+SEGMENT_PERIODS = 1  # length of the segments integrated side by side (mesh periods)
+SEGMENT_TOL = 1e-6  # largest relative gap between a marched segment's end and the next start
 
 
 def spectral_radius(a, squarings: int = 12):
@@ -54,27 +75,164 @@ def spectral_radius(a, squarings: int = 12):
     return jnp.exp(log_s / 2**squarings)
 
 
-def _monodromy_solve(model, window, ts, steps_per_period, solver, adjoint):
-    # One solve of the matrix state: rows (x, v, integral F_sun, integral F_ring),
-    # columns (2·dof homogeneous, 1 forced).
-    n = model.layout.size
-    n_p = model.layout.n_planets
-    cols = 2 * n + 1
+class _Block(eqx.Module):
+    # One invariant subspace's share of the contact-kept field, for segments at
+    # whole-period offsets: dv = f - [K C]/m [x; v] - B^T F / m with the mesh
+    # forces F = k (b x + e) + c (b v + e'), all in the block's coordinates
+    # (basis Q: x = Q x_b); the constant matrices are merged and divided by the
+    # masses up front, so a call is three GEMMs over all segments and columns.
+    kc: jax.Array  # (d, 2d)
+    rows: jax.Array  # (4P, 2d): sun, ring mesh rows on x, then on v
+    back: jax.Array  # (d, 2P)
+    f_const: jax.Array  # (d,)
+    c_mesh: jax.Array  # (2P, 1, 1)
+
+    def __init__(self, model, basis):
+        q = jnp.asarray(basis, dtype=model.mass.dtype)
+        qm = q.T / model.mass[None, :]  # Q^T M^-1
+        self.kc = jnp.concatenate([qm @ model.k_lin @ q, qm @ model.c_lin @ q], axis=1)
+        bs, br = model.b_sun @ q, model.b_ring @ q
+        zero = jnp.zeros_like(bs)
+        self.rows = jnp.concatenate([jnp.concatenate([bs, zero], axis=1), jnp.concatenate([br, zero], axis=1),
+                                     jnp.concatenate([zero, bs], axis=1), jnp.concatenate([zero, br], axis=1)])
+        self.back = qm @ jnp.concatenate([model.b_sun, model.b_ring]).T
+        self.f_const = qm @ model.f_const
+        self.c_mesh = jnp.concatenate([jnp.broadcast_to(model.c_sun, model.gamma_sun.shape),
+                                       jnp.broadcast_to(model.c_ring, model.gamma_ring.shape)])[:, None, None]
+
+    def __call__(self, k, e, de, z, forced, integrals):
+        # z (2d [+ 2P], segments, columns); k, e, de (2P, segments, 1).
+        d = self.kc.shape[0]
+        xv = z[: 2 * d]
+        m = jnp.tensordot(self.rows, xv, 1)
+        n_m = k.shape[0]
+        f = k * (m[:n_m] + e * forced) + self.c_mesh * (m[n_m:] + de * forced)
+        dv = self.f_const[:, None, None] * forced - jnp.tensordot(self.kc, xv, 1) - jnp.tensordot(self.back, f, 1)
+        out = [xv[d:], dv, f] if integrals else [xv[d:], dv]
+        return jnp.concatenate(out)
+
+
+def _mesh_inputs(model, t, offsets):
+    # Mesh stiffness and errors of every segment, as (2P, segments, 1).
+    k_s, k_r = model.stiffness(t, offsets)
+    e_s, de_s, e_r, de_r = model.excitation(t, offsets)
+
+    def lead(a):
+        return jnp.moveaxis(a, -1, 0)[..., None]
+
+    return (jnp.concatenate([lead(k_s), lead(k_r)]), jnp.concatenate([lead(e_s), lead(e_r)]),
+            jnp.concatenate([lead(de_s), lead(de_r)]))
+
+
+def _segment_solve(model, field, z0, window, ts, steps_per_period, solver, adjoint):
+    # One solve over a segment's length, all segments side by side; they share
+    # one step grid (the mesh jumps repeat every period and the bolt passings of
+    # every segment are folded onto it). Saves at `ts` (local) and the end.
     dtype = model.mass.dtype
-    forced = jnp.zeros(cols, dtype=dtype).at[-1].set(1.0)
-
-    def field(t, z, args):
-        dx, dv, f_s, f_r = model.affine_field(t, z[:n], z[n: 2 * n], forced)
-        return jnp.concatenate([dx, dv, f_s, f_r])
-
-    z0 = jnp.concatenate([jnp.eye(2 * n, cols, dtype=dtype), jnp.zeros((2 * n_p, cols), dtype=dtype)])
-    grid = time_grid(model, window, steps_per_period)
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field), solver, 0.0, float(window), None, z0,
-        saveat=diffrax.SaveAt(ts=jnp.concatenate([ts, jnp.array([float(window)], dtype=dtype)])),
+    kinks = jnp.mod(bolt_passings(model, window), SEGMENT_PERIODS)
+    grid = time_grid(model, SEGMENT_PERIODS, steps_per_period, kinks=kinks)
+    end = jnp.array([float(SEGMENT_PERIODS)], dtype=dtype)
+    return diffrax.diffeqsolve(
+        diffrax.ODETerm(field), solver, 0.0, float(SEGMENT_PERIODS), None, z0,
+        saveat=diffrax.SaveAt(ts=end if ts is None else jnp.concatenate([ts, end])),
         stepsize_controller=diffrax.StepTo(grid), max_steps=grid.shape[0], adjoint=adjoint, throw=False,
     )
-    return sol
+
+
+def _segment_maps(model, blocks, window, steps_per_period, solver, adjoint):
+    """Every segment's affine map `(rows 2·dof, segments, 2·dof + 1)` (homogeneous columns, then forced).
+
+    Parallel in time: the `window` one-period segments are integrated side by
+    side, as the middle axis of the state, from the identity. With the planet
+    symmetry (`_symmetry`) each invariant block is integrated in its own
+    coordinates, and a 2-D pair only on half its basis (the other half is
+    $J$ of it); without it there is one block, the whole space.
+    """
+    n = model.layout.size
+    dtype = model.mass.dtype
+    offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
+    parts = [(_Block(model, q), q.shape[1], paired) for q, paired in blocks]
+    z0 = []
+    for _, d, paired in parts:
+        h = d // 2 if paired else d
+        homog = jnp.zeros((2 * d, 2 * h), dtype=dtype)
+        homog = homog.at[jnp.arange(h), jnp.arange(h)].set(1.0).at[d + jnp.arange(h), h + jnp.arange(h)].set(1.0)
+        cols = jnp.concatenate([homog, jnp.zeros((2 * d, 1), dtype=dtype)], axis=1)
+        z0.append(jnp.broadcast_to(cols[:, None, :], (2 * d, window, 2 * h + 1)))
+    forced = [jnp.zeros(z.shape[-1], dtype=dtype).at[-1].set(1.0) for z in z0]
+
+    def field(t, z, args):
+        k, e, de = _mesh_inputs(model, t, offsets)
+        return tuple(blk(k, e, de, zb, fb, False) for (blk, _, _), zb, fb in zip(parts, z, forced))
+
+    sol = _segment_solve(model, field, tuple(z0), window, None, steps_per_period, solver, adjoint)
+    maps = jnp.zeros((2 * n, window, 2 * n + 1), dtype=dtype)
+    for (q, paired), (_, d, _), end in zip(blocks, parts, sol.ys):
+        end = end[-1]  # (2d, segments, cols)
+        homog = end[:, :, :-1]
+        if paired:
+            h = d // 2
+
+            def turn(a, h=h, d=d):  # J on the block's (x, v) coordinates: [a; b] -> [-b; a] per half
+                x, v = a[:d], a[d:]
+                return jnp.concatenate([-x[h:], x[:h], -v[h:], v[:h]])
+
+            hx, hv = homog[:, :, :h], homog[:, :, h:]
+            homog = jnp.concatenate([hx, turn(hx), hv, turn(hv)], axis=-1)
+        t_b = jnp.zeros((2 * n, 2 * d), dtype=dtype)
+        qq = jnp.asarray(q, dtype=dtype)
+        t_b = t_b.at[:n, :d].set(qq).at[n:, d:].set(qq)  # state basis of the block
+        phi = jnp.einsum("ia,asb,jb->sij", t_b, homog, t_b)
+        c = jnp.einsum("ia,as->si", t_b, end[:, :, -1])
+        maps = maps + jnp.moveaxis(jnp.concatenate([phi, c[:, :, None]], axis=-1), 0, 1)
+    return maps, sol
+
+
+def _segment_march(model, starts, window, ts, steps_per_period, solver, adjoint):
+    # Each segment from its start state, side by side, with the force integrals:
+    # the window's saved states and exact force means (a vector per segment).
+    n = model.layout.size
+    n_p = model.layout.n_planets
+    dtype = model.mass.dtype
+    offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
+    blk = _Block(model, jnp.eye(n, dtype=dtype))
+    one = jnp.ones(1, dtype=dtype)
+
+    def field(t, z, args):
+        k, e, de = _mesh_inputs(model, t, offsets)
+        return blk(k, e, de, z, one, True)
+
+    z0 = jnp.concatenate([starts.T, jnp.zeros((2 * n_p, window), dtype=dtype)])[:, :, None]
+    return _segment_solve(model, field, z0, window, ts, steps_per_period, solver, adjoint)
+
+
+def _compose(maps):
+    """Window map and segment start states from the segment maps.
+
+    `maps` (rows, segments, 2·dof + 1): each segment's affine map, homogeneous
+    columns then the forced one. Returns the window's `(Phi, c)`.
+    """
+    n2 = maps.shape[-1] - 1
+
+    def step(carry, m):
+        phi, c = carry
+        a, b = m[:n2, :n2], m[:n2, -1]
+        return (a @ phi, a @ c + b), None
+
+    init = (jnp.eye(n2, dtype=maps.dtype), jnp.zeros(n2, dtype=maps.dtype))
+    (phi, c), _ = jax.lax.scan(step, init, jnp.moveaxis(maps, 1, 0))
+    return phi, c
+
+
+def _segment_starts(maps, y0):
+    """States at the start of every segment, from the orbit's initial state `y0`: (segments, 2·dof)."""
+    n2 = y0.shape[0]
+
+    def step(y, m):
+        return m[:n2, :n2] @ y + m[:n2, -1], y
+
+    _, ys = jax.lax.scan(step, y0, jnp.moveaxis(maps, 1, 0))
+    return ys
 
 
 def _vector_map(model, y, window, steps_per_period, solver, adjoint):
@@ -114,18 +272,25 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
     dtype = model.mass.dtype
     ts = (jnp.arange(window * saves_per_period, dtype=dtype) + 0.5) / saves_per_period
 
-    sol = _monodromy_solve(model, window, ts, steps_per_period, solver, adjoint)
-    z1 = sol.ys[-1]
-    phi, c = z1[: 2 * n, : 2 * n], z1[: 2 * n, -1]
+    blocks = symmetry_blocks(model.layout) if cyclic_symmetric(system) else [(np.eye(n), False)]
+    maps, sol = _segment_maps(model, blocks, window, steps_per_period, solver, adjoint)
+    phi, c = _compose(maps)
     eye = jnp.eye(2 * n, dtype=dtype)
     y_star = solve(eye - phi, c)
     result, num_steps = sol.result, sol.stats["num_steps"]
 
     if not tooth_separation:
-        aug = jnp.concatenate([y_star, jnp.ones(1, dtype=dtype)])
-        ys = sol.ys[:-1, : 2 * n, :] @ aug
-        integrals = z1[2 * n:, :] @ aug
-        defect = jnp.zeros((), dtype=dtype)
+        starts = _segment_starts(maps, y_star)
+        local = (jnp.arange(SEGMENT_PERIODS * saves_per_period, dtype=dtype) + 0.5) / saves_per_period
+        march = _segment_march(model, starts, window, local, steps_per_period, solver, adjoint)
+        zs = march.ys[..., 0]  # (saves + 1, rows, segments)
+        ys = jnp.moveaxis(zs[:-1, : 2 * n], 2, 0).reshape(-1, 2 * n)
+        integrals = jnp.sum(zs[-1, 2 * n:], axis=1)
+        # Each segment must end where the next starts (the last on the first).
+        ends = zs[-1, : 2 * n].T
+        defect = jnp.max(jnp.abs(ends - jnp.roll(starts, -1, axis=0))) / jnp.maximum(jnp.max(jnp.abs(starts)), 1e-300)
+        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, march.result, result)
+        num_steps = num_steps + march.stats["num_steps"]
     else:
         # Newton shooting from the contact-kept orbit; Jacobian by forward mode
         # through the solve (diffrax.ForwardMode), solved without LAPACK.
@@ -149,9 +314,9 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
 
     radius = spectral_radius(phi)
     finite = jnp.all(jnp.isfinite(ys)) & jnp.all(jnp.isfinite(phi))
-    ok = finite & (defect < 1e3 * NEWTON_TOL) if tooth_separation else finite
-    status = jnp.where(result == diffrax.RESULTS.successful,
-                       jnp.where(ok, jnp.where(radius < 1.0, 0, 3), 2), 1)
+    joined = defect < (1e3 * NEWTON_TOL if tooth_separation else SEGMENT_TOL)
+    status = jnp.where(result != diffrax.RESULTS.successful, 1,
+                       jnp.where(~finite, 2, jnp.where(radius >= 1.0, 3, jnp.where(joined, 0, 2))))
     if throw:
         ys = eqx.error_if(ys, status != 0, "simulate(method='periodic'): the periodic solve failed "
                           "(non-finite state, unconverged shooting or a Floquet multiplier >= 1).")

@@ -141,8 +141,8 @@ def ring_structural_compliance(
     total = jnp.zeros_like(jnp.asarray(angle, dtype=g1.dtype))
     if not rigid_rim:
         c_rim = bolted_ring_compliance(rim, structure.n_bolts, angle)
-        total = total + g1 @ c_rim @ g1
+        total = total + jnp.einsum("i,...ij,j->...", g1, c_rim, g1)
     if not rigid_sleeve:
         c_sl = bolted_ring_compliance(sleeve, structure.n_bolts, angle)
-        total = total + m02**2 * c_sl[2, 2]
+        total = total + m02**2 * c_sl[..., 2, 2]
     return total

@@ -25,6 +25,7 @@ import numpy as np
 from ._checks import concrete_values
 from ._custom_types import Array
 from ._model import PlanetaryModel
+from ._rk import StagedTsit5
 
 DEFAULT_TRANSIENT_PERIODS = 200
 DEFAULT_STEPS_PER_PERIOD = 128
@@ -119,6 +120,9 @@ class Simulation(eqx.Module):
     @property
     def message(self) -> str:
         s = int(self.status)
+        if s == 2 and self.method == "periodic":
+            return ("non-finite state, or a periodic orbit that does not close (segments that do not join, "
+                    "or Newton shooting that did not converge)")
         if s == 3:
             return f"parametrically unstable: Floquet multiplier of modulus {float(self.floquet_radius):.4g} >= 1"
         return {0: "ok", 1: f"solver failed: {self.result}", 2: "non-finite state"}.get(s, "unknown")
@@ -137,13 +141,27 @@ def jump_phases(model: PlanetaryModel) -> Array:
     return jnp.concatenate(out)
 
 
-def time_grid(model: PlanetaryModel, n_periods: int, steps_per_period: int) -> Array:
+def bolt_passings(model: PlanetaryModel, n_periods: int) -> Array:
+    """Times (mesh periods) at which each planet passes a bolt, over `[-1 span, n_periods + 2 spans]`.
+
+    The ring stiffness has a kink there (every $z_r/n_b$ mesh periods per planet).
+    """
+    dtype = model.gamma_sun.dtype
+    per_span = model.bolt_span / model.bolt_rate
+    j = jnp.arange(-1, n_periods + 2, dtype=dtype)[:, None]
+    return jnp.ravel(j * per_span - model.bolt_angle0[None, :] / model.bolt_rate)
+
+
+def time_grid(model: PlanetaryModel, n_periods: int, steps_per_period: int, kinks: Array | None = None) -> Array:
     """Step times over `n_periods` mesh periods that contain every stiffness jump and bolt passing.
 
     A uniform grid of `steps_per_period` points per period with the nearest
     point moved onto each event (never a period's first point, so whole
     periods stay on the grid). Strictly increasing while no two distinct
     events share a grid cell; coincident events (in-phase planets) are fine.
+    `kinks`: the bolt-passing times to place (default `bolt_passings(model,
+    n_periods)`); the periodic solve passes those of a whole window folded
+    into one segment.
     """
     m = steps_per_period
     total = n_periods * m
@@ -151,10 +169,7 @@ def time_grid(model: PlanetaryModel, n_periods: int, steps_per_period: int) -> A
     grid = jnp.arange(total + 1, dtype=dtype) / m
     k = jnp.arange(n_periods, dtype=dtype)[:, None]
     jumps = jnp.ravel(k + jump_phases(model)[None, :])
-    # Bolt passings: kinks of the ring stiffness, every z_r/n_b mesh periods per planet.
-    per_span = model.bolt_span / model.bolt_rate
-    j = jnp.arange(-1, n_periods + 2, dtype=dtype)[:, None]
-    kinks = jnp.ravel(j * per_span - model.bolt_angle0[None, :] / model.bolt_rate)
+    kinks = bolt_passings(model, n_periods) if kinks is None else kinks
 
     def place(grid, times, offset, shift):
         idx = jnp.round(times * m).astype(jnp.int32) + offset
@@ -206,7 +221,9 @@ def simulate(system, *, periods: int | None = None, transient_periods: int = DEF
       every stiffness jump (`time_grid`): the integrator never steps across a
       jump, so it keeps its order (a uniform grid that ignores the jumps stalls
       near 1e-3 error whatever the step).
-    - `solver`: a diffrax solver (default `Tsit5()`, 5th order).
+    - `solver`: a diffrax solver (default `jaxgear.StagedTsit5()`: Tsit5,
+      5th order, with its stages unrolled; the same numbers as
+      `diffrax.Tsit5()` to rounding, and faster on the CPU).
     - `tooth_separation`: mesh forces never tensile (nonlinear).
     - `rigid_ring`: ring without its structural compliance.
     - `method`: `"transient"` (march from the static deflection through
@@ -229,7 +246,10 @@ def simulate(system, *, periods: int | None = None, transient_periods: int = DEF
     adjoint = _adjoint(adjoint)
     tf = fundamental_period(system) if fundamental is None else int(fundamental)
     window = tf * max(1, math.ceil((periods or tf) / tf))
-    solver = solver if solver is not None else diffrax.Tsit5()
+    # Tsit5 with its stages unrolled (see `jaxgear._rk`): the same numbers as
+    # diffrax.Tsit5, faster on the CPU, most of all on the periodic solve's
+    # large states.
+    solver = solver if solver is not None else StagedTsit5()
     if method == "periodic":
         from ._periodic import _periodic
 

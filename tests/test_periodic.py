@@ -95,3 +95,19 @@ def test_newton_shooting_with_tooth_separation():
     assert 0 < float(p.unloaded_internal) < 0.5 and float(p.unloaded_external) == 0.0
     for name in ("external", "internal", "dynamic_factor_external", "mean_based_internal", "unloaded_internal"):
         assert abs(float(getattr(p, name)) - float(getattr(t, name))) < 1e-7, name
+
+
+@pytest.mark.slow  # ~60 s: an 81-period window, compiled for both methods
+def test_periodic_without_planet_symmetry_equals_transient():
+    # 8 bolts behind 3 planets: each planet meets the bolts at its own angle,
+    # so the planet symmetry is broken and the periodic solve integrates the
+    # whole space (35 columns) on every one of the 81 one-period segments.
+    s = jg.paper_system(n_bolts=8)
+    from jaxgear._symmetry import cyclic_symmetric
+
+    assert not cyclic_symmetric(s) and jg.fundamental_period(s) == 81
+    periodic = jg.load_sharing(s, method="periodic", saves_per_period=16)
+    transient = jg.load_sharing(s, transient_periods=324, saves_per_period=16)
+    assert int(periodic.status) == 0
+    for name in COEFFICIENTS:
+        assert abs(float(getattr(periodic, name)) - float(getattr(transient, name))) < 1e-7, name

@@ -1,0 +1,95 @@
+"""Cyclic planet symmetry and the periodic solve's block reduction (jaxgear._symmetry)."""
+
+import diffrax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+from jaxgear._lumped import Layout
+from jaxgear._model import PlanetaryModel
+from jaxgear._periodic import _segment_maps
+from jaxgear._symmetry import cyclic_symmetric, planet_rotation, symmetry_blocks
+
+
+@pytest.fixture(scope="module")
+def model():
+    return PlanetaryModel(jg.paper_system())
+
+
+def _field_matrices(model, t):
+    k_s, k_r = model.stiffness(t)
+    k = model.k_lin + (model.b_sun.T * k_s) @ model.b_sun + (model.b_ring.T * k_r) @ model.b_ring
+    c = model.c_lin + model.c_sun * model.b_sun.T @ model.b_sun + model.c_ring * model.b_ring.T @ model.b_ring
+    m_inv = np.diag(1.0 / np.asarray(model.mass))
+    return m_inv @ np.asarray(k), m_inv @ np.asarray(c)
+
+
+def test_planet_rotation_is_a_symmetry_of_the_paper_stage(model):
+    # z_s = 48, z_r = 162 (multiples of N = 3: planets in phase) and 24 bolts:
+    # every planet sees the same stiffness, so S commutes with M^-1 K(t) and
+    # M^-1 C (gyroscopic part included) at every instant, to rounding.
+    assert cyclic_symmetric(jg.paper_system())
+    s = planet_rotation(model.layout)
+    assert np.allclose(s @ s.T, np.eye(17), atol=1e-14)
+    assert np.allclose(np.linalg.matrix_power(s, 3), np.eye(17), atol=1e-14)
+    for t in (0.0, 0.13, 0.37, 5.3, 20.9):
+        for a in _field_matrices(model, t):
+            assert np.max(np.abs(s @ a - a @ s)) < 1e-13 * np.max(np.abs(a))
+
+
+def test_blocks_are_an_orthogonal_split_into_invariant_subspaces(model):
+    blocks = symmetry_blocks(model.layout)
+    # N = 3: the rotational class (k = 0; sun, carrier, 3 planet dof: 5) and one 2-D pair (12).
+    assert [(q.shape[1], paired) for q, paired in blocks] == [(5, False), (12, True)]
+    q = np.concatenate([b for b, _ in blocks], axis=1)
+    assert np.max(np.abs(q.T @ q - np.eye(17))) < 1e-13
+    d0 = blocks[0][0].shape[1]
+    for t in (0.0, 0.37, 5.3):
+        for a in _field_matrices(model, t):
+            r = q.T @ a @ q
+            assert np.max(np.abs(r[:d0, d0:])) < 1e-13 * np.max(np.abs(a))
+            assert np.max(np.abs(r[d0:, :d0])) < 1e-13 * np.max(np.abs(a))
+    # On the pair, the basis is [U, JU] with J^2 = -1 and J = (S - cos)/sin.
+    s = planet_rotation(model.layout)
+    w = blocks[1][0]
+    j = (s - np.cos(2 * np.pi / 3) * np.eye(17)) / np.sin(2 * np.pi / 3)
+    assert np.max(np.abs(j @ w[:, :6] - w[:, 6:])) < 1e-12
+    assert np.max(np.abs(j @ j @ w + w)) < 1e-12
+
+
+def test_other_planet_counts_and_broken_symmetry():
+    # N = 4 has a 1-D class k = 2 besides k = 0 and the pair k = 1.
+    layout = Layout(4, True)
+    blocks = symmetry_blocks(layout)
+    assert [paired for _, paired in blocks] == [False, True, False]
+    assert sum(q.shape[1] for q, _ in blocks) == layout.size
+    # 8 bolts behind 3 planets: each planet sees its own bolt angle, no symmetry.
+    assert not cyclic_symmetric(jg.paper_system(n_bolts=8))
+
+
+def test_block_reduced_maps_equal_the_full_ones(model):
+    # The segment maps from the reduced blocks (23 columns, half of the pair
+    # rebuilt by J) equal those of the whole space (35 columns).
+    adj = diffrax.RecursiveCheckpointAdjoint()
+    solver = jg.StagedTsit5()
+    reduced, _ = _segment_maps(model, symmetry_blocks(model.layout), 27, 64, solver, adj)
+    full, _ = _segment_maps(model, [(np.eye(17), False)], 27, 64, solver, adj)
+    # Relative to each segment's largest entry. The homogeneous columns agree
+    # to 1e-12; the forced column (static deflection under the full load,
+    # entries up to ~30, built from cancelling terms) to 1e-9.
+    scale = jnp.max(jnp.abs(full), axis=(0, 2), keepdims=True)
+    err = jnp.abs(reduced - full) / scale
+    assert float(jnp.max(err[..., :-1])) < 1e-12
+    assert float(jnp.max(err[..., -1])) < 1e-9
+
+
+def test_staged_tsit5_is_tsit5():
+    # Same tableau, unrolled stages: the same numbers to rounding, dense output included.
+    term = diffrax.ODETerm(lambda t, y, args: jnp.stack([y[1], -y[0] - 0.1 * y[1] + jnp.sin(3 * t)]))
+    kw = dict(t0=0.0, t1=5.0, dt0=None, y0=jnp.array([1.0, 0.0]),
+              stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
+              saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)))
+    a = diffrax.diffeqsolve(term, diffrax.Tsit5(), **kw).ys
+    b = diffrax.diffeqsolve(term, jg.StagedTsit5(), **kw).ys
+    assert float(jnp.max(jnp.abs(a - b))) < 1e-14
