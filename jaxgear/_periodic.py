@@ -53,7 +53,7 @@ from ._symmetry import cyclic_symmetric, symmetry_blocks
 NEWTON_ITERATIONS = 8
 NEWTON_TOL = 1e-12  # relative size of the shooting defect
 SEGMENT_PERIODS = 1  # length of the segments integrated side by side (mesh periods)
-SEGMENT_TOL = 1e-6  # largest relative gap between a marched segment's end and the next start
+SEGMENT_TOL = 1e-8  # largest relative gap between a marched segment's end and the next start
 
 
 def spectral_radius(a, squarings: int = 12):

@@ -19,3 +19,11 @@ def paper():
     import jaxgear as jg
 
     return jg.paper_system()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _release_compiled_programs():
+    # Drop each module's compiled programs when it is done (the persistent cache
+    # keeps them on disk): a long run otherwise holds every executable it built.
+    yield
+    jax.clear_caches()

@@ -1,6 +1,7 @@
 """Cyclic planet symmetry and the periodic solve's block reduction (jaxgear._symmetry)."""
 
 import diffrax
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from jaxgear._symmetry import cyclic_symmetric, planet_rotation, symmetry_blocks
 
 @pytest.fixture(scope="module")
 def model():
-    return PlanetaryModel(jg.paper_system())
+    return eqx.filter_jit(PlanetaryModel)(jg.paper_system())  # jitted: eager construction takes ~25 s
 
 
 def _field_matrices(model, t):
@@ -68,6 +69,7 @@ def test_other_planet_counts_and_broken_symmetry():
     assert not cyclic_symmetric(jg.paper_system(n_bolts=8))
 
 
+@pytest.mark.slow  # ~40 s: compiles the segment maps twice
 def test_block_reduced_maps_equal_the_full_ones(model):
     # The segment maps from the reduced blocks (23 columns, half of the pair
     # rebuilt by J) equal those of the whole space (35 columns).
