@@ -18,6 +18,7 @@ from ._ring import ring_structural_compliance
 from ._stiffness import _gauss_legendre, pair_positions, rigid_mesh_stiffness_at
 
 
+@eqx.filter_jit  # one compiled program, also for eager callers (the bolt scan is not cached eagerly)
 def ring_structural_stiffness(system, angle, *, rigid_rim: bool = False, rigid_sleeve: bool = False):
     """The flexible ring's stiffness along the line of action, $K_{fr}$ (N/m).
 

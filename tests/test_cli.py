@@ -25,6 +25,7 @@ def test_bad_input_is_reported(capsys):
     assert "sleeve_thickness=-0.003" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # ~40 s: compiles a sweep
 def test_sweep_command_writes_tables(tmp_path, capsys):
     # Same settings as tests/test_sweep.py (shares its compiled chunk).
     args = ["sweep", "--out", str(tmp_path), "--points", "8", "--steps-per-period", "64", "--saves-per-period", "8"]

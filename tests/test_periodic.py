@@ -61,6 +61,7 @@ def test_spectral_radius_estimate():
     assert float(jg.spectral_radius(rot)) == pytest.approx(1.2, rel=1e-3)  # error log(sqrt 2)/4096
 
 
+@pytest.mark.slow  # ~40 s: its own periodic compile
 def test_unstable_orbit_is_flagged():
     # Negative mesh damping (set past the construction checks): a multiplier
     # leaves the unit circle; the periodic "orbit" exists algebraically but is

@@ -47,6 +47,7 @@ t.to_npz(sys.argv[1])
 """
 
 
+@pytest.mark.slow  # ~50 s: a 4-device subprocess
 def test_sharded_sweep_equals_single_device(table, tmp_path):
     out = tmp_path / "sharded.npz"
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu")
