@@ -289,36 +289,6 @@ class PlanetaryModel(eqx.Module):
         del args
         return self.field_and_forces(t, y)[0]
 
-    def affine_field(self, t, x, v, forced):
-        """The contact-kept (linear) vector field on a matrix of states, for the monodromy.
-
-        `x`, `v` (dof, *batch, columns) at times `t` (*batch); `forced`
-        (columns,) is 1 for a column that carries the forcing (constant loads
-        and mesh errors) and 0 for a homogeneous (tangent) column. Returns
-        `(dx, dv, F_sun, F_ring)`, forces nondimensional with shape
-        (planets, *batch, columns). The batch axes hold independent time
-        segments (the periodic solve's), so every product with a constant
-        matrix is one GEMM over all of them. For a single forced column and
-        no tooth separation this equals `vector_field`.
-        """
-        k_s, k_r = self.stiffness(t)
-        e_s, de_s, e_r, de_r = self.excitation(t)
-
-        def lead(a):  # (*batch, planets) -> (planets, *batch, 1)
-            return jnp.moveaxis(a, -1, 0)[..., None]
-
-        def mesh(b, k, c, e, de):
-            return (lead(k) * (jnp.tensordot(b, x, 1) + lead(e) * forced)
-                    + c * (jnp.tensordot(b, v, 1) + lead(de) * forced))
-
-        f_s = mesh(self.b_sun, k_s, self.c_sun, e_s, de_s)
-        f_r = mesh(self.b_ring, k_r, self.c_ring, e_r, de_r)
-        col = (-1,) + (1,) * (x.ndim - 1)
-        q = (self.f_const.reshape(col) * forced - jnp.tensordot(self.k_lin, x, 1)
-             - jnp.tensordot(self.c_lin, v, 1)
-             - jnp.tensordot(self.b_sun.T, f_s, 1) - jnp.tensordot(self.b_ring.T, f_r, 1))
-        return v, q / self.mass.reshape(col), f_s, f_r
-
     def mesh_forces(self, t, y):
         """Dynamic mesh forces `(F_sun, F_ring)` in N, shape `(..., planets)`, for states `y` at times `t`."""
         n = self.layout.size
