@@ -15,10 +15,13 @@ What is measured, on the paper's stage (`paper_system()`, float64, CPU):
    first transient within 1e-9 of the orbit: the transient's coefficients
    scatter by ~1e-9 from one window position to the next (saved maxima near
    the stiffness jumps), so a tighter target is not reachable by marching;
-   also reported: the first within 1e-7. The equal-accuracy transient is
-   timed with both `Tsit5` (its default) and `StagedTsit5`, and the faster
-   is the baseline of the speed-up;
-4. scipy `solve_ivp` (DOP853, rtol 1e-10, restarted at every stiffness
+   also reported: the first within 1e-7. Then the head-to-head: the
+   periodic solve and the equal-accuracy transient, with `StagedTsit5` (the
+   default) and with diffrax's `Tsit5`, timed in interleaved rounds in one
+   process (min and median of each; timings on a shared machine drift by
+   tens of percent between runs, so only same-round numbers are compared);
+   the faster transient is the baseline of the speed-up;
+3. scipy `solve_ivp` (DOP853, rtol 1e-10, restarted at every stiffness
    jump) and a hand-written fixed-step RK4 Python loop over the same
    jump-aligned grid, both calling the jitted vector field: wall time over
    one fundamental period (27 mesh periods) from the orbit, and that per
@@ -31,6 +34,7 @@ import json
 import platform
 import time
 
+import diffrax
 import jax
 
 jax.config.update("jax_enable_x64", True)
@@ -66,6 +70,7 @@ def main():
     ap.add_argument("--json", help="write the results here as JSON")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--max-fundamental-periods", type=int, default=30)
+    ap.add_argument("--rounds", type=int, default=8, help="interleaved rounds of the head-to-head timing")
     args = ap.parse_args()
 
     s = jg.paper_system()
@@ -90,16 +95,34 @@ def main():
             equal = rows[-1]
             break
 
-    # The transient with the periodic solve's solver too (same method, stages
-    # unrolled): the baseline is the faster of the two.
-    staged_seconds = None
+    # The head-to-head: the periodic solve and the equal-accuracy transient
+    # (with diffrax's Tsit5 and with StagedTsit5, the default), timed in
+    # interleaved rounds in this one process, so that a slow spell of a shared
+    # machine hits all of them; min and median over the rounds. The baseline
+    # is the faster transient.
+    rounds = None
     if equal is not None:
-        _, _, staged_seconds = timed(lambda: jg.load_sharing(s, transient_periods=equal["transient_periods"],
-                                                             solver=jg.StagedTsit5()), max(1, args.repeats // 2))
-        print(f"transient at equal accuracy with StagedTsit5: {staged_seconds * 1e3:.0f} ms "
-              f"(Tsit5: {equal['seconds'] * 1e3:.0f} ms)")
-        equal = dict(equal, staged_tsit5_seconds=staged_seconds,
-                     best_seconds=min(equal["seconds"], staged_seconds))
+        tp = equal["transient_periods"]
+        runs = {
+            "periodic": lambda: jg.load_sharing(s, method="periodic"),
+            "transient_staged_tsit5": lambda: jg.load_sharing(s, transient_periods=tp),
+            "transient_tsit5": lambda: jg.load_sharing(s, transient_periods=tp, solver=diffrax.Tsit5()),
+        }
+        for fn in runs.values():
+            jax.block_until_ready(fn())
+        times = {k: [] for k in runs}
+        for _ in range(args.rounds):
+            for k, fn in runs.items():
+                t = time.perf_counter()
+                jax.block_until_ready(fn())
+                times[k].append(time.perf_counter() - t)
+        rounds = {k: {"min_seconds": float(np.min(v)), "median_seconds": float(np.median(v))}
+                  for k, v in times.items()}
+        for k, v in rounds.items():
+            print(f"{k}: min {v['min_seconds'] * 1e3:.0f} ms, median {v['median_seconds'] * 1e3:.0f} ms "
+                  f"({args.rounds} interleaved rounds)")
+        best = min(("transient_staged_tsit5", "transient_tsit5"), key=lambda k: rounds[k]["median_seconds"])
+        equal = dict(equal, interleaved_rounds=rounds, baseline=best)
 
     # Baselines outside jaxgear's solver, on the same vector field.
     model = per.simulation.model
@@ -141,7 +164,10 @@ def main():
         "transient_scan": rows,
         "transient_equal_accuracy": equal,
         "transient_within_1e-7": within,
-        "speedup_equal_accuracy": None if equal is None else equal["best_seconds"] / per_time,
+        "speedup_equal_accuracy_median": None if rounds is None else (
+            rounds[equal["baseline"]]["median_seconds"] / rounds["periodic"]["median_seconds"]),
+        "speedup_equal_accuracy_min": None if rounds is None else (
+            rounds[equal["baseline"]]["min_seconds"] / rounds["periodic"]["min_seconds"]),
         "speedup_within_1e-7": None if within is None else within["seconds"] / per_time,
         "scipy_dop853_one_period_seconds": scipy_time,
         "scipy_dop853_projected_seconds": scipy_time * need / tf,
@@ -151,8 +177,10 @@ def main():
     def fmt(x):
         return "n/a (not reached)" if x is None else f"{x:.1f}x"
 
-    print(f"speed-up of the periodic solve: {fmt(result['speedup_equal_accuracy'])} at equal accuracy "
-          f"({target:g}), {fmt(result['speedup_within_1e-7'])} against a transient within 1e-7")
+    print(f"speed-up of the periodic solve at equal accuracy ({target:g}), interleaved rounds: "
+          f"{fmt(result['speedup_equal_accuracy_median'])} (medians), {fmt(result['speedup_equal_accuracy_min'])} "
+          f"(minima); {fmt(result['speedup_within_1e-7'])} against the first transient within 1e-7 "
+          f"(separate timings)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=2)

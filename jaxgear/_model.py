@@ -70,7 +70,9 @@ class _MeshTable(eqx.Module):
         active = phase < self.contact_ratio - k
         s = (phase + k) * self.base_pitch
         s = jnp.where(active, s, 0.5 * self.pair.upper)  # NaN-safe masked evaluation
-        return jnp.sum(jnp.where(active, self.pair(s), 0.0), axis=-1)
+        terms = jnp.where(active, self.pair(s), 0.0)
+        # Summed by slices, not a reduction: elementwise, so XLA fuses it with the rest.
+        return sum(terms[..., i] for i in range(MAX_PAIRS))
 
 
 def _mesh_table(system, mesh: str, scale) -> _MeshTable:

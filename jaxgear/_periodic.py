@@ -77,64 +77,76 @@ def spectral_radius(a, squarings: int = 12):
 
 class _Block(eqx.Module):
     # One invariant subspace's share of the contact-kept field, for segments at
-    # whole-period offsets: dv = f - [K C]/m [x; v] - B^T F / m with the mesh
-    # forces F = k (b x + e) + c (b v + e'), all in the block's coordinates
-    # (basis Q: x = Q x_b); the constant matrices are merged and divided by the
-    # masses up front, so a call is three GEMMs over all segments and columns.
-    kc: jax.Array  # (d, 2d)
-    rows: jax.Array  # (4P, 2d): sun, ring mesh rows on x, then on v
-    back: jax.Array  # (d, 2P)
-    f_const: jax.Array  # (d,)
+    # whole-period offsets, in the block's coordinates (basis Q: x = Q x_b):
+    #   dv = f g - K x - C v - B^T M^-1 F,  F = k (b x + e g) + c (b v + e' g)
+    # (g = 1 on the forced column, 0 on the homogeneous ones). The mesh
+    # damping c is constant, so it is folded into C; only k (b x) changes in
+    # time. The matrices are divided by the masses up front. A call is two
+    # GEMMs over all segments and columns: b x, then
+    #   dv = [-K  -C  -B^T M^-1  f] [x; v; k b x + (k e + c e') g; g],
+    # so dv is one GEMM's output and the Runge–Kutta stage sums read one
+    # materialised array per stage (XLA on the CPU otherwise re-evaluates the
+    # sums that make dv inside every stage sum: measured 10-20 % slower).
+    mesh: jax.Array  # (2P, d): b Q, the mesh rows
+    full: jax.Array  # (d + 2P, 2d + 2P + 1): the dv rows above, then F's: [0, c b Q, I, 0]
     c_mesh: jax.Array  # (2P, 1, 1)
 
     def __init__(self, model, basis):
         q = jnp.asarray(basis, dtype=model.mass.dtype)
+        d = q.shape[1]
         qm = q.T / model.mass[None, :]  # Q^T M^-1
-        self.kc = jnp.concatenate([qm @ model.k_lin @ q, qm @ model.c_lin @ q], axis=1)
-        bs, br = model.b_sun @ q, model.b_ring @ q
-        zero = jnp.zeros_like(bs)
-        self.rows = jnp.concatenate([jnp.concatenate([bs, zero], axis=1), jnp.concatenate([br, zero], axis=1),
-                                     jnp.concatenate([zero, bs], axis=1), jnp.concatenate([zero, br], axis=1)])
-        self.back = qm @ jnp.concatenate([model.b_sun, model.b_ring]).T
-        self.f_const = qm @ model.f_const
-        self.c_mesh = jnp.concatenate([jnp.broadcast_to(model.c_sun, model.gamma_sun.shape),
-                                       jnp.broadcast_to(model.c_ring, model.gamma_ring.shape)])[:, None, None]
+        b = jnp.concatenate([model.b_sun, model.b_ring])
+        c = jnp.concatenate([jnp.broadcast_to(model.c_sun, model.gamma_sun.shape),
+                             jnp.broadcast_to(model.c_ring, model.gamma_ring.shape)])
+        n_m = b.shape[0]
+        self.mesh = b @ q
+        dv = jnp.concatenate([-qm @ model.k_lin @ q, -qm @ (model.c_lin + (b.T * c) @ b) @ q, -qm @ b.T,
+                              (qm @ model.f_const)[:, None]], axis=1)
+        force = jnp.concatenate([jnp.zeros((n_m, d), dtype=q.dtype), c[:, None] * self.mesh,
+                                 jnp.eye(n_m, dtype=q.dtype), jnp.zeros((n_m, 1), dtype=q.dtype)], axis=1)
+        self.full = jnp.concatenate([dv, force])
+        self.c_mesh = c[:, None, None]
 
-    def __call__(self, k, e, de, z, forced, integrals):
-        # z (2d [+ 2P], segments, columns); k, e, de (2P, segments, 1).
-        d = self.kc.shape[0]
-        xv = z[: 2 * d]
-        m = jnp.tensordot(self.rows, xv, 1)
-        n_m = k.shape[0]
-        f = k * (m[:n_m] + e * forced) + self.c_mesh * (m[n_m:] + de * forced)
-        dv = self.f_const[:, None, None] * forced - jnp.tensordot(self.kc, xv, 1) - jnp.tensordot(self.back, f, 1)
-        out = [xv[d:], dv, f] if integrals else [xv[d:], dv]
-        return jnp.concatenate(out)
+    def __call__(self, k, forcing, x, v, forced, integrals=False):
+        # x, v (d, segments, columns); k, forcing (2P, segments, 1), with
+        # forcing = k e + c e' (the errors' share of F, forced column only);
+        # forced (columns,). Returns (dx, dv), and the mesh forces F if `integrals`.
+        d = x.shape[0]
+        ones = jnp.broadcast_to(forced, x.shape[1:])[None]
+        operand = jnp.concatenate([x, v, k * jnp.tensordot(self.mesh, x, 1) + forcing * forced, ones])
+        if not integrals:
+            return v, jnp.tensordot(self.full[:d], operand, 1)
+        out = jnp.tensordot(self.full, operand, 1)
+        return v, out[:d], out[d:]
 
 
-def _mesh_inputs(model, t, offsets):
-    # Mesh stiffness and errors of every segment, as (2P, segments, 1).
+def _mesh_inputs(model, t, offsets, c_mesh):
+    # Mesh stiffness k and the errors' share of the mesh force, k e + c e', of
+    # every segment, as (2P, segments, 1).
     k_s, k_r = model.stiffness(t, offsets)
     e_s, de_s, e_r, de_r = model.excitation(t, offsets)
 
-    def lead(a):
-        return jnp.moveaxis(a, -1, 0)[..., None]
+    def lead(*parts):
+        return jnp.concatenate([jnp.broadcast_to(a, offsets.shape + a.shape[-1:]).T for a in parts])[..., None]
 
-    return (jnp.concatenate([lead(k_s), lead(k_r)]), jnp.concatenate([lead(e_s), lead(e_r)]),
-            jnp.concatenate([lead(de_s), lead(de_r)]))
+    k = lead(k_s, k_r)
+    return k, k * lead(e_s, e_r) + c_mesh * lead(de_s, de_r)
 
 
 def _segment_solve(model, field, z0, window, ts, steps_per_period, solver, adjoint):
     # One solve over a segment's length, all segments side by side; they share
     # one step grid (the mesh jumps repeat every period and the bolt passings of
-    # every segment are folded onto it). Saves at `ts` (local) and the end.
-    dtype = model.mass.dtype
+    # every segment are folded onto it). Saves at `ts` (local) and the end, or
+    # only the end (no dense output kept: on the maps' large state, keeping
+    # it cost a fifth of the solve).
     kinks = jnp.mod(bolt_passings(model, window), SEGMENT_PERIODS)
     grid = time_grid(model, SEGMENT_PERIODS, steps_per_period, kinks=kinks)
-    end = jnp.array([float(SEGMENT_PERIODS)], dtype=dtype)
+    if ts is None:
+        saveat = diffrax.SaveAt(t1=True)
+    else:
+        saveat = diffrax.SaveAt(ts=jnp.concatenate([ts, jnp.array([float(SEGMENT_PERIODS)], dtype=ts.dtype)]))
     return diffrax.diffeqsolve(
-        diffrax.ODETerm(field), solver, 0.0, float(SEGMENT_PERIODS), None, z0,
-        saveat=diffrax.SaveAt(ts=end if ts is None else jnp.concatenate([ts, end])),
+        diffrax.ODETerm(field), solver, 0.0, float(SEGMENT_PERIODS), None, z0, saveat=saveat,
         stepsize_controller=diffrax.StepTo(grid), max_steps=grid.shape[0], adjoint=adjoint, throw=False,
     )
 
@@ -152,23 +164,25 @@ def _segment_maps(model, blocks, window, steps_per_period, solver, adjoint):
     dtype = model.mass.dtype
     offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
     parts = [(_Block(model, q), q.shape[1], paired) for q, paired in blocks]
-    z0 = []
+    z0, forced = [], []
     for _, d, paired in parts:
         h = d // 2 if paired else d
-        homog = jnp.zeros((2 * d, 2 * h), dtype=dtype)
-        homog = homog.at[jnp.arange(h), jnp.arange(h)].set(1.0).at[d + jnp.arange(h), h + jnp.arange(h)].set(1.0)
-        cols = jnp.concatenate([homog, jnp.zeros((2 * d, 1), dtype=dtype)], axis=1)
-        z0.append(jnp.broadcast_to(cols[:, None, :], (2 * d, window, 2 * h + 1)))
-    forced = [jnp.zeros(z.shape[-1], dtype=dtype).at[-1].set(1.0) for z in z0]
+        # Columns: x_b = e_i (i < h), then v_b = e_i (i < h), then the forced one.
+        cols = jnp.zeros((2 * d, 2 * h + 1), dtype=dtype)
+        cols = cols.at[jnp.arange(h), jnp.arange(h)].set(1.0).at[d + jnp.arange(h), h + jnp.arange(h)].set(1.0)
+        full = jnp.broadcast_to(cols[:, None, :], (2 * d, window, 2 * h + 1))
+        z0.append((full[:d], full[d:]))
+        forced.append(jnp.zeros(2 * h + 1, dtype=dtype).at[-1].set(1.0))
+    c_mesh = parts[0][0].c_mesh
 
     def field(t, z, args):
-        k, e, de = _mesh_inputs(model, t, offsets)
-        return tuple(blk(k, e, de, zb, fb, False) for (blk, _, _), zb, fb in zip(parts, z, forced))
+        k, forcing = _mesh_inputs(model, t, offsets, c_mesh)
+        return tuple(blk(k, forcing, x, v, g) for (blk, _, _), (x, v), g in zip(parts, z, forced))
 
     sol = _segment_solve(model, field, tuple(z0), window, None, steps_per_period, solver, adjoint)
     maps = jnp.zeros((2 * n, window, 2 * n + 1), dtype=dtype)
     for (q, paired), (_, d, _), end in zip(blocks, parts, sol.ys):
-        end = end[-1]  # (2d, segments, cols)
+        end = jnp.concatenate([end[0][-1], end[1][-1]])  # (2d, segments, cols)
         homog = end[:, :, :-1]
         if paired:
             h = d // 2
@@ -199,10 +213,10 @@ def _segment_march(model, starts, window, ts, steps_per_period, solver, adjoint)
     one = jnp.ones(1, dtype=dtype)
 
     def field(t, z, args):
-        k, e, de = _mesh_inputs(model, t, offsets)
-        return blk(k, e, de, z, one, True)
+        k, forcing = _mesh_inputs(model, t, offsets, blk.c_mesh)
+        return blk(k, forcing, z[0], z[1], one, integrals=True)
 
-    z0 = jnp.concatenate([starts.T, jnp.zeros((2 * n_p, window), dtype=dtype)])[:, :, None]
+    z0 = (starts[:, :n].T[:, :, None], starts[:, n:].T[:, :, None], jnp.zeros((2 * n_p, window, 1), dtype=dtype))
     return _segment_solve(model, field, z0, window, ts, steps_per_period, solver, adjoint)
 
 
@@ -283,7 +297,7 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
         starts = _segment_starts(maps, y_star)
         local = (jnp.arange(SEGMENT_PERIODS * saves_per_period, dtype=dtype) + 0.5) / saves_per_period
         march = _segment_march(model, starts, window, local, steps_per_period, solver, adjoint)
-        zs = march.ys[..., 0]  # (saves + 1, rows, segments)
+        zs = jnp.concatenate(march.ys, axis=1)[..., 0]  # (saves + 1, rows, segments)
         ys = jnp.moveaxis(zs[:-1, : 2 * n], 2, 0).reshape(-1, 2 * n)
         integrals = jnp.sum(zs[-1, 2 * n:], axis=1)
         # Each segment must end where the next starts (the last on the first).
