@@ -88,7 +88,8 @@ class _Block(eqx.Module):
     # materialised array per stage (XLA on the CPU otherwise re-evaluates the
     # sums that make dv inside every stage sum: measured 10-20 % slower).
     mesh: jax.Array  # (2P, d): b Q, the mesh rows
-    full: jax.Array  # (d + 2P, 2d + 2P + 1): the dv rows above, then F's: [0, c b Q, I, 0]
+    dv_rows: jax.Array  # (d, 2d + 2P + 1): the matrix above
+    all_rows: jax.Array  # (d + 2P, 2d + 2P + 1): those, then F's: [0, c b Q, I, 0] (for the force integrals)
     c_mesh: jax.Array  # (2P, 1, 1)
 
     def __init__(self, model, basis):
@@ -104,7 +105,8 @@ class _Block(eqx.Module):
                               (qm @ model.f_const)[:, None]], axis=1)
         force = jnp.concatenate([jnp.zeros((n_m, d), dtype=q.dtype), c[:, None] * self.mesh,
                                  jnp.eye(n_m, dtype=q.dtype), jnp.zeros((n_m, 1), dtype=q.dtype)], axis=1)
-        self.full = jnp.concatenate([dv, force])
+        self.dv_rows = dv
+        self.all_rows = jnp.concatenate([dv, force])
         self.c_mesh = c[:, None, None]
 
     def __call__(self, k, forcing, x, v, forced, integrals=False):
@@ -115,8 +117,8 @@ class _Block(eqx.Module):
         ones = jnp.broadcast_to(forced, x.shape[1:])[None]
         operand = jnp.concatenate([x, v, k * jnp.tensordot(self.mesh, x, 1) + forcing * forced, ones])
         if not integrals:
-            return v, jnp.tensordot(self.full[:d], operand, 1)
-        out = jnp.tensordot(self.full, operand, 1)
+            return v, jnp.tensordot(self.dv_rows, operand, 1)
+        out = jnp.tensordot(self.all_rows, operand, 1)
         return v, out[:d], out[d:]
 
 
