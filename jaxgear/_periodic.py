@@ -20,7 +20,10 @@ every period and the bolt passings of all segments are folded onto it):
    blocks, each integrated in its own coordinates, and a 2-D block only on
    half its basis ($\\Phi J u = J \\Phi u$): 23 columns in blocks of 10 and
    24 states instead of 35 columns of 34. The forcing (errors) need not be
-   symmetric.
+   symmetric. The field's time-only inputs (mesh stiffness, errors) are
+   tabulated at the grid's stage times up front (`_SegmentInputs`), and with
+   `StagedTsit5` the maps are integrated in its second-order (Nyström) form,
+   the same method (`_rk.SecondOrderTsit5`).
 2. $\\Phi = \\Phi_T\\cdots\\Phi_1$, $c$ likewise; $y^* = (I - \\Phi)^{-1} c$ and
    the orbit's state at every segment start follow.
 3. Every segment is marched again from its start state (a vector per
@@ -47,6 +50,7 @@ import numpy as np
 
 from ._linalg import solve
 from ._model import PlanetaryModel
+from ._rk import SecondOrderTsit5, StagedTsit5
 from ._solve import Simulation, bolt_passings, time_grid, window_simulation
 from ._symmetry import cyclic_symmetric, symmetry_blocks
 
@@ -90,15 +94,13 @@ class _Block(eqx.Module):
     mesh: jax.Array  # (2P, d): b Q, the mesh rows
     dv_rows: jax.Array  # (d, 2d + 2P + 1): the matrix above
     all_rows: jax.Array  # (d + 2P, 2d + 2P + 1): those, then F's: [0, c b Q, I, 0] (for the force integrals)
-    c_mesh: jax.Array  # (2P, 1, 1)
 
     def __init__(self, model, basis):
         q = jnp.asarray(basis, dtype=model.mass.dtype)
         d = q.shape[1]
         qm = q.T / model.mass[None, :]  # Q^T M^-1
         b = jnp.concatenate([model.b_sun, model.b_ring])
-        c = jnp.concatenate([jnp.broadcast_to(model.c_sun, model.gamma_sun.shape),
-                             jnp.broadcast_to(model.c_ring, model.gamma_ring.shape)])
+        c = _mesh_damping(model)
         n_m = b.shape[0]
         self.mesh = b @ q
         dv = jnp.concatenate([-qm @ model.k_lin @ q, -qm @ (model.c_lin + (b.T * c) @ b) @ q, -qm @ b.T,
@@ -107,7 +109,6 @@ class _Block(eqx.Module):
                                  jnp.eye(n_m, dtype=q.dtype), jnp.zeros((n_m, 1), dtype=q.dtype)], axis=1)
         self.dv_rows = dv
         self.all_rows = jnp.concatenate([dv, force])
-        self.c_mesh = c[:, None, None]
 
     def __call__(self, k, forcing, x, v, forced, integrals=False):
         # x, v (d, segments, columns); k, forcing (2P, segments, 1), with
@@ -122,9 +123,15 @@ class _Block(eqx.Module):
         return v, out[:d], out[d:]
 
 
-def _mesh_inputs(model, t, offsets, c_mesh):
+def _mesh_damping(model):
+    # The mesh damping coefficients, sun meshes then ring meshes: (2P,).
+    return jnp.concatenate([jnp.broadcast_to(model.c_sun, model.gamma_sun.shape),
+                            jnp.broadcast_to(model.c_ring, model.gamma_ring.shape)])
+
+
+def _mesh_inputs(model, t, offsets):
     # Mesh stiffness k and the errors' share of the mesh force, k e + c e', of
-    # every segment, as (2P, segments, 1).
+    # every segment at local time t (scalar), as (2P, segments, 1).
     k_s, k_r = model.stiffness(t, offsets)
     e_s, de_s, e_r, de_r = model.excitation(t, offsets)
 
@@ -132,17 +139,70 @@ def _mesh_inputs(model, t, offsets, c_mesh):
         return jnp.concatenate([jnp.broadcast_to(a, offsets.shape + a.shape[-1:]).T for a in parts])[..., None]
 
     k = lead(k_s, k_r)
-    return k, k * lead(e_s, e_r) + c_mesh * lead(de_s, de_r)
+    return k, k * lead(e_s, e_r) + _mesh_damping(model)[:, None, None] * lead(de_s, de_r)
 
 
-def _segment_solve(model, field, z0, window, ts, steps_per_period, solver, adjoint):
-    # One solve over a segment's length, all segments side by side; they share
-    # one step grid (the mesh jumps repeat every period and the bolt passings of
-    # every segment are folded onto it). Saves at `ts` (local) and the end, or
-    # only the end (no dense output kept: on the maps' large state, keeping
-    # it cost a fifth of the solve).
-    kinks = jnp.mod(bolt_passings(model, window), SEGMENT_PERIODS)
-    grid = time_grid(model, SEGMENT_PERIODS, steps_per_period, kinks=kinks)
+# Where Tsit5 evaluates the field in a step [t0, t0 + h], as fractions of h
+# (its c, and 0 for the first step; c = 1 twice: FSAL).
+_TSIT5_STAGES = np.unique(np.concatenate([[0.0], np.asarray(diffrax.Tsit5.tableau.c, dtype=float)]))
+
+
+class _SegmentInputs(eqx.Module):
+    """The time-dependent inputs of the segments' field, `t -> (k, k e + c e')`, each (2P, segments, 1).
+
+    They depend on time only, not on the state. Evaluated inside the solve,
+    XLA on the CPU fused them into their consumer, a product with the (2P,
+    segments, columns) mesh deflections, and so re-evaluated the sines and
+    interpolants once per column: the maps solve took 54 ms, against 41 ms
+    with constant inputs (paper stage, 2-core CPU). With a Tsit5 solver
+    (`StagedTsit5`, `diffrax.Tsit5`) the field is only ever called at a
+    step's stage times, which the grid fixes, so they are all evaluated up
+    front in one vectorised call (`steps x 6` times) and the field looks its
+    time up: step by the grid, stage by the nearest of Tsit5's fractions.
+    The values are the same numbers as evaluating at those times, and so
+    are their derivatives with respect to the model. Another solver
+    evaluates them directly.
+    """
+
+    grid: jax.Array  # (steps + 1,): the segment's step grid, local mesh periods
+    model: PlanetaryModel | None
+    offsets: jax.Array  # (segments,): each segment's start, mesh periods
+    k: jax.Array | None  # (steps x stages, 2P, segments, 1), or None without the table
+    forcing: jax.Array | None
+
+    def __init__(self, model, window, steps_per_period, solver):
+        dtype = model.mass.dtype
+        # One step grid for all segments: the mesh jumps repeat every period,
+        # and the bolt passings of every segment are folded onto it.
+        kinks = jnp.mod(bolt_passings(model, window), SEGMENT_PERIODS)
+        self.grid = time_grid(model, SEGMENT_PERIODS, steps_per_period, kinks=kinks)
+        self.offsets = offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
+        if isinstance(solver, (StagedTsit5, diffrax.Tsit5)):
+            c = jnp.asarray(_TSIT5_STAGES, dtype=dtype)
+            times = self.grid[:-1, None] + c * (self.grid[1:] - self.grid[:-1])[:, None]
+            self.k, self.forcing = jax.vmap(lambda t: _mesh_inputs(model, t, offsets))(jnp.ravel(times))
+            self.model = None
+        else:
+            self.k = self.forcing = None
+            self.model = model
+
+    def __call__(self, t):
+        if self.k is None:
+            return _mesh_inputs(self.model, t, self.offsets)
+        n = self.grid.shape[0] - 1
+        j = jnp.clip(jnp.searchsorted(self.grid, t, side="right", method="compare_all") - 1, 0, n - 1)
+        frac = (t - self.grid[j]) / (self.grid[j + 1] - self.grid[j])
+        c = jnp.asarray(_TSIT5_STAGES, dtype=self.grid.dtype)
+        row = j * c.shape[0] + jnp.argmin(jnp.abs(frac - c))
+        return self.k[row], self.forcing[row]
+
+
+def _segment_solve(field, z0, inputs, ts, solver, adjoint):
+    # One solve over a segment's length, all segments side by side on
+    # `inputs.grid`. Saves at `ts` (local) and the end, or only the end (no
+    # dense output kept: on the maps' large state, keeping it cost a fifth of
+    # the solve).
+    grid = inputs.grid
     if ts is None:
         saveat = diffrax.SaveAt(t1=True)
     else:
@@ -153,7 +213,7 @@ def _segment_solve(model, field, z0, window, ts, steps_per_period, solver, adjoi
     )
 
 
-def _segment_maps(model, blocks, window, steps_per_period, solver, adjoint):
+def _segment_maps(model, blocks, inputs, solver, adjoint):
     """Every segment's affine map `(rows 2·dof, segments, 2·dof + 1)` (homogeneous columns, then forced).
 
     Parallel in time: the `window` one-period segments are integrated side by
@@ -164,7 +224,7 @@ def _segment_maps(model, blocks, window, steps_per_period, solver, adjoint):
     """
     n = model.layout.size
     dtype = model.mass.dtype
-    offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
+    window = inputs.offsets.shape[0]
     parts = [(_Block(model, q), q.shape[1], paired) for q, paired in blocks]
     z0, forced = [], []
     for _, d, paired in parts:
@@ -175,16 +235,22 @@ def _segment_maps(model, blocks, window, steps_per_period, solver, adjoint):
         full = jnp.broadcast_to(cols[:, None, :], (2 * d, window, 2 * h + 1))
         z0.append((full[:d], full[d:]))
         forced.append(jnp.zeros(2 * h + 1, dtype=dtype).at[-1].set(1.0))
-    c_mesh = parts[0][0].c_mesh
+    # The state as (positions, velocities) of all blocks: with StagedTsit5
+    # (the default) the maps are integrated by its second-order form, the
+    # same method (see `SecondOrderTsit5`).
+    z0 = (tuple(x for x, _ in z0), tuple(v for _, v in z0))
+    if isinstance(solver, StagedTsit5):
+        solver = SecondOrderTsit5()
 
     def field(t, z, args):
-        k, forcing = _mesh_inputs(model, t, offsets, c_mesh)
-        return tuple(blk(k, forcing, x, v, g) for (blk, _, _), (x, v), g in zip(parts, z, forced))
+        k, forcing = inputs(t)
+        dv = tuple(blk(k, forcing, x, v, g)[1] for (blk, _, _), x, v, g in zip(parts, *z, forced))
+        return z[1], dv
 
-    sol = _segment_solve(model, field, tuple(z0), window, None, steps_per_period, solver, adjoint)
+    sol = _segment_solve(field, z0, inputs, None, solver, adjoint)
     maps = jnp.zeros((2 * n, window, 2 * n + 1), dtype=dtype)
-    for (q, paired), (_, d, _), end in zip(blocks, parts, sol.ys):
-        end = jnp.concatenate([end[0][-1], end[1][-1]])  # (2d, segments, cols)
+    for (q, paired), (_, d, _), x_end, v_end in zip(blocks, parts, *sol.ys):
+        end = jnp.concatenate([x_end[-1], v_end[-1]])  # (2d, segments, cols)
         homog = end[:, :, :-1]
         if paired:
             h = d // 2
@@ -204,22 +270,22 @@ def _segment_maps(model, blocks, window, steps_per_period, solver, adjoint):
     return maps, sol
 
 
-def _segment_march(model, starts, window, ts, steps_per_period, solver, adjoint):
+def _segment_march(model, starts, inputs, ts, solver, adjoint):
     # Each segment from its start state, side by side, with the force integrals:
     # the window's saved states and exact force means (a vector per segment).
     n = model.layout.size
     n_p = model.layout.n_planets
     dtype = model.mass.dtype
-    offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
+    window = inputs.offsets.shape[0]
     blk = _Block(model, jnp.eye(n, dtype=dtype))
     one = jnp.ones(1, dtype=dtype)
 
     def field(t, z, args):
-        k, forcing = _mesh_inputs(model, t, offsets, blk.c_mesh)
+        k, forcing = inputs(t)
         return blk(k, forcing, z[0], z[1], one, integrals=True)
 
     z0 = (starts[:, :n].T[:, :, None], starts[:, n:].T[:, :, None], jnp.zeros((2 * n_p, window, 1), dtype=dtype))
-    return _segment_solve(model, field, z0, window, ts, steps_per_period, solver, adjoint)
+    return _segment_solve(field, z0, inputs, ts, solver, adjoint)
 
 
 def _compose(maps):
@@ -289,7 +355,8 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
     ts = (jnp.arange(window * saves_per_period, dtype=dtype) + 0.5) / saves_per_period
 
     blocks = symmetry_blocks(model.layout) if cyclic_symmetric(system) else [(np.eye(n), False)]
-    maps, sol = _segment_maps(model, blocks, window, steps_per_period, solver, adjoint)
+    inputs = _SegmentInputs(model, window, steps_per_period, solver)
+    maps, sol = _segment_maps(model, blocks, inputs, solver, adjoint)
     phi, c = _compose(maps)
     eye = jnp.eye(2 * n, dtype=dtype)
     y_star = solve(eye - phi, c)
@@ -298,7 +365,7 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
     if not tooth_separation:
         starts = _segment_starts(maps, y_star)
         local = (jnp.arange(SEGMENT_PERIODS * saves_per_period, dtype=dtype) + 0.5) / saves_per_period
-        march = _segment_march(model, starts, window, local, steps_per_period, solver, adjoint)
+        march = _segment_march(model, starts, inputs, local, solver, adjoint)
         zs = jnp.concatenate(march.ys, axis=1)[..., 0]  # (saves + 1, rows, segments)
         ys = jnp.moveaxis(zs[:-1, : 2 * n], 2, 0).reshape(-1, 2 * n)
         integrals = jnp.sum(zs[-1, 2 * n:], axis=1)

@@ -9,7 +9,8 @@ import pytest
 import jaxgear as jg
 from jaxgear._lumped import Layout
 from jaxgear._model import PlanetaryModel
-from jaxgear._periodic import _segment_maps
+from jaxgear._periodic import _segment_maps, _SegmentInputs
+from jaxgear._rk import SecondOrderTsit5
 from jaxgear._symmetry import cyclic_symmetric, planet_rotation, symmetry_blocks
 
 
@@ -75,8 +76,9 @@ def test_block_reduced_maps_equal_the_full_ones(model):
     # rebuilt by J) equal those of the whole space (35 columns).
     adj = diffrax.RecursiveCheckpointAdjoint()
     solver = jg.StagedTsit5()
-    reduced, _ = _segment_maps(model, symmetry_blocks(model.layout), 27, 64, solver, adj)
-    full, _ = _segment_maps(model, [(np.eye(17), False)], 27, 64, solver, adj)
+    inputs = _SegmentInputs(model, 27, 64, solver)
+    reduced, _ = _segment_maps(model, symmetry_blocks(model.layout), inputs, solver, adj)
+    full, _ = _segment_maps(model, [(np.eye(17), False)], inputs, solver, adj)
     # Relative to each segment's largest entry. The homogeneous columns agree
     # to 1e-12; the forced column (static deflection under the full load,
     # entries up to ~30, built from cancelling terms) to 1e-9.
@@ -84,6 +86,56 @@ def test_block_reduced_maps_equal_the_full_ones(model):
     err = jnp.abs(reduced - full) / scale
     assert float(jnp.max(err[..., :-1])) < 1e-12
     assert float(jnp.max(err[..., -1])) < 1e-9
+
+
+def test_second_order_tsit5_is_tsit5():
+    # The Nystrom form of Tsit5 on (x, v) with x' = v: Tsit5's numbers to
+    # rounding, at the steps and through the dense output.
+    def field(t, y, args):
+        x, v = y
+        return v, {"a": -x["a"] - 0.1 * v["a"] + jnp.sin(3 * t)}
+
+    kw = dict(t0=0.0, t1=5.0, dt0=None, stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
+              saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)))
+    flat = diffrax.ODETerm(lambda t, y, args: jnp.stack([y[1], -y[0] - 0.1 * y[1] + jnp.sin(3 * t)]))
+    a = diffrax.diffeqsolve(flat, diffrax.Tsit5(), y0=jnp.array([1.0, 0.0]), **kw).ys
+    x, v = diffrax.diffeqsolve(diffrax.ODETerm(field), SecondOrderTsit5(),
+                               y0=({"a": jnp.array(1.0)}, {"a": jnp.array(0.0)}), **kw).ys
+    assert float(jnp.max(jnp.abs(a[:, 0] - x["a"]))) < 1e-14
+    assert float(jnp.max(jnp.abs(a[:, 1] - v["a"]))) < 1e-14
+
+
+def test_tabulated_segment_inputs_equal_direct_evaluation(model):
+    # With a Tsit5 solver the periodic solve looks the mesh inputs up in a
+    # table made at every stage time of its grid; another solver evaluates
+    # them. At every stage time (jump-straddling steps 1e-9 long included) the
+    # two are the same numbers.
+    from jaxgear._periodic import _TSIT5_STAGES
+
+    table = _SegmentInputs(model, 27, 64, jg.StagedTsit5())
+    direct = _SegmentInputs(model, 27, 64, diffrax.Heun())
+    assert table.k is not None and direct.k is None
+    grid = np.asarray(table.grid)
+    h = np.diff(grid)
+    assert np.min(h) < 1e-8  # the straddles are there
+    for j in list(range(0, 64, 5)) + [int(np.argmin(h)), 63]:
+        for c in _TSIT5_STAGES:
+            t = grid[j] + c * h[j]
+            for u, w in zip(table(t), direct(t)):
+                np.testing.assert_allclose(np.asarray(u), np.asarray(w), rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.slow  # ~20 s: two compiles of the segment maps
+def test_maps_with_second_order_tsit5_equal_diffrax_tsit5(model):
+    # The default (StagedTsit5, integrated as SecondOrderTsit5) against
+    # diffrax's own Tsit5 on the same (positions, velocities) state.
+    adj = diffrax.RecursiveCheckpointAdjoint()
+    blocks = symmetry_blocks(model.layout)
+    inputs = _SegmentInputs(model, 27, 64, jg.StagedTsit5())
+    ours, _ = _segment_maps(model, blocks, inputs, jg.StagedTsit5(), adj)
+    theirs, _ = _segment_maps(model, blocks, inputs, diffrax.Tsit5(), adj)
+    scale = jnp.max(jnp.abs(theirs), axis=(0, 2), keepdims=True)
+    assert float(jnp.max(jnp.abs(ours - theirs) / scale)) < 1e-12
 
 
 def test_staged_tsit5_is_tsit5():
