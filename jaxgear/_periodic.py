@@ -7,9 +7,10 @@ The map over one period is affine, $y(T) = \\Phi\\,y(0) + c$, so the periodic
 orbit is one linear solve, $(I - \\Phi)\\,y^* = c$, with no transient to
 march through.
 
-How it is computed (parallel in time: two diffrax solves over one mesh
-period each, on one period's jump-aligned step grid; the mesh jumps repeat
-every period and the bolt passings of all segments are folded onto it):
+How it is computed (parallel in time: diffrax solves over one mesh period,
+all segments side by side, on one period's jump-aligned step grid; the mesh
+jumps repeat every period and the bolt passings of all segments are folded
+onto it):
 
 1. The window is cut into its $T$ one-period segments, and every segment's
    affine map $(\\Phi_j, c_j)$ is integrated from the identity, all segments
@@ -28,8 +29,13 @@ every period and the bolt passings of all segments are folded onto it):
    the orbit's state at every segment start follow.
 3. Every segment is marched again from its start state (a vector per
    segment, side by side), saving the window's states and integrating the
-   mesh forces for exact means. Each segment's end must meet the next
-   segment's start: their largest relative gap (`SEGMENT_TOL`) is checked.
+   mesh forces for exact means. The maps pass is run in `MARCH_SPLITS`
+   consecutive solves, so the orbit is known at those cuts too, and this
+   march runs on the quarter segments side by side, each on its own steps in
+   step-index time: a quarter of the sequential steps (this pass costs
+   per-step overhead, not arithmetic; on the paper's stage the march without
+   its saves went from 10.2 to 7.4 ms, 2-core CPU). Each piece's end must meet the next one's start: their largest
+   relative gap (`SEGMENT_TOL`) is checked.
 
 The eigenvalues of $\\Phi$ are the Floquet multipliers: the orbit is
 parametrically stable when all lie inside the unit circle. Inside jit the
@@ -41,6 +47,8 @@ With tooth separation on, the map is not affine: Newton shooting on
 $P(y) - y = 0$, its Jacobian the variational (monodromy) matrix of the
 nonlinear field at the current iterate, started from the contact-kept orbit.
 """
+
+from collections.abc import Callable
 
 import diffrax
 import equinox as eqx
@@ -58,6 +66,7 @@ NEWTON_ITERATIONS = 8
 NEWTON_TOL = 1e-12  # relative size of the shooting defect
 SEGMENT_PERIODS = 1  # length of the segments integrated side by side (mesh periods)
 SEGMENT_TOL = 1e-8  # largest relative gap between a marched segment's end and the next start
+MARCH_SPLITS = 4  # sub-segments per segment in the orbit's march (when the steps divide)
 
 
 def spectral_radius(a, squarings: int = 12):
@@ -162,67 +171,122 @@ class _SegmentInputs(eqx.Module):
     The values are the same numbers as evaluating at those times, and so
     are their derivatives with respect to the model. Another solver
     evaluates them directly.
+
+    The march of the orbit (pass 3 of the module docstring) cuts every
+    segment into `splits` sub-segments of `steps / splits` steps, all side by
+    side in step-index time (`sub`, `sub_steps`): a quarter of the sequential
+    steps, each on a 4x wider state.
     """
 
     grid: jax.Array  # (steps + 1,): the segment's step grid, local mesh periods
     model: PlanetaryModel | None
     offsets: jax.Array  # (segments,): each segment's start, mesh periods
-    k: jax.Array | None  # (steps x stages, 2P, segments, 1), or None without the table
+    k: jax.Array | None  # (splits, steps / splits x stages, 2P, segments, 1), or None without the table
     forcing: jax.Array | None
+    sub_steps: jax.Array  # (steps / splits, splits x segments, 1): each sub-segment's step lengths
+    splits: int = eqx.field(static=True)
 
     def __init__(self, model, window, steps_per_period, solver):
         dtype = model.mass.dtype
         # One step grid for all segments: the mesh jumps repeat every period,
         # and the bolt passings of every segment are folded onto it.
         kinks = jnp.mod(bolt_passings(model, window), SEGMENT_PERIODS)
-        self.grid = time_grid(model, SEGMENT_PERIODS, steps_per_period, kinks=kinks)
+        self.grid = grid = time_grid(model, SEGMENT_PERIODS, steps_per_period, kinks=kinks)
         self.offsets = offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
-        if isinstance(solver, (StagedTsit5, diffrax.Tsit5)):
+        steps = grid.shape[0] - 1
+        tabulate = isinstance(solver, (StagedTsit5, diffrax.Tsit5))
+        self.splits = q = MARCH_SPLITS if tabulate and steps % MARCH_SPLITS == 0 else 1
+        m = steps // q
+        # Sub-segment s = i * window + p is the i-th 1/splits of segment p;
+        # the table's rows are (step in the sub-segment, stage).
+        h = (grid[1:] - grid[:-1]).reshape(q, m)
+        self.sub_steps = jnp.repeat(h.T, window, axis=1)[..., None]
+        if tabulate:
             c = jnp.asarray(_TSIT5_STAGES, dtype=dtype)
-            times = self.grid[:-1, None] + c * (self.grid[1:] - self.grid[:-1])[:, None]
-            self.k, self.forcing = jax.vmap(lambda t: _mesh_inputs(model, t, offsets))(jnp.ravel(times))
+            times = grid[:-1].reshape(q, m)[:, :, None] + c * h[:, :, None]  # (splits, m, stages)
+            k, f = jax.vmap(lambda t: _mesh_inputs(model, t, offsets))(jnp.ravel(times))
+            self.k, self.forcing = (a.reshape((q, m * c.shape[0]) + a.shape[1:]) for a in (k, f))
             self.model = None
         else:
             self.k = self.forcing = None
             self.model = model
 
-    def __call__(self, t):
+    def __call__(self, t, split=0):
+        """The inputs of every segment at local time `t`, inside the `split`-th sub-segment (static)."""
         if self.k is None:
             return _mesh_inputs(self.model, t, self.offsets)
-        n = self.grid.shape[0] - 1
-        j = jnp.clip(jnp.searchsorted(self.grid, t, side="right", method="compare_all") - 1, 0, n - 1)
-        frac = (t - self.grid[j]) / (self.grid[j + 1] - self.grid[j])
+        m = self.sub_steps.shape[0]
+        g = self.grid[split * m:(split + 1) * m + 1]
+        j = jnp.clip(jnp.searchsorted(g, t, side="right", method="compare_all") - 1, 0, m - 1)
+        frac = (t - g[j]) / (g[j + 1] - g[j])
+        row = self._row(j, frac)
+        return self.k[split, row], self.forcing[split, row]
+
+    def _row(self, j, frac):
         c = jnp.asarray(_TSIT5_STAGES, dtype=self.grid.dtype)
-        row = j * c.shape[0] + jnp.argmin(jnp.abs(frac - c))
-        return self.k[row], self.forcing[row]
+        return j * c.shape[0] + jnp.argmin(jnp.abs(frac - c))
+
+    def sub(self, tau):
+        """The inputs of every sub-segment at step-index time `tau` (step j + fraction), (2P, splits x W, 1)."""
+        m = self.sub_steps.shape[0]
+        j = jnp.clip(jnp.floor(tau).astype(jnp.int32), 0, m - 1)
+        frac = tau - j
+        if self.k is None:  # one split: tau maps to one local time for all
+            return _mesh_inputs(self.model, self.grid[j] + frac * (self.grid[j + 1] - self.grid[j]), self.offsets)
+        row = self._row(j, frac)
+        # (splits, 2P, W, 1) -> (2P, splits x W, 1)
+        return tuple(jnp.moveaxis(a[:, row], 0, 1).reshape(a.shape[2], -1, 1) for a in (self.k, self.forcing))
+
+    def save_positions(self, ts):
+        """For local times `ts` (in one segment): the sub-segment holding each and its step-index time there."""
+        m = self.sub_steps.shape[0]
+        g = self.grid
+        split = jnp.searchsorted(g[m:-1:m], ts, side="right")
+        j = jnp.clip(jnp.searchsorted(g, ts, side="right") - 1, 0, g.shape[0] - 2)
+        tau = (j - split * m) + (ts - g[j]) / (g[j + 1] - g[j])
+        return split, jnp.clip(tau, 0.0, float(m))
 
 
-def _segment_solve(field, z0, inputs, ts, solver, adjoint):
-    # One solve over a segment's length, all segments side by side on
-    # `inputs.grid`. Saves at `ts` (local) and the end, or only the end (no
-    # dense output kept: on the maps' large state, keeping it cost a fifth of
-    # the solve).
-    grid = inputs.grid
-    if ts is None:
-        saveat = diffrax.SaveAt(t1=True)
-    else:
-        saveat = diffrax.SaveAt(ts=jnp.concatenate([ts, jnp.array([float(SEGMENT_PERIODS)], dtype=ts.dtype)]))
+class _SubSegmentTerm(diffrax.AbstractTerm):
+    # The march's field in step-index time tau: d/dtau = h_s(step) d/dt, with
+    # h_s the step length of sub-segment s. The factor is the control (the
+    # field itself is d/dt, continuous in tau, so Tsit5's FSAL stays valid).
+    vector_field: Callable
+    sub_steps: jax.Array  # (steps, sub-segments, 1)
+
+    def vf(self, t, y, args):
+        return self.vector_field(t, y, args)
+
+    def contr(self, t0, t1, **kwargs):
+        j = jnp.clip(jnp.round(t0).astype(jnp.int32), 0, self.sub_steps.shape[0] - 1)
+        return (t1 - t0) * self.sub_steps[j]
+
+    def prod(self, vf, control):
+        return jax.tree_util.tree_map(lambda v: v * control, vf)
+
+
+def _segment_solve(field, z0, grid, solver, adjoint):
+    # One solve over `grid`, all segments side by side, saving only the end
+    # (no dense output kept: on the maps' large state, keeping it cost a fifth
+    # of the solve).
     return diffrax.diffeqsolve(
-        diffrax.ODETerm(field), solver, 0.0, float(SEGMENT_PERIODS), None, z0, saveat=saveat,
+        diffrax.ODETerm(field), solver, grid[0], grid[-1], None, z0, saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=diffrax.StepTo(grid), max_steps=grid.shape[0], adjoint=adjoint, throw=False,
     )
 
 
 def _segment_maps(model, blocks, inputs, solver, adjoint):
-    """Every segment's affine map `(rows 2·dof, segments, 2·dof + 1)` (homogeneous columns, then forced).
+    """Every segment's affine map from its start to each of its `inputs.splits` cut points.
 
-    Parallel in time: the `window` one-period segments are integrated side by
-    side, as the middle axis of the state, from the identity. With the planet
-    symmetry (`_symmetry`) each invariant block is integrated in its own
-    coordinates, and a 2-D pair only on half its basis (the other half is
-    $J$ of it); without it there is one block, the whole space.
+    Returns `(maps, results, num_steps)`: `maps` (splits, rows 2·dof,
+    segments, 2·dof + 1), homogeneous columns then the forced one; the last
+    is the one-period map. Parallel in time: the `window` one-period segments
+    are integrated side by side, as the middle axis of the state, from the
+    identity, in `splits` consecutive solves (each saves only its end). With
+    the planet symmetry (`_symmetry`) each invariant block is integrated in
+    its own coordinates, and a 2-D pair only on half its basis (the other
+    half is $J$ of it); without it there is one block, the whole space.
     """
-    n = model.layout.size
     dtype = model.mass.dtype
     window = inputs.offsets.shape[0]
     parts = [(_Block(model, q), q.shape[1], paired) for q, paired in blocks]
@@ -238,19 +302,35 @@ def _segment_maps(model, blocks, inputs, solver, adjoint):
     # The state as (positions, velocities) of all blocks: with StagedTsit5
     # (the default) the maps are integrated by its second-order form, the
     # same method (see `SecondOrderTsit5`).
-    z0 = (tuple(x for x, _ in z0), tuple(v for _, v in z0))
+    z = (tuple(x for x, _ in z0), tuple(v for _, v in z0))
     if isinstance(solver, StagedTsit5):
         solver = SecondOrderTsit5()
 
-    def field(t, z, args):
-        k, forcing = inputs(t)
+    def field(t, z, split):
+        k, forcing = inputs(t, split)
         dv = tuple(blk(k, forcing, x, v, g)[1] for (blk, _, _), x, v, g in zip(parts, *z, forced))
         return z[1], dv
 
-    sol = _segment_solve(field, z0, inputs, None, solver, adjoint)
-    maps = jnp.zeros((2 * n, window, 2 * n + 1), dtype=dtype)
-    for (q, paired), (_, d, _), x_end, v_end in zip(blocks, parts, *sol.ys):
-        end = jnp.concatenate([x_end[-1], v_end[-1]])  # (2d, segments, cols)
+    m = (inputs.grid.shape[0] - 1) // inputs.splits
+    maps, results, num_steps = [], [], 0
+    for i in range(inputs.splits):
+        sol = _segment_solve(lambda t, z, args, i=i: field(t, z, i), z, inputs.grid[i * m:(i + 1) * m + 1],
+                             solver, adjoint)
+        z = jax.tree_util.tree_map(lambda a: a[-1], sol.ys)
+        maps.append(_full_maps(model, blocks, parts, z))
+        results.append(sol.result)
+        num_steps = num_steps + sol.stats["num_steps"]
+    return jnp.stack(maps), results, num_steps
+
+
+def _full_maps(model, blocks, parts, z):
+    # The blocks' columns (positions, velocities) -> affine maps of the whole
+    # state, (rows 2·dof, segments, 2·dof + 1).
+    n = model.layout.size
+    dtype = model.mass.dtype
+    maps = 0.0
+    for (q, paired), (_, d, _), x_end, v_end in zip(blocks, parts, *z):
+        end = jnp.concatenate([x_end, v_end])  # (2d, segments, cols)
         homog = end[:, :, :-1]
         if paired:
             h = d // 2
@@ -267,25 +347,48 @@ def _segment_maps(model, blocks, inputs, solver, adjoint):
         phi = jnp.einsum("ia,asb,jb->sij", t_b, homog, t_b)
         c = jnp.einsum("ia,as->si", t_b, end[:, :, -1])
         maps = maps + jnp.moveaxis(jnp.concatenate([phi, c[:, :, None]], axis=-1), 0, 1)
-    return maps, sol
+    return maps
 
 
 def _segment_march(model, starts, inputs, ts, solver, adjoint):
-    # Each segment from its start state, side by side, with the force integrals:
-    # the window's saved states and exact force means (a vector per segment).
+    """March the orbit over every sub-segment from its start, side by side, with the force integrals.
+
+    `starts` (splits x segments, 2·dof), sub-segment `i * segments + p` the
+    i-th part of segment p; `ts` local save times in a segment. All
+    sub-segments are integrated in step-index time (`_SubSegmentTerm`), each
+    on its own steps of the grid. Returns `(ys (segments x saves, 2·dof),
+    force integrals (2P,), ends (splits x segments, 2·dof), result, steps)`.
+    """
     n = model.layout.size
     n_p = model.layout.n_planets
     dtype = model.mass.dtype
     window = inputs.offsets.shape[0]
+    m = inputs.sub_steps.shape[0]
     blk = _Block(model, jnp.eye(n, dtype=dtype))
     one = jnp.ones(1, dtype=dtype)
 
-    def field(t, z, args):
-        k, forcing = inputs(t)
+    def field(tau, z, args):
+        k, forcing = inputs.sub(tau)
         return blk(k, forcing, z[0], z[1], one, integrals=True)
 
-    z0 = (starts[:, :n].T[:, :, None], starts[:, n:].T[:, :, None], jnp.zeros((2 * n_p, window, 1), dtype=dtype))
-    return _segment_solve(field, z0, inputs, ts, solver, adjoint)
+    subs = starts.shape[0]
+    z0 = (starts[:, :n].T[:, :, None], starts[:, n:].T[:, :, None], jnp.zeros((2 * n_p, subs, 1), dtype=dtype))
+    # Each save from its own sub-segment: every sub-segment is saved at the
+    # step-index times of all the saves (sorted), and the right ones picked.
+    split, tau = inputs.save_positions(ts)
+    order = jnp.argsort(tau)
+    taus = jnp.arange(m + 1, dtype=dtype)
+    sol = diffrax.diffeqsolve(
+        _SubSegmentTerm(field, inputs.sub_steps), solver, 0.0, float(m), None, z0,
+        saveat=diffrax.SaveAt(ts=jnp.concatenate([tau[order], jnp.array([float(m)], dtype=dtype)])),
+        stepsize_controller=diffrax.StepTo(taus), max_steps=m + 1, adjoint=adjoint, throw=False,
+    )
+    rank = jnp.argsort(order)  # save i is the rank[i]-th saved
+    cols = (split[:, None] * window + jnp.arange(window)[None, :])[:, None, :]  # (saves, 1, segments)
+    y = jnp.concatenate([jnp.take_along_axis(a[rank, ..., 0], cols, axis=2) for a in sol.ys[:2]], axis=1)
+    ys = jnp.moveaxis(y, 2, 0).reshape(-1, 2 * n)  # (segments x saves, 2 dof)
+    xe, ve, ie = (a[-1, ..., 0] for a in sol.ys)
+    return ys, jnp.sum(ie, axis=1), jnp.concatenate([xe, ve]).T, sol.result, sol.stats["num_steps"]
 
 
 def _compose(maps):
@@ -356,24 +459,28 @@ def _periodic(system, window, saves_per_period, steps_per_period, solver, tooth_
 
     blocks = symmetry_blocks(model.layout) if cyclic_symmetric(system) else [(np.eye(n), False)]
     inputs = _SegmentInputs(model, window, steps_per_period, solver)
-    maps, sol = _segment_maps(model, blocks, inputs, solver, adjoint)
+    cuts, results, num_steps = _segment_maps(model, blocks, inputs, solver, adjoint)
+    maps = cuts[-1]
     phi, c = _compose(maps)
     eye = jnp.eye(2 * n, dtype=dtype)
     y_star = solve(eye - phi, c)
-    result, num_steps = sol.result, sol.stats["num_steps"]
+    result = results[0]
+    for r in results[1:]:
+        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, r, result)
 
     if not tooth_separation:
-        starts = _segment_starts(maps, y_star)
+        # The orbit at every segment's start, then at every cut inside it.
+        starts = _segment_starts(maps, y_star)  # (segments, 2 dof)
+        inner = jnp.einsum("kisj,sj->ksi", cuts[:-1, :, :, :-1], starts) + jnp.moveaxis(cuts[:-1, :, :, -1], 1, 2)
+        subs = jnp.concatenate([starts[None], inner]).reshape(-1, 2 * n)  # sub-segment i * window + p
         local = (jnp.arange(SEGMENT_PERIODS * saves_per_period, dtype=dtype) + 0.5) / saves_per_period
-        march = _segment_march(model, starts, inputs, local, solver, adjoint)
-        zs = jnp.concatenate(march.ys, axis=1)[..., 0]  # (saves + 1, rows, segments)
-        ys = jnp.moveaxis(zs[:-1, : 2 * n], 2, 0).reshape(-1, 2 * n)
-        integrals = jnp.sum(zs[-1, 2 * n:], axis=1)
-        # Each segment must end where the next starts (the last on the first).
-        ends = zs[-1, : 2 * n].T
-        defect = jnp.max(jnp.abs(ends - jnp.roll(starts, -1, axis=0))) / jnp.maximum(jnp.max(jnp.abs(starts)), 1e-300)
-        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, march.result, result)
-        num_steps = num_steps + march.stats["num_steps"]
+        ys, integrals, ends, march_result, march_steps = _segment_march(model, subs, inputs, local, solver, adjoint)
+        # Each sub-segment must end where the next starts (the last on the first).
+        following = np.arange(subs.shape[0]) + window
+        following[-window:] = np.roll(np.arange(window), -1)
+        defect = jnp.max(jnp.abs(ends - subs[following])) / jnp.maximum(jnp.max(jnp.abs(subs)), 1e-300)
+        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, march_result, result)
+        num_steps = num_steps + march_steps
     else:
         # Newton shooting from the contact-kept orbit; Jacobian by forward mode
         # through the solve (diffrax.ForwardMode), solved without LAPACK.

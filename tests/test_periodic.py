@@ -112,3 +112,34 @@ def test_periodic_without_planet_symmetry_equals_transient():
     assert int(periodic.status) == 0
     for name in COEFFICIENTS:
         assert abs(float(getattr(periodic, name)) - float(getattr(transient, name))) < 1e-7, name
+
+
+@pytest.mark.slow  # ~100 s: four periodic compiles
+def test_periodic_with_other_solvers():
+    # The mesh inputs are tabulated for a Tsit5 solver and evaluated for any
+    # other; the orbit's march runs on quarter segments when the steps divide
+    # by 4, else on whole ones. Every path gives the same orbit to rounding:
+    # - diffrax's own Tsit5 (tabulated, first-order state for the maps);
+    # - on 130 steps a period (whole segments), StagedTsit5 (tabulated) and
+    #   an explicit RK with Tsit5's tableau that is not a Tsit5 (evaluated).
+    import diffrax
+
+    class TableauTsit5(diffrax.AbstractERK):
+        tableau = diffrax.Tsit5.tableau
+        interpolation_cls = diffrax.Tsit5.interpolation_cls
+
+        def order(self, terms):
+            return 5
+
+    s = jg.paper_system()
+    kw = dict(method="periodic", saves_per_period=16)
+    base = jg.load_sharing(s, **kw)
+    tsit5 = jg.load_sharing(s, solver=diffrax.Tsit5(), **kw)
+    whole = jg.load_sharing(s, steps_per_period=130, **kw)
+    evaluated = jg.load_sharing(s, steps_per_period=130, solver=TableauTsit5(), **kw)
+    assert all(int(r.status) == 0 for r in (tsit5, whole, evaluated))
+    for name in COEFFICIENTS:
+        assert abs(float(getattr(tsit5, name)) - float(getattr(base, name))) < 1e-12, name
+        assert abs(float(getattr(evaluated, name)) - float(getattr(whole, name))) < 1e-12, name
+    # 130 steps is another discretisation of the same orbit (Tsit5, 5th order): 1.8e-6 apart.
+    assert 1e-12 < abs(float(whole.dynamic_factor_external) - float(base.dynamic_factor_external)) < 1e-5

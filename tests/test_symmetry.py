@@ -77,12 +77,13 @@ def test_block_reduced_maps_equal_the_full_ones(model):
     adj = diffrax.RecursiveCheckpointAdjoint()
     solver = jg.StagedTsit5()
     inputs = _SegmentInputs(model, 27, 64, solver)
-    reduced, _ = _segment_maps(model, symmetry_blocks(model.layout), inputs, solver, adj)
-    full, _ = _segment_maps(model, [(np.eye(17), False)], inputs, solver, adj)
+    reduced = _segment_maps(model, symmetry_blocks(model.layout), inputs, solver, adj)[0]
+    full = _segment_maps(model, [(np.eye(17), False)], inputs, solver, adj)[0]
     # Relative to each segment's largest entry. The homogeneous columns agree
     # to 1e-12; the forced column (static deflection under the full load,
     # entries up to ~30, built from cancelling terms) to 1e-9.
-    scale = jnp.max(jnp.abs(full), axis=(0, 2), keepdims=True)
+    # (cuts, rows, segments, columns): every cut of every segment.
+    scale = jnp.max(jnp.abs(full), axis=(1, 3), keepdims=True)
     err = jnp.abs(reduced - full) / scale
     assert float(jnp.max(err[..., :-1])) < 1e-12
     assert float(jnp.max(err[..., -1])) < 1e-9
@@ -108,21 +109,34 @@ def test_second_order_tsit5_is_tsit5():
 def test_tabulated_segment_inputs_equal_direct_evaluation(model):
     # With a Tsit5 solver the periodic solve looks the mesh inputs up in a
     # table made at every stage time of its grid; another solver evaluates
-    # them. At every stage time (jump-straddling steps 1e-9 long included) the
-    # two are the same numbers.
+    # them. At every stage time (jump-straddling steps 1e-9 long included),
+    # by local time for the maps and by step-index time for the orbit's
+    # march on quarter segments, the two are the same numbers.
     from jaxgear._periodic import _TSIT5_STAGES
 
     table = _SegmentInputs(model, 27, 64, jg.StagedTsit5())
     direct = _SegmentInputs(model, 27, 64, diffrax.Heun())
     assert table.k is not None and direct.k is None
+    assert (table.splits, direct.splits) == (4, 1)
     grid = np.asarray(table.grid)
     h = np.diff(grid)
     assert np.min(h) < 1e-8  # the straddles are there
-    for j in list(range(0, 64, 5)) + [int(np.argmin(h)), 63]:
+    for j in sorted(set(range(0, 64, 5)) | {int(np.argmin(h)), 15, 16, 63}):
+        split, local = divmod(j, 16)
         for c in _TSIT5_STAGES:
             t = grid[j] + c * h[j]
-            for u, w in zip(table(t), direct(t)):
+            want = direct(t)
+            for u, w in zip(table(t, split), want):
                 np.testing.assert_allclose(np.asarray(u), np.asarray(w), rtol=1e-13, atol=1e-13)
+            for u, w in zip(table.sub(local + c), want):
+                np.testing.assert_allclose(np.asarray(u[:, 27 * split:27 * (split + 1)]), np.asarray(w),
+                                           rtol=1e-13, atol=1e-13)
+            assert float(table.sub_steps[local, 27 * split, 0]) == h[j]
+    # Save times -> (quarter, step-index time) and back.
+    ts = (np.arange(64) + 0.5) / 64
+    split, tau = (np.asarray(a) for a in table.save_positions(jnp.asarray(ts)))
+    j = split * 16 + np.floor(tau).astype(int)
+    np.testing.assert_allclose(grid[j] + (tau - np.floor(tau)) * h[j], ts, rtol=0, atol=1e-15)
 
 
 @pytest.mark.slow  # ~20 s: two compiles of the segment maps
@@ -132,9 +146,9 @@ def test_maps_with_second_order_tsit5_equal_diffrax_tsit5(model):
     adj = diffrax.RecursiveCheckpointAdjoint()
     blocks = symmetry_blocks(model.layout)
     inputs = _SegmentInputs(model, 27, 64, jg.StagedTsit5())
-    ours, _ = _segment_maps(model, blocks, inputs, jg.StagedTsit5(), adj)
-    theirs, _ = _segment_maps(model, blocks, inputs, diffrax.Tsit5(), adj)
-    scale = jnp.max(jnp.abs(theirs), axis=(0, 2), keepdims=True)
+    ours = _segment_maps(model, blocks, inputs, jg.StagedTsit5(), adj)[0]
+    theirs = _segment_maps(model, blocks, inputs, diffrax.Tsit5(), adj)[0]
+    scale = jnp.max(jnp.abs(theirs), axis=(1, 3), keepdims=True)
     assert float(jnp.max(jnp.abs(ours - theirs) / scale)) < 1e-12
 
 
