@@ -34,8 +34,9 @@ onto it):
    march runs on the quarter segments side by side, each on its own steps in
    step-index time: a quarter of the sequential steps (this pass costs
    per-step overhead, not arithmetic; on the paper's stage the march without
-   its saves went from 10.2 to 7.4 ms, 2-core CPU). Each piece's end must meet the next one's start: their largest
-   relative gap (`SEGMENT_TOL`) is checked.
+   its saves went from 10.2 to 7.4 ms, 2-core CPU). Each piece's end must
+   meet the next one's start: their largest relative gap (`SEGMENT_TOL`) is
+   checked.
 
 The eigenvalues of $\\Phi$ are the Floquet multipliers: the orbit is
 parametrically stable when all lie inside the unit circle. Inside jit the

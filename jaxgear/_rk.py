@@ -12,6 +12,10 @@ fixed step grid it gives Tsit5's numbers to rounding; it has no error
 control of its own (`y_error` is Tsit5's embedded estimate, for a controller
 that wants it).
 
+`SecondOrderTsit5` is the same method for a state `(x, v)` with `x' = v`,
+its position stages formed from the stage accelerations (Runge–Kutta–Nyström
+form), for the periodic solve's maps.
+
 Reference: Ch. Tsitouras, Runge–Kutta pairs of order 5(4) satisfying only
 the first column simplifying assumption, Comput. Math. Appl. 62 (2011) 770.
 """
@@ -111,7 +115,7 @@ class SecondOrderTsit5(StagedTsit5):
             # Stage i: v0 + h sum_k a_ik f_k, x0 + h r_i v0 + h^2 sum_k (a^2)_ik f_k.
             vi = _scaled_sum(v0, h, a[i, :i], fs)
             xi = _second_order_sum(x0, h, [(rows[i], v0)], a2[i, : i - 1], fs[: i - 1])
-            out = terms.vf(t0 + float(_TABLEAU.c[i - 1]) * h, (xi, vi), args)
+            out = terms.vf(t0 + float(_TABLEAU.c[i - 1]) * (t1 - t0), (xi, vi), args)
             fs.append(out[1])
             vs.append(vi)
         # Tsit5 is FSAL: its last stage is the step's end (a[6] = b), so (xi, vi) is y1.
