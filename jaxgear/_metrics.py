@@ -82,7 +82,9 @@ def coefficients(sim: Simulation) -> LoadSharing:
             n_p * jnp.max(f_mean) / jnp.sum(f_mean),
             n_p * jnp.max(peaks) / jnp.sum(peaks),
             jnp.max(f) / f_ref,
-            1.0 - jnp.mean(loaded),
+            # Counted, not averaged: exactly 0 when every instant is loaded (under
+            # jit a mean is a sum times a rounded 1/n, and 1 - mean was -7e-9).
+            jnp.sum(~loaded).astype(f.dtype) / loaded.size,
         )
 
     ext = one(sim.mesh_forces_sun, sim.mean_force_sun)

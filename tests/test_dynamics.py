@@ -39,6 +39,9 @@ def test_transient_has_died(nominal):
     # periodic orbit itself (every coefficient within 1e-7).
     assert nominal.simulation.transient_decay() < 1e-5
     assert nominal.simulation.transient_periods == 216
+    # Contact is never lost at the nominal load: no unloaded instant, exactly.
+    for u in (nominal.unloaded_external, nominal.unloaded_internal):
+        assert u.dtype == jnp.float64 and float(u) == 0.0
     with pytest.raises(ValueError, match="transient march"):
         nominal.simulation.floquet_multipliers()
 
