@@ -80,8 +80,10 @@ def main():
     fine = jg.load_sharing(s, method="periodic", steps_per_period=256)
     per, per_compile, per_time = timed(lambda: jg.load_sharing(s, method="periodic"), args.repeats)
     disc = error(per, fine)
-    print(f"periodic: {per_time * 1e3:.0f} ms (first call {per_compile:.1f} s), {int(per.simulation.num_steps)} "
-          f"steps, Floquet radius {float(per.simulation.floquet_radius):.4f}; 128 vs 256 steps: {disc:.2e}")
+    print(
+        f"periodic: {per_time * 1e3:.0f} ms (first call {per_compile:.1f} s), {int(per.simulation.num_steps)} "
+        f"steps, Floquet radius {float(per.simulation.floquet_radius):.4f}; 128 vs 256 steps: {disc:.2e}"
+    )
     ref, target = per, 1e-9
 
     rows = []
@@ -118,11 +120,15 @@ def main():
                 t = time.perf_counter()
                 jax.block_until_ready(fn())
                 times[k].append(time.perf_counter() - t)
-        rounds = {k: {"min_seconds": float(np.min(v)), "median_seconds": float(np.median(v))}
-                  for k, v in times.items()}
+        rounds = {
+            k: {"min_seconds": float(np.min(v)), "median_seconds": float(np.median(v))}
+            for k, v in times.items()
+        }
         for k, v in rounds.items():
-            print(f"{k}: min {v['min_seconds'] * 1e3:.0f} ms, median {v['median_seconds'] * 1e3:.0f} ms "
-                  f"({args.rounds} interleaved rounds)")
+            print(
+                f"{k}: min {v['min_seconds'] * 1e3:.0f} ms, median {v['median_seconds'] * 1e3:.0f} ms "
+                f"({args.rounds} interleaved rounds)"
+            )
         best = min(("transient_staged_tsit5", "transient_tsit5"), key=lambda k: rounds[k]["median_seconds"])
         equal = dict(equal, interleaved_rounds=rounds, baseline=best)
 
@@ -152,37 +158,52 @@ def main():
     y.block_until_ready()
     loop_time = time.perf_counter() - t
     need = (equal or rows[-1])["transient_periods"] + tf
-    print(f"scipy DOP853 over {tf} periods: {scipy_time:.2f} s ({nfev} evaluations); projected to {need}: "
-          f"{scipy_time * need / tf:.1f} s")
-    print(f"hand-written RK4 loop over {tf} periods: {loop_time:.2f} s; projected to {need}: "
-          f"{loop_time * need / tf:.1f} s")
+    print(
+        f"scipy DOP853 over {tf} periods: {scipy_time:.2f} s ({nfev} evaluations); projected to {need}: "
+        f"{scipy_time * need / tf:.1f} s"
+    )
+    print(
+        f"hand-written RK4 loop over {tf} periods: {loop_time:.2f} s; projected to {need}: "
+        f"{loop_time * need / tf:.1f} s"
+    )
 
     result = {
-        "machine": platform.platform(), "processor": platform.processor(), "jax": jax.__version__,
-        "device": str(jax.devices()[0]), "fundamental_period": tf,
-        "periodic": {"seconds": per_time, "first_call_seconds": per_compile,
-                     "discretisation_error_128_vs_256_steps": disc},
+        "machine": platform.platform(),
+        "processor": platform.processor(),
+        "jax": jax.__version__,
+        "device": str(jax.devices()[0]),
+        "fundamental_period": tf,
+        "periodic": {
+            "seconds": per_time,
+            "first_call_seconds": per_compile,
+            "discretisation_error_128_vs_256_steps": disc,
+        },
         "equal_accuracy_tolerance": target,
         "transient_scan": rows,
         "transient_equal_accuracy": equal,
         "transient_within_1e-7": within,
-        "speedup_equal_accuracy_median": None if rounds is None else (
-            rounds[equal["baseline"]]["median_seconds"] / rounds["periodic"]["median_seconds"]),
-        "speedup_equal_accuracy_min": None if rounds is None else (
-            rounds[equal["baseline"]]["min_seconds"] / rounds["periodic"]["min_seconds"]),
+        "speedup_equal_accuracy_median": None
+        if rounds is None
+        else (rounds[equal["baseline"]]["median_seconds"] / rounds["periodic"]["median_seconds"]),
+        "speedup_equal_accuracy_min": None
+        if rounds is None
+        else (rounds[equal["baseline"]]["min_seconds"] / rounds["periodic"]["min_seconds"]),
         "speedup_within_1e-7": None if within is None else within["seconds"] / per_time,
         "scipy_dop853_one_period_seconds": scipy_time,
         "scipy_dop853_projected_seconds": scipy_time * need / tf,
         "hand_rk4_loop_one_period_seconds": loop_time,
         "hand_rk4_loop_projected_seconds": loop_time * need / tf,
     }
+
     def fmt(x):
         return "n/a (not reached)" if x is None else f"{x:.1f}x"
 
-    print(f"speed-up of the periodic solve at equal accuracy ({target:g}), interleaved rounds: "
-          f"{fmt(result['speedup_equal_accuracy_median'])} (medians), {fmt(result['speedup_equal_accuracy_min'])} "
-          f"(minima); {fmt(result['speedup_within_1e-7'])} against the first transient within 1e-7 "
-          f"(separate timings)")
+    print(
+        f"speed-up of the periodic solve at equal accuracy ({target:g}), interleaved rounds: "
+        f"{fmt(result['speedup_equal_accuracy_median'])} (medians), {fmt(result['speedup_equal_accuracy_min'])} "
+        f"(minima); {fmt(result['speedup_within_1e-7'])} against the first transient within 1e-7 "
+        f"(separate timings)"
+    )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=2)

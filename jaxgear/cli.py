@@ -29,13 +29,19 @@ def _stiffness_report(system, out: pathlib.Path, n: int) -> None:
         ("ring–planet, rigid ring", jg.mesh_stiffness(system, "ring", n=n, rigid_ring=True)),
     ]
     mid = math.pi / system.ring_structure.n_bolts
-    rows.append((f"ring–planet, t={float(system.ring_structure.sleeve_thickness) * 1e3:g} mm",
-                 jg.mesh_stiffness(system, "ring", n=n, bolt_angle=mid)))
+    rows.append(
+        (
+            f"ring–planet, t={float(system.ring_structure.sleeve_thickness) * 1e3:g} mm",
+            jg.mesh_stiffness(system, "ring", n=n, bolt_angle=mid),
+        )
+    )
     width_mm = float(system.gears.sun.face_width) * 1e3
     for name, r in rows:
-        print(f"{name:<26}{float(r.contact_ratio):7.3f}{float(r.minimum) / 1e9:9.3f}"
-              f"{float(r.mean) / 1e9:9.3f}{float(r.maximum) / 1e9:9.3f}"
-              f"{float(r.mean) / width_mm / 1e6:14.2f}")
+        print(
+            f"{name:<26}{float(r.contact_ratio):7.3f}{float(r.minimum) / 1e9:9.3f}"
+            f"{float(r.mean) / 1e9:9.3f}{float(r.maximum) / 1e9:9.3f}"
+            f"{float(r.mean) / width_mm / 1e6:14.2f}"
+        )
     path = plots.save(plots.plot_mesh_stiffness([r for _, r in rows]), out / "mesh_stiffness.png")
     print(f"saved {path}")
 
@@ -63,11 +69,13 @@ def _paper_report(out: pathlib.Path) -> None:
     print(table.format())
     d_ext = table.external[1] - table.external[0]
     d_int = table.internal[1] - table.internal[0]
-    print(f"From t = 6 to 9 mm both coefficients rise, as the paper states (external {d_ext:+.4f}, internal "
-          f"{d_int:+.4f}: in our model the external moves more, unlike Table II). The sun and ring mesh of a "
-          "planet carry the same mean load (planet torque balance), so the mean-based coefficients of both "
-          "meshes coincide; their max-based values differ only by the meshes' dynamic fluctuation, which is "
-          "not monotone in t over 3-18 mm (see `jaxgear sweep`).")
+    print(
+        f"From t = 6 to 9 mm both coefficients rise, as the paper states (external {d_ext:+.4f}, internal "
+        f"{d_int:+.4f}: in our model the external moves more, unlike Table II). The sun and ring mesh of a "
+        "planet carry the same mean load (planet torque balance), so the mean-based coefficients of both "
+        "meshes coincide; their max-based values differ only by the meshes' dynamic fluctuation, which is "
+        "not monotone in t over 3-18 mm (see `jaxgear sweep`)."
+    )
     out.joinpath("table_ii.txt").write_text(table.format() + "\n")
 
 
@@ -75,8 +83,10 @@ def _sensitivity_report(system) -> None:
     import jaxgear as jg
 
     names = ["sleeve_thickness", "pin_tangential_error", "mesh_damping_ratio", "input_speed", "input_torque"]
-    print(f"Sensitivity of the load-sharing coefficients (forward-mode AD through the periodic orbit), "
-          f"t = {float(system.ring_structure.sleeve_thickness) * 1e3:g} mm")
+    print(
+        f"Sensitivity of the load-sharing coefficients (forward-mode AD through the periodic orbit), "
+        f"t = {float(system.ring_structure.sleeve_thickness) * 1e3:g} mm"
+    )
     print(jg.sensitivity(system, names).format())
 
 
@@ -94,21 +104,31 @@ def _sweep_report(system, out: pathlib.Path, points: int, steps: int, saves: int
         print(f"{t[i] * 1e3:7.2f}{c[0]:10.5f}{c[1]:10.5f}{int(table.status[i]):8d}")
     table.to_csv(out / "sweep.csv")
     table.to_npz(out / "sweep.npz")
-    print(f"{len(t)} designs in {table.elapsed:.1f} s on {table.devices} device(s); saved {out / 'sweep.csv'}, "
-          f"{out / 'sweep.npz'}")
+    print(
+        f"{len(t)} designs in {table.elapsed:.1f} s on {table.devices} device(s); saved {out / 'sweep.csv'}, "
+        f"{out / 'sweep.npz'}"
+    )
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="jaxgear", description=__doc__.splitlines()[0])
-    parser.add_argument("command", nargs="?", default="paper",
-                        choices=["paper", "stiffness", "ring", "sensitivity", "sweep"],
-                        help="paper: the paper's case, stiffness, Fig. 7 and Table II (default); "
-                             "stiffness: TVMS of both meshes; ring: ring mesh vs sleeve thickness (Fig. 7); "
-                             "sensitivity: d(coefficients)/d(parameters); sweep: coefficients over "
-                             "t = 3-18 mm, saved as CSV and NPZ")
+    parser.add_argument(
+        "command",
+        nargs="?",
+        default="paper",
+        choices=["paper", "stiffness", "ring", "sensitivity", "sweep"],
+        help="paper: the paper's case, stiffness, Fig. 7 and Table II (default); "
+        "stiffness: TVMS of both meshes; ring: ring mesh vs sleeve thickness (Fig. 7); "
+        "sensitivity: d(coefficients)/d(parameters); sweep: coefficients over "
+        "t = 3-18 mm, saved as CSV and NPZ",
+    )
     parser.add_argument("--points", type=int, default=16, help="designs in the sweep command")
-    parser.add_argument("--steps-per-period", type=int, default=128, help="solver steps per mesh period (sweep)")
-    parser.add_argument("--saves-per-period", type=int, default=64, help="saved points per mesh period (sweep)")
+    parser.add_argument(
+        "--steps-per-period", type=int, default=128, help="solver steps per mesh period (sweep)"
+    )
+    parser.add_argument(
+        "--saves-per-period", type=int, default=64, help="saved points per mesh period (sweep)"
+    )
     parser.add_argument("--out", default="jaxgear-out", help="folder for figures (default: jaxgear-out)")
     parser.add_argument("--n", type=int, default=400, help="grid points per mesh cycle")
     parser.add_argument("--sleeve-thickness", type=float, default=None, help="sleeve thickness in mm")

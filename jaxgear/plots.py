@@ -22,7 +22,11 @@ def plot_mesh_stiffness(results, cycles: int = 2, ax=None):
         y = np.tile(k, cycles)
         label = {"sun": "sun–planet", "ring": "ring–planet"}[res.mesh]
         if res.mesh == "ring":
-            label += " (rigid ring)" if res.rigid_ring else f" (bolt angle {np.degrees(float(res.bolt_angle)):.1f}°)"
+            label += (
+                " (rigid ring)"
+                if res.rigid_ring
+                else f" (bolt angle {np.degrees(float(res.bolt_angle)):.1f}°)"
+            )
         ax.step(x, y / 1e9, where="post", label=f"{label}, ε = {float(res.contact_ratio):.3f}")
     ax.set_xlabel("mesh cycles")
     ax.set_ylabel("mesh stiffness (10⁹ N/m)")

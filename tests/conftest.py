@@ -7,7 +7,9 @@ import pytest
 jax.config.update("jax_enable_x64", True)
 # Compile time dominates the suite: keep compiled programs between runs, and
 # let the notebook kernels and subprocesses the tests start share the cache.
-_cache = os.environ.get("JAXGEAR_JAX_CACHE", str(pathlib.Path(__file__).resolve().parent.parent / ".jax_cache"))
+_cache = os.environ.get(
+    "JAXGEAR_JAX_CACHE", str(pathlib.Path(__file__).resolve().parent.parent / ".jax_cache")
+)
 jax.config.update("jax_compilation_cache_dir", _cache)
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", _cache)

@@ -64,10 +64,12 @@ def _castigliano_arc(r, h, b, beta):
     f = np.zeros((3, 3))
     for i in range(3):
         for j in range(3):
+
             def integrand(th):
                 mi, ni, vi = resultants(th, i)
                 mj, nj, vj = resultants(th, j)
                 return (mi * mj / ei + ni * nj / ea + vi * vj / kga) * r
+
             f[i, j] = quad(integrand, 0.0, beta, epsabs=0, epsrel=1e-13, limit=200)[0]
     return f
 

@@ -28,7 +28,17 @@ def test_bad_input_is_reported(capsys):
 @pytest.mark.slow  # ~40 s: compiles a sweep
 def test_sweep_command_writes_tables(tmp_path, capsys):
     # Same settings as tests/test_sweep.py (shares its compiled chunk).
-    args = ["sweep", "--out", str(tmp_path), "--points", "8", "--steps-per-period", "64", "--saves-per-period", "8"]
+    args = [
+        "sweep",
+        "--out",
+        str(tmp_path),
+        "--points",
+        "8",
+        "--steps-per-period",
+        "64",
+        "--saves-per-period",
+        "8",
+    ]
     assert cli.main(args) == 0
     out = capsys.readouterr().out
     rows = re.findall(r"^\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+0$", out, flags=re.M)

@@ -22,12 +22,13 @@ def test_optimiser_matches_brute_force_sweep():
     feasible = k >= k_min
     best = grid[feasible][np.argmin(table.column("internal")[feasible])]
     assert abs(res.value - best) <= grid[1] - grid[0]
-    assert bounds[0] <= res.value <= bounds[1] and np.all((res.history_value >= bounds[0])
-                                                          & (res.history_value <= bounds[1]))
+    assert bounds[0] <= res.value <= bounds[1] and np.all(
+        (res.history_value >= bounds[0]) & (res.history_value <= bounds[1])
+    )
     assert res.violation < 1e-3  # penalty 100 on the squared relative violation
-    assert res.status == 0
+    assert bool(res.status == jg.STATUS.successful)
     # The objective at the optimum is the swept coefficient there (same settings).
-    ref = jg.load_sharing(jg.set_parameter(s, "sleeve_thickness", res.value), method="periodic", **SETTINGS)
+    ref = jg.load_sharing(jg.replace(s, sleeve_thickness=res.value), method="periodic", **SETTINGS)
     assert res.objective == pytest.approx(float(ref.internal), rel=1e-10)
 
 
@@ -35,11 +36,11 @@ def test_optimiser_matches_brute_force_sweep():
 def test_calibration_recovers_a_known_error():
     # Synthetic targets from a known pin-hole error of 45 um; start at 20 um.
     s = jg.paper_system()
-    truth = jg.set_parameter(s, "pin_tangential_error", 45e-6)
+    truth = jg.replace(s, pin_tangential_error=45e-6)
     ls = jg.load_sharing(truth, method="periodic", **SETTINGS)
     targets = {"external": float(ls.external), "internal": float(ls.internal)}
     cal = jg.calibrate(s, targets, ["pin_tangential_error"], initial=[20e-6], **SETTINGS)
-    assert cal.status == 0
+    assert bool(cal.status == jg.STATUS.successful)
     assert cal.values[0] == pytest.approx(45e-6, rel=1e-4)
     assert cal.residual < 1e-6
 

@@ -12,14 +12,20 @@ import jaxgear as jg
 
 @pytest.fixture(scope="module")
 def nominal():
-    return jg.load_sharing(jg.paper_system())
+    return jg.load_sharing(jg.paper_system(), method="transient")
 
 
 def test_identical_in_phase_planets_share_equally():
     # VALIDATION.md E: no errors, N = 3 divides z_s and z_r (in phase), 24 bolts.
     ls = jg.load_sharing(jg.paper_system(errors=False))
-    for v in (ls.external, ls.internal, ls.mean_based_external, ls.mean_based_internal,
-              ls.peak_based_external, ls.peak_based_internal):
+    for v in (
+        ls.external,
+        ls.internal,
+        ls.mean_based_external,
+        ls.mean_based_internal,
+        ls.peak_based_external,
+        ls.peak_based_internal,
+    ):
         assert abs(float(v) - 1.0) < 1e-8
 
 
@@ -29,8 +35,11 @@ def test_torque_balance(nominal):
     torque = float(jnp.sum(nominal.simulation.mean_force_sun)) * float(s.gears.sun.base_radius)
     assert torque == pytest.approx(3000.0, rel=1e-4)
     # Planet torque balance: each planet's sun and ring meshes carry the same mean load.
-    np.testing.assert_allclose(np.asarray(nominal.simulation.mean_force_sun),
-                               np.asarray(nominal.simulation.mean_force_ring), rtol=1e-4)
+    np.testing.assert_allclose(
+        np.asarray(nominal.simulation.mean_force_sun),
+        np.asarray(nominal.simulation.mean_force_ring),
+        rtol=1e-4,
+    )
 
 
 def test_transient_has_died(nominal):
@@ -62,7 +71,7 @@ def test_matches_scipy_dop853():
     # Same vector field, same y0, 27 mesh periods from rest; scipy restarts at
     # every stiffness jump (the RHS is discontinuous there).
     s = jg.paper_system()
-    sim = jg.simulate(s, transient_periods=0, steps_per_period=256)
+    sim = jg.simulate(s, method=jg.Transient(periods=0), steps_per_period=256)
     model = sim.model
     f = jax.jit(lambda t, y: model.vector_field(t, y))
     rhs = lambda t, y: np.asarray(f(t, jnp.asarray(y)))  # noqa: E731
@@ -92,7 +101,7 @@ def test_matches_scipy_dop853():
 
 def test_thinner_sleeve_shares_better(nominal):
     # Paper (abstract, conclusion, Table II): both coefficients rise with t.
-    thick = jg.load_sharing(jg.paper_system(sleeve_thickness=9e-3))
+    thick = jg.load_sharing(jg.paper_system(sleeve_thickness=9e-3), method="transient")
     assert float(thick.external) > float(nominal.external)
     assert float(thick.internal) > float(nominal.internal)
     assert float(thick.mean_based_external) > float(nominal.mean_based_external)
@@ -116,15 +125,22 @@ def test_pin_error_makes_planet_one_lag(nominal):
 @pytest.mark.slow  # ~120 s: reverse- and forward-mode compiles of the transient march
 def test_gradient_with_respect_to_sleeve_thickness():
     def f(t):
-        return jg.load_sharing(jg.paper_system(sleeve_thickness=t), transient_periods=54).internal
+        return jg.load_sharing(jg.paper_system(sleeve_thickness=t), method=jg.Transient(periods=54)).internal
 
     g = float(jax.grad(f)(6e-3))
     h = 6e-8
     fd = (float(f(6e-3 + h)) - float(f(6e-3 - h))) / (2 * h)
     assert g == pytest.approx(fd, rel=1e-4)
     # Forward mode through the same transient march (diffrax.ForwardMode).
-    _, tangent = jax.jvp(lambda t: jg.load_sharing(jg.paper_system(sleeve_thickness=t), transient_periods=54,
-                                                   adjoint="forward").internal, (6e-3,), (1.0,))
+    _, tangent = jax.jvp(
+        lambda t: (
+            jg.load_sharing(
+                jg.paper_system(sleeve_thickness=t), method=jg.Transient(periods=54), adjoint="forward"
+            ).internal
+        ),
+        (6e-3,),
+        (1.0,),
+    )
     assert float(tangent) == pytest.approx(g, rel=1e-9)
 
 
@@ -150,6 +166,6 @@ def test_failed_solve_is_reported_not_silent():
     # An unstable system (negative damping, set past the checks) blows up:
     # the result says so instead of handing back NaNs as numbers.
     s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, jg.paper_system(), jnp.asarray(-40.0))
-    sim = jg.simulate(s, transient_periods=0)
-    assert int(sim.status) == 2 and sim.message == "non-finite state"
-    assert int(jg.coefficients(sim).status) == 2
+    sim = jg.simulate(s, method=jg.Transient(periods=0))
+    assert bool(sim.status == jg.STATUS.nonfinite) and sim.message == "non-finite state"
+    assert bool(jg.coefficients(sim).status == jg.STATUS.nonfinite)

@@ -25,8 +25,12 @@ def _closed_form_contact_ratio(z1, z2, internal):
 
 
 def test_contact_ratios_match_closed_form(paper):
-    assert abs(float(jg.contact_ratio(paper, "sun")) - _closed_form_contact_ratio(48, 57, False)) < 1e-10
-    assert abs(float(jg.contact_ratio(paper, "ring")) - _closed_form_contact_ratio(57, 162, True)) < 1e-10
+    assert (
+        abs(float(jg.contact_ratio(paper.gears, "sun")) - _closed_form_contact_ratio(48, 57, False)) < 1e-10
+    )
+    assert (
+        abs(float(jg.contact_ratio(paper.gears, "ring")) - _closed_form_contact_ratio(57, 162, True)) < 1e-10
+    )
 
 
 def test_radii_of_paper_gears(paper):
@@ -40,38 +44,46 @@ def test_radii_of_paper_gears(paper):
 
 
 def test_contact_path_ends_on_tip_circles(paper):
-    r1, r2 = jg.contact_radii(paper, "sun", np.array([0.0, float(jg.mesh_geometry(paper, "sun").length)]))
+    r1, r2 = jg.contact_radii(
+        paper.gears, "sun", np.array([0.0, float(jg.mesh_geometry(paper.gears, "sun").length)])
+    )
     assert float(r2[0]) == pytest.approx(float(paper.gears.planet.tip_radius), rel=1e-12)
     assert float(r1[1]) == pytest.approx(float(paper.gears.sun.tip_radius), rel=1e-12)
-    geo = jg.mesh_geometry(paper, "ring")
-    r1, r2 = jg.contact_radii(paper, "ring", np.array([0.0, float(geo.length)]))
+    geo = jg.mesh_geometry(paper.gears, "ring")
+    r1, r2 = jg.contact_radii(paper.gears, "ring", np.array([0.0, float(geo.length)]))
     assert float(r2[0]) == pytest.approx(float(paper.gears.ring.tip_radius), rel=1e-12)
     assert float(r1[1]) == pytest.approx(float(paper.gears.planet.tip_radius), rel=1e-12)
 
 
 def test_pitch_point_lies_on_pitch_circles(paper):
     for mesh, (i, name) in (("sun", (0, "sun")), ("ring", (0, "planet"))):
-        geo = jg.mesh_geometry(paper, mesh)
-        r1, _ = jg.contact_radii(paper, mesh, geo.pitch_position)
+        geo = jg.mesh_geometry(paper.gears, mesh)
+        r1, _ = jg.contact_radii(paper.gears, mesh, geo.pitch_position)
         assert float(r1) == pytest.approx(float(getattr(paper.gears, name).pitch_radius), rel=1e-12)
         del i
 
 
 def test_mesh_phases_parker_lin():
     # N = 3, z_s = 48, z_r = 162: z/N integer, all planets in phase (Parker & Lin 2004).
-    gs, gr = jg.mesh_phases(jg.paper_system())
+    gs, gr = jg.mesh_phases(jg.paper_system().gears)
     np.testing.assert_allclose(np.asarray(gs), float(gs[0]), atol=1e-14)
     np.testing.assert_allclose(np.asarray(gr), float(gr[0]), atol=1e-14)
     # N = 5: z_s/N = 9.6 -> sun phases step by -0.6 (mod 1), ring 32.4 -> +0.4.
-    gs, gr = jg.mesh_phases(jg.paper_system(n_planets=5))
+    gs, gr = jg.mesh_phases(jg.paper_system(n_planets=5).gears)
     np.testing.assert_allclose(np.mod(np.diff(np.asarray(gs)), 1.0), 0.4, atol=1e-12)
     np.testing.assert_allclose(np.mod(np.diff(np.asarray(gr)), 1.0), 0.4, atol=1e-12)
 
 
 def _gear(z, internal=False, **kw):
     rim = M * z / 2 + (2 * M if internal else -3 * M)
-    base = dict(module=M, pressure_angle=ALPHA, face_width=B, rim_radius=rim, internal=internal,
-                fillet_radius_coefficient=0.25)
+    base = dict(
+        module=M,
+        pressure_angle=ALPHA,
+        face_width=B,
+        rim_radius=rim,
+        internal=internal,
+        fillet_radius_coefficient=0.25,
+    )
     base.update(kw)
     return jg.SpurGear(z, **base)
 
@@ -80,10 +92,17 @@ def _gear(z, internal=False, **kw):
     "make, match",
     [
         (lambda: jg.paper_system(n_planets=4), r"n_planets=4.*\(z_s \+ z_r\)/N"),
-        (lambda: jg.PlanetaryGears(_gear(48), _gear(57), _gear(160, True), 3), r"ring n_teeth=160.*coaxiality"),
+        (
+            lambda: jg.PlanetaryGears(_gear(48), _gear(57), _gear(160, True), 3),
+            r"ring n_teeth=160.*coaxiality",
+        ),
         (lambda: jg.paper_system(n_planets=7), r"n_planets=7.*overlap"),
-        (lambda: jg.PlanetaryGears(_gear(48, addendum_coefficient=0.3), _gear(57, addendum_coefficient=0.3),
-                                   _gear(162, True), 3), r"contact ratio of the sun mesh.*>= 1"),
+        (
+            lambda: jg.PlanetaryGears(
+                _gear(48, addendum_coefficient=0.3), _gear(57, addendum_coefficient=0.3), _gear(162, True), 3
+            ),
+            r"contact ratio of the sun mesh.*>= 1",
+        ),
         (lambda: _gear(12), r"n_teeth=12.*undercut"),
         (lambda: _gear(48, module=-1e-3), r"module=-0.001.*> 0"),
         (lambda: _gear(48, face_width=0.0), r"face_width=0.*> 0"),
@@ -91,10 +110,19 @@ def _gear(z, internal=False, **kw):
         (lambda: _gear(48, pressure_angle=1.2), r"pressure_angle=1.2.*\(0, pi/3\)"),
         (lambda: _gear(48, rim_radius=0.1), r"rim_radius=0.1.*bore radius"),
         (lambda: jg.paper_system(module=0.0), r"module=0.*> 0"),
-        (lambda: jg.PlanetaryGears(_gear(48), _gear(57), _gear(162, True, pressure_angle=0.4), 3),
-         r"pressure_angle is invalid.*share"),
-        (lambda: jg.PlanetaryGears(_gear(48, fillet_radius_coefficient=0.38), _gear(57, fillet_radius_coefficient=0.38),
-                                   _gear(162, True, fillet_radius_coefficient=0.38), 3), r"form radius"),
+        (
+            lambda: jg.PlanetaryGears(_gear(48), _gear(57), _gear(162, True, pressure_angle=0.4), 3),
+            r"pressure_angle is invalid.*share",
+        ),
+        (
+            lambda: jg.PlanetaryGears(
+                _gear(48, fillet_radius_coefficient=0.38),
+                _gear(57, fillet_radius_coefficient=0.38),
+                _gear(162, True, fillet_radius_coefficient=0.38),
+                3,
+            ),
+            r"form radius",
+        ),
         (lambda: jg.paper_system(wrong=1), r"unknown override"),
     ],
 )

@@ -6,8 +6,16 @@ import pytest
 
 import jaxgear as jg
 
-COEFFICIENTS = ("external", "internal", "mean_based_external", "mean_based_internal", "peak_based_external",
-                "peak_based_internal", "dynamic_factor_external", "dynamic_factor_internal")
+COEFFICIENTS = (
+    "external",
+    "internal",
+    "mean_based_external",
+    "mean_based_internal",
+    "peak_based_external",
+    "peak_based_internal",
+    "dynamic_factor_external",
+    "dynamic_factor_internal",
+)
 
 
 @pytest.fixture(scope="module")
@@ -19,11 +27,14 @@ def test_periodic_equals_long_transient(periodic):
     # The default transient (216 mesh periods, slowest mode down to 1.6e-6)
     # against the orbit itself: every coefficient within 1e-7 (issue 5), and
     # the transient has died, so the window is the same periodic orbit.
-    transient = jg.load_sharing(jg.paper_system())
+    transient = jg.load_sharing(jg.paper_system(), method="transient")
     for name in COEFFICIENTS:
         assert abs(float(getattr(periodic, name)) - float(getattr(transient, name))) < 1e-7, name
-    np.testing.assert_allclose(np.asarray(periodic.simulation.mean_force_sun),
-                               np.asarray(transient.simulation.mean_force_sun), rtol=1e-7)
+    np.testing.assert_allclose(
+        np.asarray(periodic.simulation.mean_force_sun),
+        np.asarray(transient.simulation.mean_force_sun),
+        rtol=1e-7,
+    )
     assert periodic.simulation.transient_decay() == 0.0 and transient.simulation.transient_decay() < 2e-6
 
 
@@ -42,12 +53,12 @@ def test_floquet_multipliers(periodic):
     # Damped and contact kept: stable orbit. The largest multiplier equals
     # exp(-sigma T) to the modal estimate's accuracy (sigma: slowest modal
     # decay rate from the mean-stiffness modes, 0.0617 per mesh period).
-    from jaxgear._solve import slowest_decay_rate
+    from jaxgear._dynamics.simulation import slowest_decay_rate
 
     sim = periodic.simulation
     mu = sim.floquet_multipliers()
     assert mu.shape == (34,)
-    assert np.all(np.abs(mu) < 1.0) and int(sim.status) == 0
+    assert np.all(np.abs(mu) < 1.0) and bool(sim.status == jg.STATUS.successful)
     expected = np.exp(-slowest_decay_rate(sim.model) * float(sim.window[1]))
     assert abs(mu[0]) == pytest.approx(expected, rel=0.05)
     # In-jit estimate by repeated squaring agrees with the eigenvalues.
@@ -71,7 +82,7 @@ def test_unstable_orbit_is_flagged():
     s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, jg.paper_system(), jnp.asarray(-0.05))
     sim = jg.simulate(s, method="periodic", saves_per_period=8)
     assert float(sim.floquet_radius) > 1.0
-    assert int(sim.status) == 3 and "Floquet" in sim.message
+    assert bool(sim.status == jg.STATUS.unstable) and "Floquet" in sim.message
     assert abs(sim.floquet_multipliers()[0]) == pytest.approx(float(sim.floquet_radius), rel=1e-3)
 
 
@@ -89,12 +100,18 @@ def test_newton_shooting_with_tooth_separation():
     # transient with the same contact-loss law.
     s = jg.paper_system(input_torque=100.0)
     p = jg.load_sharing(s, method="periodic", tooth_separation=True, saves_per_period=16)
-    t = jg.load_sharing(s, tooth_separation=True, transient_periods=500, saves_per_period=16)
-    assert bool(p.contact_lost) and int(p.status) == 0
+    t = jg.load_sharing(s, method=jg.Transient(periods=500), tooth_separation=True, saves_per_period=16)
+    assert bool(p.contact_lost) and bool(p.status == jg.STATUS.successful)
     # At some instants every ring mesh is open: no sharing ratio exists there,
     # those instants are counted and left out (not a silent NaN).
     assert 0 < float(p.unloaded_internal) < 0.5 and float(p.unloaded_external) == 0.0
-    for name in ("external", "internal", "dynamic_factor_external", "mean_based_internal", "unloaded_internal"):
+    for name in (
+        "external",
+        "internal",
+        "dynamic_factor_external",
+        "mean_based_internal",
+        "unloaded_internal",
+    ):
         assert abs(float(getattr(p, name)) - float(getattr(t, name))) < 1e-7, name
 
 
@@ -104,12 +121,12 @@ def test_periodic_without_planet_symmetry_equals_transient():
     # so the planet symmetry is broken and the periodic solve integrates the
     # whole space (35 columns) on every one of the 81 one-period segments.
     s = jg.paper_system(n_bolts=8)
-    from jaxgear._symmetry import cyclic_symmetric
+    from jaxgear._dynamics.symmetry import cyclic_symmetric
 
-    assert not cyclic_symmetric(s) and jg.fundamental_period(s) == 81
+    assert not cyclic_symmetric(s.gears, s.ring_structure.n_bolts) and jg.fundamental_period(s) == 81
     periodic = jg.load_sharing(s, method="periodic", saves_per_period=16)
-    transient = jg.load_sharing(s, transient_periods=324, saves_per_period=16)
-    assert int(periodic.status) == 0
+    transient = jg.load_sharing(s, method=jg.Transient(periods=324), saves_per_period=16)
+    assert bool(periodic.status == jg.STATUS.successful)
     for name in COEFFICIENTS:
         assert abs(float(getattr(periodic, name)) - float(getattr(transient, name))) < 1e-7, name
 
@@ -137,7 +154,7 @@ def test_periodic_with_other_solvers():
     tsit5 = jg.load_sharing(s, solver=diffrax.Tsit5(), **kw)
     whole = jg.load_sharing(s, steps_per_period=130, **kw)
     evaluated = jg.load_sharing(s, steps_per_period=130, solver=TableauTsit5(), **kw)
-    assert all(int(r.status) == 0 for r in (tsit5, whole, evaluated))
+    assert all(bool(r.status == jg.STATUS.successful) for r in (tsit5, whole, evaluated))
     for name in COEFFICIENTS:
         assert abs(float(getattr(tsit5, name)) - float(getattr(base, name))) < 1e-12, name
         assert abs(float(getattr(evaluated, name)) - float(getattr(whole, name))) < 1e-12, name

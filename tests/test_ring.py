@@ -30,7 +30,7 @@ def test_limits_rigid_sleeve_and_rigid_ring():
     ts = (0.005, 0.01, 0.02, 0.04, 0.08, 0.16)
     gaps = []  # sleeve share of the compliance, relative to the rim-only compliance
     for t in ts:
-        s = jg.with_sleeve_thickness(system, t)
+        s = jg.replace(system, sleeve_thickness=t)
         gaps.append((1 / float(jg.ring_structural_stiffness(s, mid)) - 1 / rim_only) * rim_only)
     assert all(a > b > 0 for a, b in zip(gaps, gaps[1:]))
     # Thin wall: in-plane bending, I = H t^3 / 12, so the share falls as t^-3.
@@ -41,12 +41,17 @@ def test_limits_rigid_sleeve_and_rigid_ring():
     # way with t, and the mesh tends to the rigid-ring value once the sleeve is
     # stiff (here also through its height, EI = E H t^3 / 12, geometry unchanged).
     rigid = float(jg.mean_mesh_stiffness(system, "ring", rigid_ring=True))
-    mesh_gaps = [1 - float(jg.mean_mesh_stiffness(jg.with_sleeve_thickness(system, t), "ring", mid,
-                                                  rigid_rim=True)) / rigid for t in ts]
+    mesh_gaps = [
+        1
+        - float(jg.mean_mesh_stiffness(jg.replace(system, sleeve_thickness=t), "ring", mid, rigid_rim=True))
+        / rigid
+        for t in ts
+    ]
     assert all(a > b > 0 for a, b in zip(mesh_gaps, mesh_gaps[1:]))
     for factor, tol in ((1e6, 1e-2), (1e9, 1e-5)):
-        stiff = eqx.tree_at(lambda x: x.ring_structure.sleeve_height, system,
-                            system.ring_structure.sleeve_height * factor)
+        stiff = eqx.tree_at(
+            lambda x: x.ring_structure.sleeve_height, system, system.ring_structure.sleeve_height * factor
+        )
         k = float(jg.mean_mesh_stiffness(stiff, "ring", mid, rigid_rim=True))
         assert 0 < 1 - k / rigid < tol
 
@@ -103,7 +108,7 @@ def test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness():
 
 def test_vmap_over_sixteen_thicknesses_equals_loop(paper):
     ts = jnp.linspace(3e-3, 18e-3, 16)
-    f = jax.jit(lambda t: jg.ring_structural_stiffness(jg.with_sleeve_thickness(paper, t), 0.05))
+    f = jax.jit(lambda t: jg.ring_structural_stiffness(jg.replace(paper, sleeve_thickness=t), 0.05))
     batched = np.asarray(jax.vmap(f)(ts))
     looped = np.asarray([f(t) for t in ts])
     np.testing.assert_allclose(batched, looped, rtol=1e-12)

@@ -8,8 +8,10 @@ import pytest
 import jaxgear as jg
 
 
-@pytest.mark.parametrize("thickness", [6e-3, pytest.param(9e-3, marks=pytest.mark.slow),
-                                       pytest.param(12e-3, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "thickness",
+    [6e-3, pytest.param(9e-3, marks=pytest.mark.slow), pytest.param(12e-3, marks=pytest.mark.slow)],
+)
 def test_sleeve_thickness_gradient(thickness):
     # d(external)/dt and d(internal)/dt through the periodic solve, forward
     # mode (jacfwd, diffrax.ForwardMode), equal a central difference (step
@@ -22,12 +24,14 @@ def test_sleeve_thickness_gradient(thickness):
     fwd = jg.sensitivity(s, ["sleeve_thickness"], mode="forward")
     f = jax.jit(jg.coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], method="periodic"))
     h = 1e-4 * thickness
-    fd = (np.asarray(f(jnp.array([thickness + h]))[0]) - np.asarray(f(jnp.array([thickness - h]))[0])) / (2 * h)
+    fd = (np.asarray(f(jnp.array([thickness + h]))[0]) - np.asarray(f(jnp.array([thickness - h]))[0])) / (
+        2 * h
+    )
     ad = np.asarray(fwd.derivative[:, 0])
     np.testing.assert_allclose(ad, fd, rtol=1e-5)
     if thickness == 6e-3:
         assert np.all(ad > 0)  # Table II's trend at t = 6 mm: thicker sleeve, worse sharing
-    assert int(fwd.status) == 0
+    assert bool(fwd.status == jg.STATUS.successful)
 
 
 @pytest.mark.slow  # ~60 s: the reverse-mode compile of the periodic solve

@@ -30,7 +30,8 @@ def test_sainsot_polynomials_match_table(theta_f, h_f):
 def test_hertz_closed_form(paper):
     e, nu, b = 206e9, 0.3, 88e-3
     assert float(1 / jg.hertz_compliance(paper.material, b)) == pytest.approx(
-        math.pi * e * b / (4 * (1 - nu**2)), rel=1e-13)
+        math.pi * e * b / (4 * (1 - nu**2)), rel=1e-13
+    )
 
 
 def test_quadrature_converged(paper):
@@ -63,9 +64,12 @@ def test_mean_stiffness_in_iso_band(paper):
     # method differs from ISO's fitted formula by its foundation model; for the
     # ring (z_n2 -> infinity in ISO for internal gears) our rigid rim makes it stiffer.
     width_mm = 88.0
-    eps_s = float(jg.contact_ratio(paper, "sun"))
-    eps_r = float(jg.contact_ratio(paper, "ring"))
-    for mesh, iso in (("sun", _iso_c_gamma_alpha(48, 57, eps_s)), ("ring", _iso_c_gamma_alpha(57, None, eps_r))):
+    eps_s = float(jg.contact_ratio(paper.gears, "sun"))
+    eps_r = float(jg.contact_ratio(paper.gears, "ring"))
+    for mesh, iso in (
+        ("sun", _iso_c_gamma_alpha(48, 57, eps_s)),
+        ("ring", _iso_c_gamma_alpha(57, None, eps_r)),
+    ):
         ours = float(jg.mean_mesh_stiffness(paper, mesh, rigid_ring=True)) / width_mm / 1e6  # N/(mm um)
         assert 1 / 1.5 < ours / iso < 1.5, (mesh, ours, iso)
 
@@ -81,7 +85,7 @@ def test_double_contact_fraction(paper):
         # (pair enters) and down at eps - 1 (pair leaves).
         # The jump phase from the same (eager) evaluation mode as the probes:
         # jit and eager may differ in the last bits of eps.
-        f = float(jg.mesh_geometry(paper, mesh).double_contact_fraction)
+        f = float(jg.mesh_geometry(paper.gears, mesh).double_contact_fraction)
         assert f == pytest.approx(float(res.jump_phases[1]), abs=1e-14)
         below = jg.mesh_stiffness_at(paper, mesh, f - 1e-9, rigid_ring=True)
         above = jg.mesh_stiffness_at(paper, mesh, f, rigid_ring=True)
@@ -90,7 +94,7 @@ def test_double_contact_fraction(paper):
 
 def test_single_pair_stiffness_is_smooth(paper):
     # The single-pair stiffness along the path has no jumps: second differences small.
-    geo = jg.mesh_geometry(paper, "sun")
+    geo = jg.mesh_geometry(paper.gears, "sun")
     s = jnp.linspace(0.0, float(geo.length), 201)
     k = jax.vmap(lambda x: jg.pair_stiffness(paper.gears, paper.material, "sun", x))(s)
     d2 = np.diff(np.asarray(k), 2)
@@ -103,7 +107,9 @@ def test_internal_and_external_teeth_meet_in_the_rack_limit():
     for z in (200, 800, 3200):
         r = M * z / 2
         ext = jg.SpurGear(z, module=M, pressure_angle=ALPHA, face_width=B, rim_radius=r - 10 * M)
-        itn = jg.SpurGear(z, module=M, pressure_angle=ALPHA, face_width=B, rim_radius=r + 10 * M, internal=True)
+        itn = jg.SpurGear(
+            z, module=M, pressure_angle=ALPHA, face_width=B, rim_radius=r + 10 * M, internal=True
+        )
         # Load at the same height above the root: external pitch circle, internal pitch circle.
         ce = jg.tooth_compliances(ext, mat, ext.pitch_radius)
         ci = jg.tooth_compliances(itn, mat, itn.pitch_radius)
@@ -114,7 +120,6 @@ def test_internal_and_external_teeth_meet_in_the_rack_limit():
     assert 3.0 < gaps[0] / gaps[1] < 5.0
     assert 3.0 < gaps[1] / gaps[2] < 5.0
     assert gaps[2] < 5e-3
-
 
 
 def test_root_below_base_circle_includes_radial_flank():
@@ -133,8 +138,12 @@ def test_root_below_base_circle_includes_radial_flank():
     "name, mesh",
     # The ring mesh for the module: with the bores scaled, the teeth alone are
     # size-invariant (see the next test); the ring's rim and sleeve are not.
-    [pytest.param("module", "ring", marks=pytest.mark.slow), ("face_width", "sun"), ("pressure_angle", "sun"),
-     pytest.param("pressure_angle", "ring", marks=pytest.mark.slow)],  # ring variants ~50 s each
+    [
+        pytest.param("module", "ring", marks=pytest.mark.slow),
+        ("face_width", "sun"),
+        ("pressure_angle", "sun"),
+        pytest.param("pressure_angle", "ring", marks=pytest.mark.slow),
+    ],  # ring variants ~50 s each
 )
 def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
     x0 = {"module": 3.5e-3, "face_width": 88e-3, "pressure_angle": math.radians(20.0)}[name]

@@ -24,8 +24,11 @@ def table():
 
 def test_vmap_sweep_equals_loop(table):
     s = jg.paper_system()
-    f = jax.jit(jg.coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], method="periodic",
-                                        **SETTINGS))
+    f = jax.jit(
+        jg.coefficient_function(
+            s, ["sleeve_thickness"], ["external", "internal"], method="periodic", **SETTINGS
+        )
+    )
     loop = np.array([np.asarray(f(jnp.array([t]))[0]) for t in THICKNESSES])
     assert table.coefficients.shape == (32, 2) and np.all(table.ok)
     np.testing.assert_allclose(table.coefficients, loop, rtol=1e-10, atol=0)
@@ -53,18 +56,19 @@ def test_sharded_sweep_equals_single_device(table, tmp_path):
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu")
     cache = pathlib.Path(__file__).resolve().parent.parent / ".jax_cache"
     env.setdefault("JAX_COMPILATION_CACHE_DIR", str(cache))
-    r = subprocess.run([sys.executable, "-c", _SHARDED, str(out)], env=env, capture_output=True, text=True,
-                       timeout=900)
+    r = subprocess.run(
+        [sys.executable, "-c", _SHARDED, str(out)], env=env, capture_output=True, text=True, timeout=900
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     data = np.load(out)
     np.testing.assert_allclose(data["coefficients"], table.coefficients, rtol=1e-10, atol=0)
-    np.testing.assert_array_equal(data["status"], table.status)
+    np.testing.assert_array_equal(data["status"], table.status_codes)
 
 
 def test_failed_and_invalid_designs_are_marked(tmp_path):
     values = np.array([6e-3, -1e-3, np.nan, 9e-3, 6e-3, 7e-3, 8e-3, 9e-3])
     t = jg.sweep(jg.paper_system(), sleeve_thickness=values, chunk_size=8, **SETTINGS)
-    assert list(t.status) == [0, 4, 4, 0, 0, 0, 0, 0]
+    assert list(t.status_codes) == [0, 4, 4, 0, 0, 0, 0, 0]
     assert "sleeve_thickness=-0.001 is invalid: it must be > 0" in t.messages[1]
     assert "must be finite" in t.messages[2]
     assert np.all(np.isnan(t.coefficients[1:3])) and np.all(np.isfinite(t.coefficients[[0, 3]]))
@@ -74,7 +78,7 @@ def test_failed_and_invalid_designs_are_marked(tmp_path):
     rows = list(csv.reader(open(tmp_path / "sweep.csv")))
     assert rows[0] == ["sleeve_thickness", "external", "internal", "status", "message"]
     assert float(rows[1][1]) == t.coefficients[0, 0] and rows[2][3] == "4"
-    np.testing.assert_array_equal(np.load(tmp_path / "sweep.npz")["status"], t.status)
+    np.testing.assert_array_equal(np.load(tmp_path / "sweep.npz")["status"], t.status_codes)
 
 
 def test_grid_of_two_parameters_and_errors():

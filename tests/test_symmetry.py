@@ -1,4 +1,4 @@
-"""Cyclic planet symmetry and the periodic solve's block reduction (jaxgear._symmetry)."""
+"""Cyclic planet symmetry and the periodic solve's block reduction (jaxgear._dynamics.symmetry)."""
 
 import diffrax
 import equinox as eqx
@@ -7,11 +7,16 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
-from jaxgear._lumped import Layout
-from jaxgear._model import PlanetaryModel
-from jaxgear._periodic import _segment_maps, _SegmentInputs
-from jaxgear._rk import SecondOrderTsit5
-from jaxgear._symmetry import cyclic_symmetric, planet_rotation, symmetry_blocks
+from jaxgear._dynamics.layout import Layout
+from jaxgear._dynamics.model import PlanetaryModel
+from jaxgear._dynamics.periodic_inputs import TSIT5_STAGES, SegmentInputs
+from jaxgear._dynamics.periodic_maps import segment_maps
+from jaxgear._dynamics.runge_kutta import SecondOrderTsit5
+from jaxgear._dynamics.symmetry import cyclic_symmetric, planet_rotation, symmetry_blocks
+
+
+def _symmetric(system):
+    return cyclic_symmetric(system.gears, system.ring_structure.n_bolts)
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +36,7 @@ def test_planet_rotation_is_a_symmetry_of_the_paper_stage(model):
     # z_s = 48, z_r = 162 (multiples of N = 3: planets in phase) and 24 bolts:
     # every planet sees the same stiffness, so S commutes with M^-1 K(t) and
     # M^-1 C (gyroscopic part included) at every instant, to rounding.
-    assert cyclic_symmetric(jg.paper_system())
+    assert _symmetric(jg.paper_system())
     s = planet_rotation(model.layout)
     assert np.allclose(s @ s.T, np.eye(17), atol=1e-14)
     assert np.allclose(np.linalg.matrix_power(s, 3), np.eye(17), atol=1e-14)
@@ -67,7 +72,7 @@ def test_other_planet_counts_and_broken_symmetry():
     assert [paired for _, paired in blocks] == [False, True, False]
     assert sum(q.shape[1] for q, _ in blocks) == layout.size
     # 8 bolts behind 3 planets: each planet sees its own bolt angle, no symmetry.
-    assert not cyclic_symmetric(jg.paper_system(n_bolts=8))
+    assert not _symmetric(jg.paper_system(n_bolts=8))
 
 
 @pytest.mark.slow  # ~40 s: compiles the segment maps twice
@@ -76,9 +81,9 @@ def test_block_reduced_maps_equal_the_full_ones(model):
     # rebuilt by J) equal those of the whole space (35 columns).
     adj = diffrax.RecursiveCheckpointAdjoint()
     solver = jg.StagedTsit5()
-    inputs = _SegmentInputs(model, 27, 64, solver)
-    reduced = _segment_maps(model, symmetry_blocks(model.layout), inputs, solver, adj)[0]
-    full = _segment_maps(model, [(np.eye(17), False)], inputs, solver, adj)[0]
+    inputs = SegmentInputs(model, 27, 64, solver)
+    reduced = segment_maps(model, symmetry_blocks(model.layout), inputs, solver, adj)[0]
+    full = segment_maps(model, [(np.eye(17), False)], inputs, solver, adj)[0]
     # Relative to each segment's largest entry. The homogeneous columns agree
     # to 1e-12; the forced column (static deflection under the full load,
     # entries up to ~30, built from cancelling terms) to 1e-9.
@@ -96,12 +101,18 @@ def test_second_order_tsit5_is_tsit5():
         x, v = y
         return v, {"a": -x["a"] - 0.1 * v["a"] + jnp.sin(3 * t)}
 
-    kw = dict(t0=0.0, t1=5.0, dt0=None, stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
-              saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)))
+    kw = dict(
+        t0=0.0,
+        t1=5.0,
+        dt0=None,
+        stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
+        saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)),
+    )
     flat = diffrax.ODETerm(lambda t, y, args: jnp.stack([y[1], -y[0] - 0.1 * y[1] + jnp.sin(3 * t)]))
     a = diffrax.diffeqsolve(flat, diffrax.Tsit5(), y0=jnp.array([1.0, 0.0]), **kw).ys
-    x, v = diffrax.diffeqsolve(diffrax.ODETerm(field), SecondOrderTsit5(),
-                               y0=({"a": jnp.array(1.0)}, {"a": jnp.array(0.0)}), **kw).ys
+    x, v = diffrax.diffeqsolve(
+        diffrax.ODETerm(field), SecondOrderTsit5(), y0=({"a": jnp.array(1.0)}, {"a": jnp.array(0.0)}), **kw
+    ).ys
     assert float(jnp.max(jnp.abs(a[:, 0] - x["a"]))) < 1e-14
     assert float(jnp.max(jnp.abs(a[:, 1] - v["a"]))) < 1e-14
 
@@ -112,10 +123,8 @@ def test_tabulated_segment_inputs_equal_direct_evaluation(model):
     # them. At every stage time (jump-straddling steps 1e-9 long included),
     # by local time for the maps and by step-index time for the orbit's
     # march on quarter segments, the two are the same numbers.
-    from jaxgear._periodic import _TSIT5_STAGES
-
-    table = _SegmentInputs(model, 27, 64, jg.StagedTsit5())
-    direct = _SegmentInputs(model, 27, 64, diffrax.Heun())
+    table = SegmentInputs(model, 27, 64, jg.StagedTsit5())
+    direct = SegmentInputs(model, 27, 64, diffrax.Heun())
     assert table.k is not None and direct.k is None
     assert (table.splits, direct.splits) == (4, 1)
     grid = np.asarray(table.grid)
@@ -123,14 +132,15 @@ def test_tabulated_segment_inputs_equal_direct_evaluation(model):
     assert np.min(h) < 1e-8  # the straddles are there
     for j in sorted(set(range(0, 64, 5)) | {int(np.argmin(h)), 15, 16, 63}):
         split, local = divmod(j, 16)
-        for c in _TSIT5_STAGES:
+        for c in TSIT5_STAGES:
             t = grid[j] + c * h[j]
             want = direct(t)
             for u, w in zip(table(t, split), want):
                 np.testing.assert_allclose(np.asarray(u), np.asarray(w), rtol=1e-13, atol=1e-13)
             for u, w in zip(table.sub(local + c), want):
-                np.testing.assert_allclose(np.asarray(u[:, 27 * split:27 * (split + 1)]), np.asarray(w),
-                                           rtol=1e-13, atol=1e-13)
+                np.testing.assert_allclose(
+                    np.asarray(u[:, 27 * split : 27 * (split + 1)]), np.asarray(w), rtol=1e-13, atol=1e-13
+                )
             assert float(table.sub_steps[local, 27 * split, 0]) == h[j]
     # Save times -> (quarter, step-index time) and back.
     ts = (np.arange(64) + 0.5) / 64
@@ -145,9 +155,9 @@ def test_maps_with_second_order_tsit5_equal_diffrax_tsit5(model):
     # diffrax's own Tsit5 on the same (positions, velocities) state.
     adj = diffrax.RecursiveCheckpointAdjoint()
     blocks = symmetry_blocks(model.layout)
-    inputs = _SegmentInputs(model, 27, 64, jg.StagedTsit5())
-    ours = _segment_maps(model, blocks, inputs, jg.StagedTsit5(), adj)[0]
-    theirs = _segment_maps(model, blocks, inputs, diffrax.Tsit5(), adj)[0]
+    inputs = SegmentInputs(model, 27, 64, jg.StagedTsit5())
+    ours = segment_maps(model, blocks, inputs, jg.StagedTsit5(), adj)[0]
+    theirs = segment_maps(model, blocks, inputs, diffrax.Tsit5(), adj)[0]
     scale = jnp.max(jnp.abs(theirs), axis=(1, 3), keepdims=True)
     assert float(jnp.max(jnp.abs(ours - theirs) / scale)) < 1e-12
 
@@ -155,9 +165,14 @@ def test_maps_with_second_order_tsit5_equal_diffrax_tsit5(model):
 def test_staged_tsit5_is_tsit5():
     # Same tableau, unrolled stages: the same numbers to rounding, dense output included.
     term = diffrax.ODETerm(lambda t, y, args: jnp.stack([y[1], -y[0] - 0.1 * y[1] + jnp.sin(3 * t)]))
-    kw = dict(t0=0.0, t1=5.0, dt0=None, y0=jnp.array([1.0, 0.0]),
-              stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
-              saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)))
+    kw = dict(
+        t0=0.0,
+        t1=5.0,
+        dt0=None,
+        y0=jnp.array([1.0, 0.0]),
+        stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
+        saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)),
+    )
     a = diffrax.diffeqsolve(term, diffrax.Tsit5(), **kw).ys
     b = diffrax.diffeqsolve(term, jg.StagedTsit5(), **kw).ys
     assert float(jnp.max(jnp.abs(a - b))) < 1e-14

@@ -1,0 +1,1 @@
+"""Analysis: load-sharing coefficients, sensitivities, sweeps, design and calibration, the paper's table."""

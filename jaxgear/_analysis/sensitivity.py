@@ -1,0 +1,166 @@
+"""Derivatives of the load-sharing coefficients with respect to named design parameters.
+
+`sensitivity(system, params=[...])` differentiates `load_sharing` through the
+solve: forward mode by default (`jax.jacfwd` with `diffrax.ForwardMode`: one
+tangent per parameter, the cheap way with a few parameters), reverse mode
+on request (`jax.jacrev` through diffrax's checkpointed adjoint). The
+max-based coefficients are piecewise smooth (a max over planets and saved
+times): the derivative is that of the planet and instant that attain the
+maximum, exact while they do not change.
+"""
+
+from collections.abc import Sequence
+from typing import Literal
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from .._core.status import STATUS
+from .._dynamics.grid import fundamental_period
+from .._system.registry import PARAMETERS, get_parameter
+from .._system.system import PlanetarySystem
+from .evaluate import check_names, evaluate
+
+_evaluate_jit = eqx.filter_jit(evaluate)
+
+
+def _named(params, outputs):
+    params, outputs = check_names(params, outputs)
+    if not params:
+        raise ValueError("params=() is invalid: name at least one parameter.")
+    return params, outputs
+
+
+def coefficient_function(
+    system: PlanetarySystem,
+    params: Sequence[str],
+    outputs: Sequence[str] = ("external", "internal"),
+    *,
+    adjoint: Literal["reverse", "forward"] = "reverse",
+    **load_sharing_kwargs,
+):
+    """`f(values) -> (coefficients, status)`: the chosen `outputs` of `load_sharing` as a pure function
+    of the named parameters' values (shape `(len(params),)`, SI units), for jit / grad / vmap.
+
+    The fundamental period is read from the concrete `system` once, so `f`
+    may be traced over any of the parameters.
+    """
+    params, outputs = _named(params, outputs)
+    load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
+    kwargs = tuple(sorted(dict(load_sharing_kwargs, adjoint=adjoint).items()))
+    return lambda values: evaluate(system, values, params, outputs, kwargs)
+
+
+@eqx.filter_jit
+def _jacobian(system, values, params, outputs, kwargs, mode):
+    def with_aux(v):
+        c, status = evaluate(system, v, params, outputs, kwargs)
+        return c, (c, status)
+
+    jac = jax.jacfwd if mode == "forward" else jax.jacrev
+    d, (c, status) = jac(with_aux, has_aux=True)(values)
+    return c, d, status
+
+
+class Sensitivity(eqx.Module):
+    """Derivatives of load-sharing coefficients at one design.
+
+    **Fields:** `params`, `units`, `outputs` (names, static); `values`
+    (params,), the design point (SI); `coefficients` (outputs,);
+    `derivative` (outputs, params), $\\partial\\Omega/\\partial p$ in
+    1/unit of each parameter; `elasticity` (outputs, params),
+    $(p/\\Omega)\\,\\partial\\Omega/\\partial p$ (dimensionless: % change of the
+    coefficient per % change of the parameter); `status`, a `jaxgear.STATUS`.
+    """
+
+    params: tuple[str, ...] = eqx.field(static=True)
+    units: tuple[str, ...] = eqx.field(static=True)
+    outputs: tuple[str, ...] = eqx.field(static=True)
+    values: Float[Array, " params"]
+    coefficients: Float[Array, " outputs"]
+    derivative: Float[Array, "outputs params"]
+    elasticity: Float[Array, "outputs params"]
+    status: STATUS
+
+    def d(self, output: str, param: str) -> float:
+        """$\\partial$ `output` / $\\partial$ `param` (1/unit of `param`)."""
+        return float(self.derivative[self.outputs.index(output), self.params.index(param)])
+
+    def format(self) -> str:
+        lines = [
+            f"{'parameter':<26}{'value':>12} {'unit':<6}"
+            + "".join(f"{'d ' + o:>24}{'elasticity':>12}" for o in self.outputs)
+        ]
+        for j, p in enumerate(self.params):
+            row = f"{p:<26}{float(self.values[j]):12.5g} {self.units[j]:<6}"
+            for i in range(len(self.outputs)):
+                row += f"{float(self.derivative[i, j]):24.6g}{float(self.elasticity[i, j]):12.4g}"
+            lines.append(row)
+        coef = ", ".join(f"{o} = {float(c):.6f}" for o, c in zip(self.outputs, self.coefficients))
+        lines.append(f"at {coef}; status: {STATUS[self.status]}")
+        return "\n".join(lines)
+
+
+def sensitivity(
+    system: PlanetarySystem,
+    params: str | Sequence[str] = ("sleeve_thickness",),
+    *,
+    outputs: str | Sequence[str] = ("external", "internal"),
+    mode: Literal["forward", "reverse"] = "forward",
+    **load_sharing_kwargs,
+) -> Sensitivity:
+    """d(coefficient)/d(parameter) for named parameters, in physical units and as elasticities.
+
+    **Arguments:**
+
+    - `system`: a concrete `PlanetarySystem`.
+    - `params`: names from `jaxgear.PARAMETERS` (e.g. `"sleeve_thickness"`,
+      `"pin_tangential_error"`, `"mesh_damping_ratio"`, `"input_speed"`).
+    - `outputs`: coefficient names of `LoadSharing` (default the max-based
+      `"external"` and `"internal"`).
+    - `mode`: `"forward"` (`jax.jacfwd`, `diffrax.ForwardMode`; default) or
+      `"reverse"` (`jax.jacrev`).
+    - other keywords go to `load_sharing` (e.g. `method=`, default the periodic orbit).
+
+    **Returns:** a `Sensitivity`.
+    """
+    params, outputs = _named(params, outputs)
+    if mode not in ("forward", "reverse"):
+        raise ValueError(f"mode={mode!r} is invalid: it must be 'forward' or 'reverse'.")
+    values = jnp.stack([jnp.asarray(get_parameter(system, p), dtype=jnp.result_type(float)) for p in params])
+    load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
+    kwargs = tuple(sorted(dict(load_sharing_kwargs, adjoint=mode).items()))
+    coef, deriv, status = _jacobian(system, values, params, outputs, kwargs, mode)
+    elasticity = deriv * values[None, :] / coef[:, None]
+    units = tuple(PARAMETERS[p].unit for p in params)
+    return Sensitivity(params, units, outputs, values, coef, deriv, elasticity, status)
+
+
+def finite_difference(
+    system: PlanetarySystem,
+    param: str,
+    output: str = "internal",
+    *,
+    rel_step: float = 1e-4,
+    **load_sharing_kwargs,
+) -> float:
+    """Central finite difference of one coefficient (for checking gradients; eager).
+
+    **Arguments:** `system`; `param`, a name of `PARAMETERS`; `output`, a
+    `LoadSharing` coefficient; `rel_step`, the step relative to the value (or
+    absolute where it is 0); other keywords go to `load_sharing`.
+
+    **Returns:** the derivative, 1/unit of `param`.
+    """
+    _named((param,), (output,))
+    load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
+    kwargs = tuple(sorted(load_sharing_kwargs.items()))
+    f = _evaluate_jit
+    p0 = float(get_parameter(system, param))
+    h = rel_step * (abs(p0) if p0 != 0 else 1.0)
+    hi = float(f(system, jnp.array([p0 + h]), (param,), (output,), kwargs)[0][0])
+    lo = float(f(system, jnp.array([p0 - h]), (param,), (output,), kwargs)[0][0])
+    return float(np.float64(hi - lo) / (2 * h))

@@ -1,0 +1,211 @@
+"""Batch sweeps over designs: vmap in memory-bounded chunks, sharded over local devices.
+
+`sweep(system, sleeve_thickness=[...], input_speed=[...])` evaluates the
+load-sharing coefficients on the Cartesian grid of the given values. Each
+chunk of `chunk_size` designs is one `jax.vmap`ped, jitted call (compiled
+once; the last chunk is padded); with several local devices the chunk is
+split across them with `jax.sharding` (a 1-D mesh over the design axis).
+Every value is checked first (`ValueError` rules of `PARAMETERS`): an
+invalid design is kept in the table with `STATUS.invalid_input` and its
+reason, and a design whose solve fails keeps its status and NaN
+coefficients; neither stops the sweep.
+"""
+
+import csv
+import itertools
+import sys
+import time
+from collections.abc import Sequence
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from .._core.status import STATUS, status_code_array, status_codes, status_from_codes, status_messages
+from .._dynamics.grid import fundamental_period
+from .._system.registry import PARAMETERS, check_value, get_parameter
+from .._system.system import PlanetarySystem
+from .evaluate import check_names, evaluate
+
+
+class SweepTable(eqx.Module):
+    """Result of `sweep`: one row per design.
+
+    **Fields:** `params`, `outputs` (names, static); `values` (designs,
+    params), SI; `coefficients` (designs, outputs), NaN where a design
+    failed; `status`, a `jaxgear.STATUS` of shape (designs,) (compare with
+    `table.status == jg.STATUS.successful`; `status_codes` gives the integers);
+    `messages` (static tuple), the reason for every row that is not ok
+    (the validation error for `STATUS.invalid_input`, the status's message
+    otherwise; empty for ok rows); `elapsed` (s), `devices` (number used).
+    """
+
+    params: tuple[str, ...] = eqx.field(static=True)
+    outputs: tuple[str, ...] = eqx.field(static=True)
+    values: np.ndarray
+    coefficients: np.ndarray
+    status: STATUS
+    messages: tuple[str, ...] = eqx.field(static=True)
+    elapsed: float = eqx.field(static=True)
+    devices: int = eqx.field(static=True)
+
+    def column(self, name: str) -> np.ndarray:
+        """A parameter's values or an output's coefficients, by name."""
+        if name in self.params:
+            return self.values[:, self.params.index(name)]
+        return self.coefficients[:, self.outputs.index(name)]
+
+    @property
+    def status_codes(self) -> np.ndarray:
+        """The integer code of every row's status (designs,)."""
+        return status_codes(self.status)
+
+    @property
+    def ok(self) -> np.ndarray:
+        """True for the rows whose solve succeeded (designs,)."""
+        return self.status_codes == 0
+
+    def to_csv(self, path) -> None:
+        """Write the table as CSV (header: parameters, outputs, status, message)."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow([*self.params, *self.outputs, "status", "message"])
+            for i in range(self.values.shape[0]):
+                w.writerow(
+                    [
+                        *(repr(float(v)) for v in self.values[i]),
+                        *(repr(float(c)) for c in self.coefficients[i]),
+                        int(self.status_codes[i]),
+                        self.messages[i],
+                    ]
+                )
+
+    def to_npz(self, path) -> None:
+        """Write the table as NPZ (arrays `values`, `coefficients`, `status`, `params`, `outputs`, `messages`)."""
+        np.savez(
+            path,
+            values=self.values,
+            coefficients=self.coefficients,
+            status=self.status_codes,
+            params=np.array(self.params),
+            outputs=np.array(self.outputs),
+            messages=np.array(self.messages),
+        )
+
+
+@eqx.filter_jit
+def _chunk(system, values, params, outputs, kwargs):
+    c, status = jax.vmap(lambda v: evaluate(system, v, params, outputs, kwargs))(values)
+    ok = status == STATUS.successful
+    c = jnp.where(ok[:, None] & jnp.isfinite(c), c, jnp.nan)
+    status = STATUS.where(jnp.all(jnp.isfinite(c), axis=1) | ~ok, status, STATUS.nonfinite)
+    return c, status_code_array(status)
+
+
+def sweep(
+    system: PlanetarySystem,
+    *,
+    outputs: str | Sequence[str] = ("external", "internal"),
+    chunk_size: int = 8,
+    devices=None,
+    progress: bool | None = None,
+    **values_and_kwargs,
+) -> SweepTable:
+    """Load-sharing coefficients on the Cartesian grid of named parameter values.
+
+    **Arguments:**
+
+    - `system`: the base `PlanetarySystem`.
+    - parameter names as keywords (see `jaxgear.PARAMETERS`), each with a
+      1-D sequence of values (SI units); the grid is their product, the
+      last name varying fastest.
+    - `outputs`: `LoadSharing` coefficient names (default max-based both meshes).
+    - `chunk_size`: designs per vmapped call (memory bound; rounded up to a
+      multiple of the device count).
+    - `devices`: devices to shard each chunk over (default all local devices).
+    - `progress`: print a line per chunk to stderr; default on when there are
+      more than 4 chunks.
+    - other keywords (not parameter names) go to `load_sharing` (e.g.
+      `method=`, default the periodic orbit).
+
+    **Returns:** a `SweepTable`.
+
+    **Raises:** `ValueError` for unknown names, empty value lists or a bad
+    `chunk_size` (invalid parameter values become rows with
+    `STATUS.invalid_input`, not errors).
+    """
+    axes = {k: v for k, v in values_and_kwargs.items() if k in PARAMETERS}
+    kwargs = {k: v for k, v in values_and_kwargs.items() if k not in PARAMETERS}
+    if not axes:
+        raise ValueError(f"sweep: name at least one parameter to sweep, from {sorted(PARAMETERS)}.")
+    params, outputs = check_names(tuple(axes), outputs)
+    if int(chunk_size) < 1:
+        raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
+    axis_values = {}
+    for name, vals in axes.items():
+        arr = np.atleast_1d(np.asarray(vals, dtype=np.float64))
+        if arr.ndim != 1 or arr.size == 0:
+            raise ValueError(
+                f"{name}: the sweep values must be a non-empty 1-D sequence, got shape {arr.shape}."
+            )
+        axis_values[name] = arr
+    grid = np.array(list(itertools.product(*axis_values.values())), dtype=np.float64)
+    n_designs = grid.shape[0]
+
+    # Invalid values are marked, and evaluated at the base value (then masked).
+    messages = [""] * n_designs
+    compute = grid.copy()
+    for j, name in enumerate(params):
+        base = float(np.asarray(get_parameter(system, name)))
+        for i in range(n_designs):
+            try:
+                check_value(name, grid[i, j])
+            except ValueError as err:
+                messages[i] = (messages[i] + "; " if messages[i] else "") + str(err)
+                compute[i, j] = base
+
+    devices = list(jax.local_devices()) if devices is None else list(devices)
+    n_dev = len(devices)
+    chunk = int(np.ceil(int(chunk_size) / n_dev) * n_dev)
+    n_chunks = int(np.ceil(n_designs / chunk))
+    if progress is None:
+        progress = n_chunks > 4
+    kwargs.setdefault("fundamental", fundamental_period(system))
+    kwargs = tuple(sorted(kwargs.items()))
+    sharding = (
+        NamedSharding(Mesh(np.array(devices), ("design",)), PartitionSpec("design")) if n_dev > 1 else None
+    )
+
+    coef = np.full((n_designs, len(outputs)), np.nan)
+    status = np.zeros(n_designs, dtype=np.int64)
+    start = time.perf_counter()
+    for k in range(n_chunks):
+        lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
+        block = compute[lo:hi]
+        if block.shape[0] < chunk:  # pad the last chunk: one compiled shape
+            block = np.concatenate([block, np.repeat(block[-1:], chunk - block.shape[0], axis=0)])
+        block = jnp.asarray(block)
+        if sharding is not None:
+            block = jax.device_put(block, sharding)
+        c, st = _chunk(system, block, params, outputs, kwargs)
+        coef[lo:hi] = np.asarray(c)[: hi - lo]
+        status[lo:hi] = np.asarray(st)[: hi - lo]
+        if progress:
+            el = time.perf_counter() - start
+            print(
+                f"sweep: {hi}/{n_designs} designs, {el:.1f} s, ~{el / hi * (n_designs - hi):.0f} s left",
+                file=sys.stderr,
+                flush=True,
+            )
+    for i, m in enumerate(messages):
+        if m:
+            status[i] = status_codes(STATUS.invalid_input)
+            coef[i] = np.nan
+    item = status_from_codes(status)
+    words = status_messages(item)
+    messages = [
+        m if m else ("" if code == 0 else str(words[i])) for i, (m, code) in enumerate(zip(messages, status))
+    ]
+    return SweepTable(params, outputs, grid, coef, item, tuple(messages), time.perf_counter() - start, n_dev)

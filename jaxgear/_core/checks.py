@@ -1,0 +1,80 @@
+"""Construction-time validation helpers.
+
+Three tiers of error handling (STYLE.md): impossible static facts raise
+`ValueError` here, naming the parameter, its value and the rule. Values that
+are traced (inside `jax.grad`, `jax.vmap`, `jax.jit`) cannot be inspected at
+construction; those checks are skipped here and repeated with `eqx.error_if`
+at the entry points that consume them.
+"""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+def is_concrete(value) -> bool:
+    """True when `value` holds numbers we can look at now (no tracer inside)."""
+    return not isinstance(value, jax.core.Tracer)
+
+
+def concrete_values(value):
+    """Return a numpy view of `value`, or None if it is traced."""
+    if not is_concrete(value):
+        return None
+    return np.asarray(value)
+
+
+def require(name: str, value, ok, rule: str) -> None:
+    """Raise `ValueError` if the concrete `value` of parameter `name` breaks `rule`.
+
+    `ok` is a function from a numpy array to a boolean array; every element
+    must pass. Non-finite values always fail.
+    """
+    arr = concrete_values(value)
+    if arr is None:
+        return
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}={_fmt(arr)} is invalid: it must be finite.")
+    if not np.all(ok(arr)):
+        raise ValueError(f"{name}={_fmt(arr)} is invalid: {rule}.")
+
+
+def require_positive(name: str, value) -> None:
+    require(name, value, lambda a: a > 0, "it must be > 0")
+
+
+def require_nonnegative(name: str, value) -> None:
+    require(name, value, lambda a: a >= 0, "it must be >= 0")
+
+
+def require_finite(name: str, value) -> None:
+    require(name, value, lambda a: np.ones_like(a, dtype=bool), "it must be finite")
+
+
+def require_int(name: str, value, minimum: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(
+            f"{name}={value!r} is invalid: it must be a Python int (it sets array shapes, so it is static)."
+        )
+    if value < minimum:
+        raise ValueError(f"{name}={value} is invalid: it must be >= {minimum}.")
+
+
+def _fmt(arr: np.ndarray) -> str:
+    if arr.ndim == 0:
+        return f"{float(arr):.6g}"
+    return np.array2string(arr, precision=6, threshold=8)
+
+
+def as_float(x):
+    """Converter for float leaves: keep tracers, turn numbers into float arrays."""
+    if isinstance(x, jax.core.Tracer):
+        return x
+    return jnp.asarray(x, dtype=jnp.result_type(float))
+
+
+def deg(x: float) -> float:
+    """Degrees to radians (for readable presets)."""
+    return math.radians(x)

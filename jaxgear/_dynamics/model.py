@@ -1,0 +1,343 @@
+"""The planetary stage as a nondimensional first-order ODE (paper §III.C).
+
+$$M\\ddot q + (C + \\Omega_c G)\\dot q + (K_b - \\Omega_c^2 K_\\Omega)q
+  + \\sum_n b_{sn} F_{sn} + b_{rn} F_{rn} = F,$$
+$$F_{sn} = k_{sn}(t)\\,(b_{sn}^\\top q + e_{sn}(t)) + c_s\\,(b_{sn}^\\top\\dot q + \\dot e_{sn}(t))$$
+
+(the same for the ring meshes), in the carrier frame (Lin & Parker 1999).
+$k_{sn}$ is the energy-method stiffness at planet $n$'s own mesh phase;
+$k_{rn}$ adds the flexible ring in series at the planet's current angle
+from the nearest bolt, so the ring mesh is modulated as the planets pass the
+bolts. Tooth separation, optionally: a mesh force is never tensile
+($F = 0$ when $\\delta \\le 0$, and $F \\ge 0$).
+
+Nondimensional form (so that float32 works): time $\\tau = t/T_m$ in mesh
+periods ($T_m = 2\\pi/(z_r\\Omega_c)$), displacement $x = q/\\delta_{st}$ with
+$\\delta_{st} = F_{ref}/\\bar k_{sp}$ the static sun-mesh deflection at the
+nominal load $F_{ref} = T_{in}/(N r_{b,s})$, forces in units of $F_{ref}$.
+The state is $y = (x, dx/d\\tau)$.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .._core.chebyshev import Chebyshev, chebyshev_fit
+from .._core.custom_types import Array, MeshName
+from .._core.linalg import solve
+from .._gears.mesh import MAX_PAIRS, pair_stiffness
+from .._gears.phasing import mesh_phases
+from .._gears.planetary import mesh_geometry
+from .._system.lumped_stage import LumpedStage
+from .._system.members import StageDynamics
+from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
+from .._system.system import PlanetarySystem
+from .layout import Layout
+from .matrices import (
+    bearing_vectors,
+    mass_vector,
+    mesh_vectors,
+    rotating_frame_matrices,
+    support_stiffness_vector,
+)
+
+PAIR_DEGREE = 24  # Chebyshev degree of the single-pair stiffness along the path
+RING_DEGREE = 24  # ... and of K_fr over one bolt span
+
+
+def carrier_speed(system: PlanetarySystem) -> Array:
+    """$\\Omega_c = \\omega_s z_s/(z_s + z_r)$ (rad/s), ring fixed."""
+    g = system.gears
+    return system.operating.input_speed * g.sun.n_teeth / (g.sun.n_teeth + g.ring.n_teeth)
+
+
+def mesh_period(system: PlanetarySystem) -> Array:
+    """Mesh period $T_m = 2\\pi/(z_r\\Omega_c)$ (s)."""
+    return 2 * jnp.pi / (system.gears.ring.n_teeth * carrier_speed(system))
+
+
+def nominal_mesh_force(system: PlanetarySystem) -> Array:
+    """$F_{ref} = T_{in}/(N r_{b,s})$ (N): each sun mesh's share of the input torque."""
+    return system.operating.input_torque / (system.n_planets * system.gears.sun.base_radius)
+
+
+class MeshTable(eqx.Module):
+    """One mesh's stiffness as a function of phase, from the Chebyshev interpolant of one pair."""
+
+    pair: Chebyshev
+    base_pitch: Array
+    contact_ratio: Array
+
+    def __call__(self, phase):
+        phase = jnp.mod(phase, 1.0)[..., None]
+        k = jnp.arange(MAX_PAIRS, dtype=phase.dtype)
+        active = phase < self.contact_ratio - k
+        s = (phase + k) * self.base_pitch
+        s = jnp.where(active, s, 0.5 * self.pair.upper)  # NaN-safe masked evaluation
+        terms = jnp.where(active, self.pair(s), 0.0)
+        # Summed by slices, not a reduction: elementwise, so XLA fuses it with the rest.
+        return sum(terms[..., i] for i in range(MAX_PAIRS))
+
+
+def _mesh_table(system: PlanetarySystem, mesh: MeshName, scale) -> MeshTable:
+    geo = mesh_geometry(system.gears, mesh)
+    f = jax.vmap(lambda s: pair_stiffness(system.gears, system.material, mesh, s, system.quadrature_order))
+    pair = chebyshev_fit(lambda s: f(s) * scale, 0.0, geo.length, PAIR_DEGREE)
+    return MeshTable(pair, geo.base_pitch, geo.contact_ratio)
+
+
+def _mesh_equivalent_mass(dyn: StageDynamics, mesh: MeshName):
+    mp = dyn.planet.rotational_mass
+    if mesh == "sun":
+        other = dyn.sun.rotational_mass
+    elif dyn.ring_rotation_held:
+        return mp
+    else:
+        other = dyn.ring.rotational_mass
+    return mp * other / (mp + other)
+
+
+class PlanetaryModel(eqx.Module):
+    """The stage's vector field, nondimensional, ready for diffrax.
+
+    Build it with `PlanetaryModel(system)`; `rigid_ring=True` drops the
+    ring's structural compliance, `tooth_separation=True` turns on contact
+    loss. Fields are precomputed arrays (the stiffness interpolants carry the
+    system's parameters, so gradients flow through them).
+
+    **Use:** `model.vector_field(t, y, args)` with `t` in mesh periods;
+    `model.y0` (static deflection under the mean stiffness, at rest);
+    `model.mesh_forces(t, y)` → `(F_sun, F_ring)` in N, shape `(..., planets)`;
+    `model.time_scale` (s), `model.displacement_scale` (m),
+    `model.force_scale` (N).
+    """
+
+    layout: Layout
+    time_scale: Array
+    displacement_scale: Array
+    force_scale: Array
+    mass: Array
+    k_lin: Array
+    c_lin: Array
+    b_sun: Array
+    b_ring: Array
+    c_sun: Array
+    c_ring: Array
+    f_const: Array
+    sun_table: MeshTable
+    ring_table: MeshTable
+    ring_flex: Chebyshev | None
+    gamma_sun: Array
+    gamma_ring: Array
+    bolt_angle0: Array
+    bolt_span: Array
+    bolt_rate: Array
+    planet_angles: Array
+    sun_mesh_angles: Array
+    sun_error: Array
+    ring_error: Array
+    sun_error_phase: Array
+    ring_error_phase: Array
+    ecc: Array
+    ecc_phase: Array
+    ecc_rate: Array
+    tooth_separation: bool = eqx.field(static=True)
+
+    def __init__(self, system: PlanetarySystem, *, rigid_ring: bool = False, tooth_separation: bool = False):
+        g, dyn, ops, err = system.gears, system.dynamics, system.operating, system.errors
+        n_p = g.n_planets
+        layout = Layout(n_p, dyn.ring_rotation_held)
+        omega_c = carrier_speed(system)
+        t_m = mesh_period(system)
+        f_ref = nominal_mesh_force(system)
+        k_ref = mean_mesh_stiffness(system, "sun")
+        d_st = f_ref / k_ref
+        stiff = d_st / f_ref  # N/m -> nondimensional
+        psi = g.planet_angles
+        alpha = g.sun.pressure_angle
+
+        m = mass_vector(layout, dyn)
+        bs, br = mesh_vectors(layout, psi, alpha, alpha)
+        bz, be = bearing_vectors(layout, psi)
+        k_sup = support_stiffness_vector(layout, dyn)
+        kp = dyn.planet.bearing_stiffness
+        gyro, k_om = rotating_frame_matrices(layout, m)
+        k_lin = jnp.diag(k_sup) + kp * (bz.T @ bz + be.T @ be) - omega_c**2 * k_om
+        zb = dyn.support_damping_ratio
+        c_sup = 2 * zb * jnp.sqrt(k_sup * m)
+        c_p = 2 * zb * jnp.sqrt(kp * dyn.planet.mass)
+        c_lin = jnp.diag(c_sup) + c_p * (bz.T @ bz + be.T @ be) + omega_c * gyro
+
+        self.sun_table = _mesh_table(system, "sun", stiff)
+        self.ring_table = _mesh_table(system, "ring", stiff)
+        span = 2 * jnp.pi / system.ring_structure.n_bolts
+        if rigid_ring:
+            self.ring_flex = None
+        else:
+            kfr = lambda a: ring_structural_stiffness(system, a) * stiff  # noqa: E731
+            self.ring_flex = chebyshev_fit(kfr, 0.0, span, RING_DEGREE)
+        k_s_mean = k_ref
+        k_r_mean = mean_mesh_stiffness(
+            system, "ring", jnp.pi / system.ring_structure.n_bolts, rigid_ring=rigid_ring
+        )
+        zm = dyn.mesh_damping_ratio
+        c_s = 2 * zm * jnp.sqrt(k_s_mean * _mesh_equivalent_mass(dyn, "sun"))
+        c_r = 2 * zm * jnp.sqrt(k_r_mean * _mesh_equivalent_mass(dyn, "ring"))
+
+        # Constant forcing: input torque on the sun, load torque on the carrier,
+        # and the pin-hole errors through the planet bearings.
+        f = jnp.zeros(layout.size, dtype=m.dtype)
+        t_in = ops.input_torque
+        t_out = t_in * (1.0 + g.ring.n_teeth / g.sun.n_teeth)
+        f = f.at[layout.index("u_s")].add(t_in / g.sun.base_radius)
+        f = f.at[layout.index("u_c")].add(-t_out / g.center_distance)
+        f = f + kp * (bz.T @ err.pin_radial + be.T @ err.pin_tangential)
+
+        gs, gr = mesh_phases(g)
+        self.layout = layout
+        self.time_scale = t_m
+        self.displacement_scale = d_st
+        self.force_scale = f_ref
+        self.mass = m * d_st / (t_m**2 * f_ref)
+        self.k_lin = k_lin * stiff
+        self.c_lin = c_lin * d_st / (t_m * f_ref)
+        self.b_sun, self.b_ring = bs, br
+        self.c_sun = c_s * d_st / (t_m * f_ref)
+        self.c_ring = c_r * d_st / (t_m * f_ref)
+        self.f_const = f / f_ref
+        self.gamma_sun, self.gamma_ring = gs, gr
+        self.bolt_angle0 = system.bolt_phase + psi
+        self.bolt_span = span
+        self.bolt_rate = 2 * jnp.pi / g.ring.n_teeth  # rad of carrier turn per mesh period
+        self.planet_angles = psi
+        self.sun_mesh_angles = psi - alpha  # psi_sn
+        self.sun_error = err.sun_mesh_error / d_st
+        self.ring_error = err.ring_mesh_error / d_st
+        self.sun_error_phase = err.sun_mesh_error_phase
+        self.ring_error_phase = err.ring_mesh_error_phase
+        self.ecc = err.sun_eccentricity / d_st
+        self.ecc_phase = err.sun_eccentricity_phase
+        self.ecc_rate = 2 * jnp.pi / g.sun.n_teeth  # sun turn relative to carrier per mesh period
+        self.tooth_separation = tooth_separation
+
+    # --- pieces of the vector field ------------------------------------
+    def stiffness(self, t, offsets=None):
+        """Nondimensional mesh stiffnesses `(k_sun, k_ring)`, shape `(..., planets)`, at time `t`.
+
+        `offsets` (segments,), optional: whole numbers of mesh periods added to
+        a scalar `t`; the tooth-pair stiffness repeats every mesh period, so it
+        is evaluated once and only the bolt-dependent ring compliance per
+        offset. Shape then `(segments, planets)`.
+        """
+        t = jnp.asarray(t)[..., None]
+        k_s = self.sun_table(t + self.gamma_sun)
+        k_r = self.ring_table(t + self.gamma_ring)
+        t_bolt = t[..., 0]
+        if offsets is not None:
+            shape = offsets.shape + k_s.shape[-1:]
+            k_s, k_r = jnp.broadcast_to(k_s, shape), jnp.broadcast_to(k_r, shape)
+            t_bolt = t_bolt + offsets
+        if self.ring_flex is not None:
+            k_fr = self.ring_flex(self.bolt_angles(t_bolt))
+            k_r = 1.0 / (1.0 / k_r + 1.0 / k_fr)
+        return k_s, k_r
+
+    def bolt_angles(self, t):
+        """Each planet's angle from the bolt behind it, in $[0, 2\\pi/n_b)$, at time `t`."""
+        t = jnp.asarray(t)[..., None]
+        return jnp.mod(self.bolt_angle0 + self.bolt_rate * t, self.bolt_span)
+
+    def excitation(self, t, offsets=None):
+        """Mesh errors $(e_s, \\dot e_s, e_r, \\dot e_r)$ per planet, nondimensional, at time `t`.
+
+        `offsets` as in `stiffness`: the mesh-frequency errors are evaluated
+        once, the sun's run-out per offset.
+        """
+        t = jnp.asarray(t)[..., None]
+        w = 2 * jnp.pi
+        arg_s = w * (t + self.gamma_sun) + self.sun_error_phase
+        arg_r = w * (t + self.gamma_ring) + self.ring_error_phase
+        e_s = self.sun_error * jnp.sin(arg_s)
+        de_s = self.sun_error * w * jnp.cos(arg_s)
+        e_r = self.ring_error * jnp.sin(arg_r)
+        de_r = self.ring_error * w * jnp.cos(arg_r)
+        if offsets is not None:
+            t = t + offsets[:, None]
+            shape = offsets.shape + e_s.shape[-1:]
+            e_r, de_r = jnp.broadcast_to(e_r, shape), jnp.broadcast_to(de_r, shape)
+        # Sun run-out rotating with the sun: delta_sn += E sin(phi_e - psi_sn).
+        arg_e = self.ecc_phase + self.ecc_rate * t - self.sun_mesh_angles
+        e_s = e_s + self.ecc * jnp.sin(arg_e)
+        de_s = de_s + self.ecc * self.ecc_rate * jnp.cos(arg_e)
+        return e_s, de_s, e_r, de_r
+
+    def forces_and_deflections(self, t, x, v):
+        """Nondimensional mesh forces and deflections `(F_s, F_r, d_s, d_r)`, each `(..., planets)`."""
+        k_s, k_r = self.stiffness(t)
+        e_s, de_s, e_r, de_r = self.excitation(t)
+        d_s = x @ self.b_sun.T + e_s
+        d_r = x @ self.b_ring.T + e_r
+        f_s = k_s * d_s + self.c_sun * (v @ self.b_sun.T + de_s)
+        f_r = k_r * d_r + self.c_ring * (v @ self.b_ring.T + de_r)
+        if self.tooth_separation:
+            f_s = jnp.where(d_s > 0, jnp.maximum(f_s, 0.0), 0.0)
+            f_r = jnp.where(d_r > 0, jnp.maximum(f_r, 0.0), 0.0)
+        return f_s, f_r, d_s, d_r
+
+    def field_and_forces(self, t, y):
+        """`(dy/dtau, F_sun, F_ring)`: the vector field and the nondimensional mesh forces it used."""
+        n = self.layout.size
+        x, v = y[:n], y[n:]
+        f_s, f_r, _, _ = self.forces_and_deflections(t, x, v)
+        q = self.f_const - self.k_lin @ x - self.c_lin @ v - self.b_sun.T @ f_s - self.b_ring.T @ f_r
+        return jnp.concatenate([v, q / self.mass]), f_s, f_r
+
+    def vector_field(self, t, y, args=None):
+        """$dy/d\\tau$ for $y = (x, x')$; `t` in mesh periods. Signature for `diffrax.ODETerm`."""
+        del args
+        return self.field_and_forces(t, y)[0]
+
+    def mesh_forces(self, t, y):
+        """Dynamic mesh forces `(F_sun, F_ring)` in N, shape `(..., planets)`, for states `y` at times `t`."""
+        n = self.layout.size
+        x, v = y[..., :n], y[..., n:]
+        f_s, f_r, _, _ = self.forces_and_deflections(t, x, v)
+        return f_s * self.force_scale, f_r * self.force_scale
+
+    def mesh_deflections(self, t, y):
+        """Mesh deflections `(delta_sun, delta_ring)` in m, including the errors."""
+        n = self.layout.size
+        x, v = y[..., :n], y[..., n:]
+        _, _, d_s, d_r = self.forces_and_deflections(t, x, v)
+        return d_s * self.displacement_scale, d_r * self.displacement_scale
+
+    def mean_stiffness_matrix(self):
+        """Nondimensional stiffness with the meshes at their mean over one cycle (at $t = 0$'s bolt angles)."""
+        ph = (jnp.arange(64) + 0.5) / 64
+        k_s = jnp.mean(self.sun_table(ph[:, None] + self.gamma_sun), axis=0)
+        k_r = jnp.mean(self.ring_table(ph[:, None] + self.gamma_ring), axis=0)
+        if self.ring_flex is not None:
+            k_r = 1.0 / (1.0 / k_r + 1.0 / self.ring_flex(self.bolt_angles(0.0)))
+        return self.k_lin + (self.b_sun.T * k_s) @ self.b_sun + (self.b_ring.T * k_r) @ self.b_ring
+
+    @property
+    def y0(self):
+        """Static deflection under the mean mesh stiffness, at rest (nondimensional)."""
+        x0 = solve(self.mean_stiffness_matrix(), self.f_const)
+        return jnp.concatenate([x0, jnp.zeros_like(x0)])
+
+
+def lumped_stage(
+    system: PlanetarySystem, *, rigid_ring: bool = False, carrier_at_rest: bool = True
+) -> LumpedStage:
+    """The system with its meshes at their cycle-mean stiffness (ring mesh mid-way between bolts)."""
+    n_b = system.ring_structure.n_bolts
+    return LumpedStage(
+        system.dynamics,
+        mean_mesh_stiffness(system, "sun"),
+        mean_mesh_stiffness(system, "ring", jnp.pi / n_b, rigid_ring=rigid_ring),
+        system.gears.sun.pressure_angle,
+        system.gears.ring.pressure_angle,
+        system.n_planets,
+        0.0 if carrier_at_rest else carrier_speed(system),
+    )

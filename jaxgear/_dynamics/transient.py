@@ -1,0 +1,101 @@
+"""The transient march: from the static deflection through the transient, then the window.
+
+The run is `Transient.periods` mesh periods from the static deflection under
+the mean stiffness (rounded up to whole fundamental periods), then a
+steady-state window of whole fundamental periods of the excitation, on the
+jump-aligned step grid (`grid.py`). Results are saved on a uniform grid in the
+window (mid-points of `saves_per_period` cells per mesh period, so no sample
+sits on a jump), and the exact time means of every mesh force over the window
+are integrated alongside the state.
+"""
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax.numpy as jnp
+
+from .._core.checks import require_int
+from .._core.status import STATUS
+from .._system.system import PlanetarySystem
+from .grid import time_grid
+from .methods import AbstractMethod, SolveSettings
+from .model import PlanetaryModel
+from .simulation import Simulation, window_simulation
+
+DEFAULT_TRANSIENT_PERIODS = 200
+
+
+class Transient(AbstractMethod):
+    """March from the static deflection through `periods` mesh periods, then the window.
+
+    **Arguments:** `periods`, the mesh periods discarded before the window
+    (static; rounded up to whole fundamental periods; default 200). The run
+    starts from the static deflection under the mean stiffness;
+    `Simulation.transient_decay` says how much of the slowest mode can be left.
+    """
+
+    periods: int = eqx.field(static=True, default=DEFAULT_TRANSIENT_PERIODS)
+
+    def __check_init__(self):
+        require_int("Transient.periods", self.periods, 0)
+
+    def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
+        tf = settings.fundamental
+        return _transient(system, tf * math.ceil(self.periods / tf), settings)
+
+
+@eqx.filter_jit
+def _transient(system: PlanetarySystem, transient: int, settings: SolveSettings) -> Simulation:
+    window, saves_per_period = settings.window, settings.saves_per_period
+    model = PlanetaryModel(system, rigid_ring=settings.rigid_ring, tooth_separation=settings.tooth_separation)
+    n = model.layout.size
+    n_p = model.layout.n_planets
+    t0, t_start = 0.0, float(transient)
+    t1 = float(transient + window)
+
+    def field(t, z, args):
+        # Running integrals of the mesh forces; their difference between two
+        # grid points (window start and end) is exact to the solver's order.
+        dy, f_s, f_r = model.field_and_forces(t, z[: 2 * n])
+        return jnp.concatenate([dy, f_s, f_r])
+
+    z0 = jnp.concatenate([model.y0, jnp.zeros(2 * n_p, dtype=model.y0.dtype)])
+    ts = t_start + (jnp.arange(window * saves_per_period) + 0.5) / saves_per_period
+    grid = time_grid(model, transient + window, settings.steps_per_period)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field),
+        settings.solver,
+        t0,
+        t1,
+        None,
+        z0,
+        saveat=diffrax.SaveAt(ts=jnp.concatenate([jnp.array([t_start]), ts, jnp.array([t1])])),
+        stepsize_controller=diffrax.StepTo(grid),
+        max_steps=grid.shape[0],
+        adjoint=settings.adjoint,
+        throw=settings.throw,
+    )
+    zs = sol.ys
+    ys = zs[1:-1, : 2 * n]
+    integrals = zs[-1, 2 * n :] - zs[0, 2 * n :]
+    finite = jnp.all(jnp.isfinite(zs))
+    status = STATUS.where(
+        sol.result == diffrax.RESULTS.successful,
+        STATUS.where(finite, STATUS.successful, STATUS.nonfinite),
+        STATUS.solver_failed,
+    )
+    if settings.throw:
+        ys = eqx.error_if(ys, ~finite, "simulate: the state became non-finite.")
+    return window_simulation(
+        model,
+        ts,
+        ys,
+        integrals,
+        t_start,
+        t1,
+        transient_periods=transient,
+        num_steps=sol.stats["num_steps"],
+        result=sol.result,
+        status=status,
+    )

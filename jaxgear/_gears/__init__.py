@@ -1,0 +1,1 @@
+"""Gears: material, involute gear, planetary set and phasing, contact path, tooth and mesh stiffness."""

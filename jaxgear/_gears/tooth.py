@@ -1,0 +1,147 @@
+"""Compliances of one tooth and of the Hertzian contact, by the potential-energy method.
+
+Per tooth pair in contact the compliances add in series (paper §III.A):
+
+$$\\frac{1}{k} = \\frac{1}{k_h} + \\sum_{\\text{gears}} \\Big(\\frac{1}{k_b} + \\frac{1}{k_s} + \\frac{1}{k_a} + \\frac{1}{k_f}\\Big)$$
+
+- Hertz: $k_h = \\pi E B / (4(1-\\nu^2))$ (Yang & Lin 1987).
+- Bending, shear, axial compression: the tooth is a non-uniform cantilever
+  along its axis $\\xi$ (from the root section towards the tip), loaded at the
+  contact point by the unit normal force at angle $\\alpha_1$ to the normal of
+  the tooth axis (Tian 2004):
+  $1/k_b = \\int_0^{\\xi_c} [\\cos\\alpha_1(\\xi_c-\\xi) - \\sin\\alpha_1 h_c]^2/(E I)\\,d\\xi$,
+  $1/k_s = \\int_0^{\\xi_c} 1.2\\cos^2\\alpha_1/(G A)\\,d\\xi$,
+  $1/k_a = \\int_0^{\\xi_c} \\sin^2\\alpha_1/(E A)\\,d\\xi$,
+  with $I = (2h)^3B/12$ and $A = 2hB$, $h(\\xi)$ the half-thickness.
+- Fillet foundation of external gears: Sainsot, Velex & Duverger (2004).
+  The ring's foundation is its flexible rim (`jaxgear.ring_structural_stiffness`),
+  not this term.
+
+Tooth shape. External tooth: a radial flank from the root circle up to the
+base circle when the root is below it ($z \\lesssim 41$ for the standard
+rack), then the involute; when the root is above the base circle the
+involute starts at the root circle. Internal tooth: the involute from the
+contact point to the root circle, the tooth thickening towards its root
+(Chen & Shao 2013, Liang, Zuo & Pandey 2014): $\\alpha_1 = \\alpha_c + \\beta_c$
+instead of the external $\\alpha_c - \\beta_c$. The fillet itself is not
+resolved (the involute or radial flank is carried down to the root circle).
+Integrals: fixed-order Gauss–Legendre quadrature in the involute roll
+parameter (the pressure angle), smooth on every segment.
+"""
+
+import jax.numpy as jnp
+
+from .._core.quadrature import integrate
+from .gear import SpurGear
+from .material import Material
+
+# Sainsot, Velex & Duverger (2004), Table: X* = A/θf² + B hf² + C hf/θf + D/θf + E hf + F.
+SAINSOT_COEFFICIENTS = {
+    "L": (-5.574e-5, -1.9986e-3, -2.3015e-4, 4.7702e-3, 0.0271, 6.8045),
+    "M": (60.111e-5, 28.100e-3, -83.431e-4, -9.9256e-3, 0.1624, 0.9086),
+    "P": (-50.952e-5, 185.50e-3, 0.0538e-4, 53.300e-3, 0.2895, 0.9236),
+    "Q": (-6.2042e-5, 9.0889e-3, -4.0964e-4, 7.8297e-3, -0.1472, 0.6904),
+}
+
+
+def sainsot_coefficient(name: str, theta_f, h_f):
+    """Sainsot polynomial $X^*(h_f, \\theta_f)$ for $X \\in \\{L, M, P, Q\\}$.
+
+    **Arguments:** `theta_f`, half angle of the tooth root (rad); `h_f`,
+    $r_f / r_{int}$ (-).
+    """
+    a, b, c, d, e, f = SAINSOT_COEFFICIENTS[name]
+    return a / theta_f**2 + b * h_f**2 + c * h_f / theta_f + d / theta_f + e * h_f + f
+
+
+def hertz_compliance(material: Material, face_width):
+    """$1/k_h = 4(1-\\nu^2)/(\\pi E B)$ (m/N)."""
+    return 4.0 * (1.0 - material.poisson_ratio**2) / (jnp.pi * material.youngs_modulus * face_width)
+
+
+def _involute_point(gear: SpurGear, alpha):
+    # Radius, half-angle, position along the tooth axis (from the gear centre),
+    # half-thickness and d(axis position)/d(alpha) of the flank point.
+    r = gear.base_radius / jnp.cos(alpha)
+    beta = gear.half_tooth_angle(alpha)
+    sign = 1.0 if gear.internal else -1.0  # d beta / d alpha = sign * tan^2 alpha
+    dx = r * jnp.tan(alpha) * jnp.cos(beta) - r * jnp.sin(beta) * sign * jnp.tan(alpha) ** 2
+    return r, beta, r * jnp.cos(beta), r * jnp.sin(beta), dx
+
+
+def tooth_compliances(gear: SpurGear, material: Material, contact_radius, order: int = 16):
+    """Bending, shear, axial and (external only) fillet-foundation compliances of one tooth.
+
+    **Arguments:**
+
+    - `gear`: the `SpurGear`.
+    - `material`: its `Material`.
+    - `contact_radius`: radius of the contact point on this gear (m).
+    - `order`: Gauss–Legendre order per segment (static).
+
+    **Returns:** a dict of compliances (m/N) `bending`, `shear`, `axial`,
+    `foundation` (zero for an internal gear), each for a unit normal force.
+    """
+    e, g, b = material.youngs_modulus, material.shear_modulus, gear.face_width
+    alpha_c = gear.pressure_angle_at(contact_radius)
+    _, beta_c, xc_abs, hc, _ = _involute_point(gear, alpha_c)
+    rf = gear.root_radius
+    rb = gear.base_radius
+
+    if gear.internal:
+        alpha1 = alpha_c + beta_c
+        alpha_f = gear.pressure_angle_at(rf)
+        x_root = _involute_point(gear, alpha_f)[2]
+        xi_c = x_root - xc_abs
+        # Involute from the contact point (xi = xi_c) to the root (xi = 0).
+        seg_inv = (alpha_c, alpha_f)
+        seg_rad = None
+    else:
+        alpha1 = alpha_c - beta_c
+        r_low = jnp.maximum(rf, rb)
+        alpha_low = gear.pressure_angle_at(r_low)
+        beta_low = gear.half_tooth_angle(alpha_low)
+        x_root = rf * jnp.cos(beta_low)
+        xi_c = xc_abs - x_root
+        seg_inv = (alpha_low, alpha_c)
+        seg_rad = (rf, r_low, beta_low)
+
+    ca, sa = jnp.cos(alpha1), jnp.sin(alpha1)
+
+    def densities(xi, h):
+        moment = ca * (xi_c - xi) - sa * hc
+        inertia = (2.0 * h) ** 3 * b / 12.0
+        area = 2.0 * h * b
+        return moment**2 / (e * inertia), 1.2 * ca**2 / (g * area), sa**2 / (e * area)
+
+    def on_involute(alpha):
+        _, _, x, h, dx = _involute_point(gear, alpha)
+        xi = (x_root - x) if gear.internal else (x - x_root)
+        jac = jnp.abs(dx)
+        return tuple(d * jac for d in densities(xi, h))
+
+    parts = [integrate(lambda a, k=k: on_involute(a)[k], seg_inv[0], seg_inv[1], order) for k in range(3)]
+    if seg_rad is not None:
+        r0, r1, beta_b = seg_rad
+
+        def on_radial(r):
+            xi = (r - r0) * jnp.cos(beta_b)
+            h = r * jnp.sin(beta_b)
+            return tuple(d * jnp.cos(beta_b) for d in densities(xi, h))
+
+        parts = [p + integrate(lambda r, k=k: on_radial(r)[k], r0, r1, order) for k, p in enumerate(parts)]
+
+    if gear.internal:
+        foundation = jnp.zeros_like(parts[0])
+    else:
+        theta_f = beta_low
+        h_f = rf / gear.rim_radius
+        u_f = xc_abs - hc * jnp.tan(alpha1) - rf
+        s_f = 2.0 * rf * theta_f
+        lam = u_f / s_f
+        lstar, mstar, pstar, qstar = (sainsot_coefficient(n, theta_f, h_f) for n in "LMPQ")
+        foundation = (
+            ca**2 / (e * b) * (lstar * lam**2 + mstar * lam + pstar * (1 + qstar * jnp.tan(alpha1) ** 2))
+        )
+
+    return {"bending": parts[0], "shear": parts[1], "axial": parts[2], "foundation": foundation}
