@@ -101,7 +101,7 @@ def _sweep_report(system, out: pathlib.Path, points: int, steps: int, saves: int
     print(f"{'t (mm)':>7}{'external':>10}{'internal':>10}{'status':>8}")
     for i in range(len(t)):
         c = table.coefficients[i]
-        print(f"{t[i] * 1e3:7.2f}{c[0]:10.5f}{c[1]:10.5f}{int(table.status[i]):8d}")
+        print(f"{t[i] * 1e3:7.2f}{c[0]:10.5f}{c[1]:10.5f}{int(table.status_codes[i]):8d}")
     table.to_csv(out / "sweep.csv")
     table.to_npz(out / "sweep.npz")
     print(
@@ -111,7 +111,7 @@ def _sweep_report(system, out: pathlib.Path, points: int, steps: int, saves: int
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="jaxgear", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="jaxgear", description=(__doc__ or "jaxgear").splitlines()[0])
     parser.add_argument(
         "command",
         nargs="?",

@@ -155,6 +155,8 @@ def optimise(
         raise ValueError(f"bounds={bounds!r} is invalid: the upper bound must exceed the lower.")
     if min_stiffness is not None and not float(min_stiffness) > 0:
         raise ValueError(f"min_stiffness={min_stiffness!r} is invalid: it must be > 0 (N/m).")
+    if int(steps) < 1:
+        raise ValueError(f"steps={steps!r} is invalid: it must be >= 1.")
     x0 = 0.5 * (lo + hi) if initial is None else float(initial)
     if not lo < x0 < hi:
         raise ValueError(f"initial={x0!r} is invalid: it must lie strictly inside bounds {bounds!r}.")
@@ -196,6 +198,7 @@ def optimise(
             best = (float(j), v, float(worst), float(k))
         updates, state = opt.update(g, state, u)
         u = optax.apply_updates(u, updates)
+    assert best is not None  # steps >= 1
     _, v, worst, k = best
     k_min = float("nan") if min_stiffness is None else float(min_stiffness)
     viol = 0.0 if min_stiffness is None else max(0.0, 1.0 - k / k_min)

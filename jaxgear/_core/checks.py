@@ -9,7 +9,7 @@ at the entry points that consume them.
 
 import math
 
-import jax
+import jax.core
 import jax.numpy as jnp
 import numpy as np
 
@@ -24,6 +24,14 @@ def concrete_values(value):
     if not is_concrete(value):
         return None
     return np.asarray(value)
+
+
+def concrete_all(*values) -> list[np.ndarray] | None:
+    """numpy views of all `values`, or None if any of them is traced."""
+    out = [concrete_values(v) for v in values]
+    if any(v is None for v in out):
+        return None
+    return [v for v in out if v is not None]
 
 
 def require(name: str, value, ok, rule: str) -> None:

@@ -76,7 +76,10 @@ class MeshTable(eqx.Module):
         s = jnp.where(active, s, 0.5 * self.pair.upper)  # NaN-safe masked evaluation
         terms = jnp.where(active, self.pair(s), 0.0)
         # Summed by slices, not a reduction: elementwise, so XLA fuses it with the rest.
-        return sum(terms[..., i] for i in range(MAX_PAIRS))
+        total = terms[..., 0]
+        for i in range(1, MAX_PAIRS):
+            total = total + terms[..., i]
+        return total
 
 
 def _mesh_table(system: PlanetarySystem, mesh: MeshName, scale) -> MeshTable:
@@ -207,8 +210,8 @@ class PlanetaryModel(eqx.Module):
         self.f_const = f / f_ref
         self.gamma_sun, self.gamma_ring = gs, gr
         self.bolt_angle0 = system.bolt_phase + psi
-        self.bolt_span = span
-        self.bolt_rate = 2 * jnp.pi / g.ring.n_teeth  # rad of carrier turn per mesh period
+        self.bolt_span = jnp.asarray(span)
+        self.bolt_rate = jnp.asarray(2 * jnp.pi / g.ring.n_teeth)  # rad of carrier turn per mesh period
         self.planet_angles = psi
         self.sun_mesh_angles = psi - alpha  # psi_sn
         self.sun_error = err.sun_mesh_error / d_st
@@ -217,7 +220,9 @@ class PlanetaryModel(eqx.Module):
         self.ring_error_phase = err.ring_mesh_error_phase
         self.ecc = err.sun_eccentricity / d_st
         self.ecc_phase = err.sun_eccentricity_phase
-        self.ecc_rate = 2 * jnp.pi / g.sun.n_teeth  # sun turn relative to carrier per mesh period
+        self.ecc_rate = jnp.asarray(
+            2 * jnp.pi / g.sun.n_teeth
+        )  # sun turn relative to carrier per mesh period
         self.tooth_separation = tooth_separation
 
     # --- pieces of the vector field ------------------------------------

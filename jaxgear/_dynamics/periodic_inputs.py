@@ -107,7 +107,8 @@ class SegmentInputs(eqx.Module):
 
     def __call__(self, t, split=0):
         """The inputs of every segment at local time `t`, inside the `split`-th sub-segment (static)."""
-        if self.k is None:
+        if self.k is None or self.forcing is None:
+            assert self.model is not None
             return mesh_inputs(self.model, t, self.offsets)
         m = self.sub_steps.shape[0]
         g = self.grid[split * m : (split + 1) * m + 1]
@@ -125,13 +126,15 @@ class SegmentInputs(eqx.Module):
         m = self.sub_steps.shape[0]
         j = jnp.clip(jnp.floor(tau).astype(jnp.int32), 0, m - 1)
         frac = tau - j
-        if self.k is None:  # one split: tau maps to one local time for all
+        if self.k is None or self.forcing is None:  # one split: tau maps to one local time for all
+            assert self.model is not None
             return mesh_inputs(
                 self.model, self.grid[j] + frac * (self.grid[j + 1] - self.grid[j]), self.offsets
             )
         row = self._row(j, frac)
+        k, forcing = self.k, self.forcing
         # (splits, 2P, W, 1) -> (2P, splits x W, 1)
-        return tuple(jnp.moveaxis(a[:, row], 0, 1).reshape(a.shape[2], -1, 1) for a in (self.k, self.forcing))
+        return tuple(jnp.moveaxis(a[:, row], 0, 1).reshape(a.shape[2], -1, 1) for a in (k, forcing))
 
     def save_positions(self, ts):
         """For local times `ts` (in one segment): the sub-segment holding each and its step-index time there."""

@@ -77,6 +77,7 @@ def segment_march(model, starts, inputs, ts, solver, adjoint):
         adjoint=adjoint,
         throw=False,
     )
+    assert sol.ys is not None
     rank = jnp.argsort(order)  # save i is the rank[i]-th saved
     cols = (split[:, None] * window + jnp.arange(window)[None, :])[:, None, :]  # (saves, 1, segments)
     y = jnp.concatenate([jnp.take_along_axis(a[rank, ..., 0], cols, axis=2) for a in sol.ys[:2]], axis=1)

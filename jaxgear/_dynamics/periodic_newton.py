@@ -27,6 +27,7 @@ def vector_map(model, y, window, steps_per_period, solver, adjoint):
         adjoint=adjoint,
         throw=False,
     )
+    assert sol.ys is not None
     return sol.ys[-1]
 
 
@@ -81,6 +82,7 @@ def newton_orbit(model: PlanetaryModel, y0, window: int, ts, steps_per_period: i
     y_star = jax.lax.fori_loop(0, NEWTON_ITERATIONS, newton, y0)
     defect = jnp.linalg.norm(p_map(y_star) - y_star) / jnp.maximum(jnp.linalg.norm(y_star), 1e-300)
     march = window_march(model, y_star, window, ts, steps_per_period, solver, adjoint)
+    assert march.ys is not None
     ys = march.ys[:-1, : 2 * n]
     integrals = march.ys[-1, 2 * n :]
     phi = jax.jacfwd(p_map)(y_star)

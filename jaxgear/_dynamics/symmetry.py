@@ -77,7 +77,7 @@ def symmetry_blocks(layout: Layout) -> list[tuple[np.ndarray, bool]]:
     for k in range(n // 2 + 1):
         th = 2 * np.pi * k / n
         weight = 1.0 if k == 0 or 2 * k == n else 2.0
-        proj = weight / n * sum(np.cos(th * m) * powers[m] for m in range(n))
+        proj = weight / n * np.sum([np.cos(th * m) * powers[m] for m in range(n)], axis=0)
         basis = _orthonormal_range(proj)
         if basis.shape[1] == 0:
             continue

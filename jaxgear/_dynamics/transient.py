@@ -77,6 +77,7 @@ def _transient(system: PlanetarySystem, transient: int, settings: SolveSettings)
         throw=settings.throw,
     )
     zs = sol.ys
+    assert zs is not None
     ys = zs[1:-1, : 2 * n]
     integrals = zs[-1, 2 * n :] - zs[0, 2 * n :]
     finite = jnp.all(jnp.isfinite(zs))

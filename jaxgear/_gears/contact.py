@@ -122,7 +122,7 @@ def check_interference(sun: SpurGear, planet: SpurGear, ring: SpurGear, mesh: Me
     else:
         checks = [("planet", r1[0], planet.form_radius, ">="), ("ring", r2[1], ring.form_radius, "<=")]
     for who, r, rf, op in checks:
-        r, rf = float(concrete_values(r)), float(concrete_values(rf))
+        r, rf = float(np.asarray(r)), float(np.asarray(rf))
         bad = r < rf - 1e-12 if op == ">=" else r > rf + 1e-12
         if bad:
             raise ValueError(

@@ -17,7 +17,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import as_float, concrete_values, require, require_int, require_positive
+from .._core.checks import as_float, concrete_all, require, require_int, require_positive
 from .._core.custom_types import Array, Scalar
 
 
@@ -87,20 +87,19 @@ class SpurGear(eqx.Module):
             "fillet_radius_coefficient", self.fillet_radius_coefficient, lambda a: a >= 0, "it must be >= 0"
         )
         # Tip and root radii must make sense; rim radius on the right side.
-        values = [
-            concrete_values(v)
-            for v in (
-                self.root_radius,
-                self.tip_radius,
-                self.base_radius,
-                self.rim_radius,
-                self.pressure_angle,
-                self.profile_shift,
-            )
-        ]
-        if any(v is None for v in values):
+        values = concrete_all(
+            self.root_radius,
+            self.tip_radius,
+            self.base_radius,
+            self.rim_radius,
+            self.pitch_radius * jnp.sin(self.pressure_angle) ** 2,
+            self._straight_flank_height - self.profile_shift * self.module,
+            2 * self._straight_flank_height / self.module / jnp.sin(self.pressure_angle) ** 2,
+            self.profile_shift,
+        )
+        if values is None:
             return  # traced: checked where the values are consumed
-        rf, ra, rb, rim = values[:4]
+        rf, ra, rb, rim, limit, straight, zmin, shift = values
         if self.internal:
             if np.any(ra <= rb):
                 raise ValueError(
@@ -121,16 +120,11 @@ class SpurGear(eqx.Module):
                     f"rim_radius={float(rim):.6g} m is invalid: for an external gear it is the "
                     f"bore radius and must be below the root radius {float(rf):.6g} m."
                 )
-            limit = self.pitch_radius * jnp.sin(self.pressure_angle) ** 2
-            straight = concrete_values(self._straight_flank_height - self.profile_shift * self.module)
-            if np.any(straight > concrete_values(limit)):
-                zmin = concrete_values(
-                    2 * self._straight_flank_height / self.module / jnp.sin(self.pressure_angle) ** 2
-                )
+            if np.any(straight > limit):
                 raise ValueError(
                     f"n_teeth={self.n_teeth} is invalid: the gear is undercut (rule: "
                     f"z >= 2 (h_a0* - x) / sin^2(alpha) = {float(zmin):.4g} for this rack and "
-                    f"profile_shift={float(concrete_values(self.profile_shift)):.4g})."
+                    f"profile_shift={float(shift):.4g})."
                 )
 
     # --- radii -----------------------------------------------------------

@@ -6,7 +6,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import concrete_values, require_int
+from .._core.checks import concrete_all, concrete_values, require_int
 from .._core.custom_types import Array, MeshName, Scalar
 from .contact import MeshGeometry, check_interference, contact_path, path_radii
 from .gear import SpurGear
@@ -52,8 +52,8 @@ class PlanetaryGears(eqx.Module):
                 f"(z_s + z_r)/N is an integer; (z_s + z_r) = {zs + zr}."
             )
         for name in ("module", "pressure_angle"):
-            vals = [concrete_values(getattr(g, name)) for g in (self.sun, self.planet, self.ring)]
-            if any(v is None for v in vals):
+            vals = concrete_all(*(getattr(g, name) for g in (self.sun, self.planet, self.ring)))
+            if vals is None:
                 continue
             if not (
                 np.allclose(vals[0], vals[1], rtol=1e-12, atol=0)

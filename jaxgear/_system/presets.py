@@ -23,7 +23,7 @@ class Assumption(NamedTuple):
     """
 
     name: str
-    value: float
+    value: float | int
     unit: str
     reason: str
 
@@ -132,7 +132,7 @@ PAPER_ASSUMPTIONS: tuple[Assumption, ...] = (
 )
 
 
-def _assumption(name: str) -> float:
+def _assumption(name: str) -> float | int:
     for a in PAPER_ASSUMPTIONS:
         if a.name == name:
             return a.value
@@ -197,10 +197,21 @@ def paper_system(**overrides) -> PlanetarySystem:
     rim_t = o("rim_thickness", _assumption("ring_rim_thickness"))
     # The ring rim's outer radius follows the module so that module overrides keep the rim.
     ring_root = 0.5 * m * zr + 1.25 * m
-    common = dict(module=m, pressure_angle=alpha, face_width=b, fillet_radius_coefficient=fillet)
-    sun = SpurGear(zs, rim_radius=_assumption("sun_bore_radius") * m / 3.5e-3, **common)
-    planet = SpurGear(zp, rim_radius=_assumption("planet_bore_radius") * m / 3.5e-3, **common)
-    ring = SpurGear(zr, rim_radius=ring_root + rim_t, internal=True, **common)
+
+    def gear(z, rim_radius, internal=False):
+        return SpurGear(
+            z,
+            module=m,
+            pressure_angle=alpha,
+            face_width=b,
+            rim_radius=rim_radius,
+            internal=internal,
+            fillet_radius_coefficient=fillet,
+        )
+
+    sun = gear(zs, _assumption("sun_bore_radius") * m / 3.5e-3)
+    planet = gear(zp, _assumption("planet_bore_radius") * m / 3.5e-3)
+    ring = gear(zr, ring_root + rim_t, internal=True)
     gears = PlanetaryGears(sun, planet, ring, n_planets=o("n_planets", int(_assumption("n_planets"))))
     material = Material(
         youngs_modulus=o("youngs_modulus", _assumption("youngs_modulus")),
