@@ -34,6 +34,7 @@ from ._analysis.sensitivity import finite_difference as finite_difference
 from ._analysis.sensitivity import sensitivity as sensitivity
 from ._analysis.sweep import SweepTable as SweepTable
 from ._analysis.sweep import sweep as sweep
+from ._core.cache import enable_compilation_cache as enable_compilation_cache
 from ._core.status import STATUS as STATUS
 from ._dynamics.grid import fundamental_period as fundamental_period
 from ._dynamics.grid import jump_phases as jump_phases

@@ -9,13 +9,20 @@ import pathlib
 import sys
 
 
-def _setup():
+def _setup(cache: bool) -> None:
+    import os
+
     import jax
     import matplotlib
 
     matplotlib.use("Agg")  # files only, no display needed
 
     jax.config.update("jax_enable_x64", True)
+    if cache and os.environ.get("JAXGEAR_NO_CACHE", "") in ("", "0"):
+        # jaxgear owns this process: compiled solves are kept for the next run.
+        from jaxgear import enable_compilation_cache
+
+        enable_compilation_cache()
 
 
 def _stiffness_report(system, out: pathlib.Path, n: int) -> None:
@@ -132,8 +139,14 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default="jaxgear-out", help="folder for figures (default: jaxgear-out)")
     parser.add_argument("--n", type=int, default=400, help="grid points per mesh cycle")
     parser.add_argument("--sleeve-thickness", type=float, default=None, help="sleeve thickness in mm")
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="do not use JAX's persistent compilation cache (default: on, in the user cache directory; "
+        "JAXGEAR_NO_CACHE=1 turns it off too)",
+    )
     args = parser.parse_args(argv)
-    _setup()
+    _setup(cache=not args.no_cache)
     import jaxgear as jg
 
     overrides = {}

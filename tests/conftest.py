@@ -29,3 +29,8 @@ def _release_compiled_programs():
     # keeps them on disk): a long run otherwise holds every executable it built.
     yield
     jax.clear_caches()
+
+
+# The command line turns on the user's compilation cache; under the tests it keeps
+# the suite's own (above).
+os.environ["JAXGEAR_NO_CACHE"] = "1"

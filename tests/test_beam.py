@@ -1,4 +1,4 @@
-"""Curved Timoshenko beam against closed forms (VALIDATION.md D)."""
+"""Curved Timoshenko beam against closed forms (docs/validation.md D)."""
 
 import math
 
@@ -21,7 +21,7 @@ def _diametral(section):
 
 
 def test_thin_ring_diametral_closed_form():
-    # VALIDATION.md D: (pi/4 - 2/pi) W R^3/EI shortening, (2/pi - 1/2) W R^3/EI growth.
+    # docs/validation.md D: (pi/4 - 2/pi) W R^3/EI shortening, (2/pi - 1/2) W R^3/EI growth.
     sec = jg.RingSection(radius=0.3, thickness=0.3e-3, width=0.02, material=MAT)
     scale = 0.3**3 / float(sec.bending_stiffness)
     shorten, grow = _diametral(sec)

@@ -1,4 +1,4 @@
-"""Dynamics and load sharing (paper §III.C; VALIDATION.md E, F)."""
+"""Dynamics and load sharing (paper §III.C; docs/validation.md E, F)."""
 
 import equinox as eqx
 import jax
@@ -9,6 +9,8 @@ from scipy.integrate import solve_ivp
 
 import jaxgear as jg
 
+from helpers import assert_close
+
 
 @pytest.fixture(scope="module")
 def nominal():
@@ -16,7 +18,7 @@ def nominal():
 
 
 def test_identical_in_phase_planets_share_equally():
-    # VALIDATION.md E: no errors, N = 3 divides z_s and z_r (in phase), 24 bolts.
+    # docs/validation.md E: no errors, N = 3 divides z_s and z_r (in phase), 24 bolts.
     ls = jg.load_sharing(jg.paper_system(errors=False))
     for v in (
         ls.external,
@@ -26,11 +28,11 @@ def test_identical_in_phase_planets_share_equally():
         ls.peak_based_external,
         ls.peak_based_internal,
     ):
-        assert abs(float(v) - 1.0) < 1e-8
+        assert_close(v, 1.0, atol=1e-8)
 
 
 def test_torque_balance(nominal):
-    # VALIDATION.md E: time-mean sum F_sn r_bs = T_in (exact means over whole periods).
+    # docs/validation.md E: time-mean sum F_sn r_bs = T_in (exact means over whole periods).
     s = jg.paper_system()
     torque = float(jnp.sum(nominal.simulation.mean_force_sun)) * float(s.gears.sun.base_radius)
     assert torque == pytest.approx(3000.0, rel=1e-4)
@@ -62,8 +64,8 @@ def test_grid_converged():
     s = jg.paper_system()
     a = jg.load_sharing(s, method="periodic", steps_per_period=128)
     b = jg.load_sharing(s, method="periodic", steps_per_period=256)
-    assert abs(float(a.external) - float(b.external)) < 1e-8
-    assert abs(float(a.internal) - float(b.internal)) < 1e-8
+    assert_close(a.external, b.external, atol=1e-8)
+    assert_close(a.internal, b.internal, atol=1e-8)
 
 
 @pytest.mark.slow  # ~80 s: scipy DOP853 restarted at ~100 jumps
@@ -95,8 +97,8 @@ def test_matches_scipy_dop853():
     fs, fr = model.mesh_forces(sim.ts, jnp.asarray(out))
     scipy_sim = eqx.tree_at(lambda x: (x.mesh_forces_sun, x.mesh_forces_ring), scipy_sim, (fs, fr))
     a, b = jg.coefficients(sim), jg.coefficients(scipy_sim)
-    assert abs(float(a.external) - float(b.external)) < 1e-6
-    assert abs(float(a.internal) - float(b.internal)) < 1e-6
+    assert_close(a.external, b.external, atol=1e-6)
+    assert_close(a.internal, b.internal, atol=1e-6)
 
 
 def test_thinner_sleeve_shares_better(nominal):

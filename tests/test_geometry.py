@@ -7,6 +7,8 @@ import pytest
 
 import jaxgear as jg
 
+from helpers import assert_close
+
 M, ALPHA, B = 3.5e-3, math.radians(20.0), 88e-3
 
 
@@ -25,12 +27,8 @@ def _closed_form_contact_ratio(z1, z2, internal):
 
 
 def test_contact_ratios_match_closed_form(paper):
-    assert (
-        abs(float(jg.contact_ratio(paper.gears, "sun")) - _closed_form_contact_ratio(48, 57, False)) < 1e-10
-    )
-    assert (
-        abs(float(jg.contact_ratio(paper.gears, "ring")) - _closed_form_contact_ratio(57, 162, True)) < 1e-10
-    )
+    assert_close(jg.contact_ratio(paper.gears, "sun"), _closed_form_contact_ratio(48, 57, False), atol=1e-10)
+    assert_close(jg.contact_ratio(paper.gears, "ring"), _closed_form_contact_ratio(57, 162, True), atol=1e-10)
 
 
 def test_radii_of_paper_gears(paper):
@@ -38,7 +36,7 @@ def test_radii_of_paper_gears(paper):
     assert float(g.sun.pitch_radius) == pytest.approx(0.084, rel=1e-14)
     assert float(g.ring.tip_radius) == pytest.approx(0.2835 - 0.0035, rel=1e-14)
     assert float(g.ring.root_radius) == pytest.approx(0.2835 + 1.25 * 0.0035, rel=1e-14)
-    # z > 41: root above base circle for all three (DESIGN.md 2.2).
+    # z > 41: root above base circle for all three (root above base circle: the energy method starts at the root).
     for gear in (g.sun, g.planet):
         assert float(gear.root_radius) > float(gear.base_radius)
 

@@ -1,4 +1,4 @@
-"""Natural modes against Lin & Parker (1999), VALIDATION.md A."""
+"""Natural modes against Lin & Parker (1999), docs/validation.md A."""
 
 import math
 

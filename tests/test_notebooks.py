@@ -1,4 +1,4 @@
-"""Every notebook executes from top to bottom (so none can rot)."""
+"""Every notebook executes from top to bottom (so none can rot), and a raising cell fails."""
 
 import pathlib
 
@@ -10,27 +10,29 @@ nbclient = pytest.importorskip("nbclient")
 NOTEBOOKS = sorted((pathlib.Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
 
 
+def _execute(nb, cwd) -> None:
+    # nbclient raises CellExecutionError on the first cell that raises (allow_errors=False).
+    client = nbclient.NotebookClient(
+        nb, timeout=600, kernel_name="python3", allow_errors=False, resources={"metadata": {"path": str(cwd)}}
+    )
+    client.execute()
+
+
 def test_there_are_notebooks():
-    assert NOTEBOOKS
+    assert [p.name for p in NOTEBOOKS][:2] == ["01_mesh_stiffness.ipynb", "02_design_gradients.ipynb"]
+
+
+def test_a_raising_cell_fails_the_run(tmp_path):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("x = 1"), nbformat.v4.new_code_cell("raise RuntimeError('cell 2')")]
+    with pytest.raises(nbclient.exceptions.CellExecutionError, match="cell 2"):
+        _execute(nb, tmp_path)
 
 
 # Notebooks take most of a minute or more on two cores: they run in the slow suite.
-SLOW = {"01_mesh_stiffness.ipynb", "02_design_gradients.ipynb"}
-PARAMS = [pytest.param(p, id=p.name, marks=[pytest.mark.slow] if p.name in SLOW else []) for p in NOTEBOOKS]
+PARAMS = [pytest.param(p, id=p.name, marks=[pytest.mark.slow]) for p in NOTEBOOKS]
 
 
 @pytest.mark.parametrize("path", PARAMS)
 def test_notebook_runs(path, tmp_path):
-    nb = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(
-        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
-    )
-    client.execute()
-    errors = [
-        o
-        for c in nb.cells
-        if c.cell_type == "code"
-        for o in c.get("outputs", [])
-        if o.get("output_type") == "error"
-    ]
-    assert not errors
+    _execute(nbformat.read(path, as_version=4), tmp_path)

@@ -1,10 +1,12 @@
-"""Periodic steady state by monodromy shooting (DESIGN.md §2.6)."""
+"""Periodic steady state by monodromy shooting (docs/validation.md E)."""
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import jaxgear as jg
+
+from helpers import assert_close, rejects
 
 COEFFICIENTS = (
     "external",
@@ -29,7 +31,7 @@ def test_periodic_equals_long_transient(periodic):
     # the transient has died, so the window is the same periodic orbit.
     transient = jg.load_sharing(jg.paper_system(), method="transient")
     for name in COEFFICIENTS:
-        assert abs(float(getattr(periodic, name)) - float(getattr(transient, name))) < 1e-7, name
+        assert_close(getattr(periodic, name), getattr(transient, name), atol=1e-7, name=name)
     np.testing.assert_allclose(
         np.asarray(periodic.simulation.mean_force_sun),
         np.asarray(transient.simulation.mean_force_sun),
@@ -87,9 +89,9 @@ def test_unstable_orbit_is_flagged():
 
 
 def test_method_is_checked():
-    with pytest.raises(ValueError, match=r"method='shoot'.*'transient' or 'periodic'"):
+    with rejects(r"method='shoot'.*'transient' or 'periodic'", "method", "shoot"):
         jg.simulate(jg.paper_system(), method="shoot")
-    with pytest.raises(ValueError, match=r"adjoint='sideways'"):
+    with rejects(r"adjoint='sideways'", "adjoint", "sideways"):
         jg.simulate(jg.paper_system(), adjoint="sideways")
 
 
@@ -112,7 +114,7 @@ def test_newton_shooting_with_tooth_separation():
         "mean_based_internal",
         "unloaded_internal",
     ):
-        assert abs(float(getattr(p, name)) - float(getattr(t, name))) < 1e-7, name
+        assert_close(getattr(p, name), getattr(t, name), atol=1e-7, name=name)
 
 
 @pytest.mark.slow  # ~60 s: an 81-period window, compiled for both methods
@@ -128,7 +130,7 @@ def test_periodic_without_planet_symmetry_equals_transient():
     transient = jg.load_sharing(s, method=jg.Transient(periods=324), saves_per_period=16)
     assert bool(periodic.status == jg.STATUS.successful)
     for name in COEFFICIENTS:
-        assert abs(float(getattr(periodic, name)) - float(getattr(transient, name))) < 1e-7, name
+        assert_close(getattr(periodic, name), getattr(transient, name), atol=1e-7, name=name)
 
 
 @pytest.mark.slow  # ~100 s: four periodic compiles
@@ -156,7 +158,7 @@ def test_periodic_with_other_solvers():
     evaluated = jg.load_sharing(s, steps_per_period=130, solver=TableauTsit5(), **kw)
     assert all(bool(r.status == jg.STATUS.successful) for r in (tsit5, whole, evaluated))
     for name in COEFFICIENTS:
-        assert abs(float(getattr(tsit5, name)) - float(getattr(base, name))) < 1e-12, name
-        assert abs(float(getattr(evaluated, name)) - float(getattr(whole, name))) < 1e-12, name
+        assert_close(getattr(tsit5, name), getattr(base, name), atol=1e-12, name=name)
+        assert_close(getattr(evaluated, name), getattr(whole, name), atol=1e-12, name=name)
     # 130 steps is another discretisation of the same orbit (Tsit5, 5th order): 1.8e-6 apart.
     assert 1e-12 < abs(float(whole.dynamic_factor_external) - float(base.dynamic_factor_external)) < 1e-5

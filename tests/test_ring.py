@@ -10,6 +10,8 @@ import pytest
 
 import jaxgear as jg
 
+from helpers import rejects
+
 THICKNESSES = (3e-3, 6e-3, 9e-3, 12e-3, 15e-3, 18e-3)  # paper Fig. 7
 
 
@@ -127,5 +129,6 @@ def test_vmap_over_sixteen_thicknesses_equals_loop(paper):
     ],
 )
 def test_invalid_ring_inputs(overrides, match):
-    with pytest.raises(ValueError, match=match):
+    ((name, value),) = overrides.items()
+    with rejects(match, name, value):
         jg.paper_system(**overrides)

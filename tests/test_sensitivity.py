@@ -7,6 +7,8 @@ import pytest
 
 import jaxgear as jg
 
+from helpers import rejects
+
 
 @pytest.mark.parametrize(
     "thickness",
@@ -65,5 +67,5 @@ def test_unknown_names_are_rejected():
         jg.sensitivity(s, ["thickness"])
     with pytest.raises(ValueError, match=r"outputs: 'best' is invalid"):
         jg.sensitivity(s, ["sleeve_thickness"], outputs=["best"])
-    with pytest.raises(ValueError, match=r"mode='sideways'"):
+    with rejects(r"mode='sideways'", "mode", "sideways"):
         jg.sensitivity(s, ["sleeve_thickness"], mode="sideways")

@@ -1,4 +1,4 @@
-"""Potential-energy tooth stiffness (VALIDATION.md B, C, E)."""
+"""Potential-energy tooth stiffness (docs/validation.md B, C, E)."""
 
 import math
 
@@ -11,7 +11,7 @@ import jaxgear as jg
 
 M, ALPHA, B = 3.5e-3, math.radians(20.0), 88e-3
 
-# VALIDATION.md C (Sainsot, Velex & Duverger 2004), typed again here from the table.
+# docs/validation.md C (Sainsot, Velex & Duverger 2004), typed again here from the table.
 TABLE_C = {
     "L": (-5.574e-5, -1.9986e-3, -2.3015e-4, 4.7702e-3, 0.0271, 6.8045),
     "M": (60.111e-5, 28.100e-3, -83.431e-4, -9.9256e-3, 0.1624, 0.9086),
@@ -44,7 +44,7 @@ def test_quadrature_converged(paper):
 
 
 def test_linear_in_face_width():
-    # VALIDATION.md E: every energy-method term scales as 1/B.
+    # docs/validation.md E: every energy-method term scales as 1/B.
     phase = jnp.linspace(0.0, 0.99, 37)
     for mesh in ("sun", "ring"):
         k1 = jg.mesh_stiffness_at(jg.paper_system(face_width=0.05), mesh, phase, rigid_ring=True)
@@ -53,14 +53,14 @@ def test_linear_in_face_width():
 
 
 def _iso_c_gamma_alpha(z1, z2, eps):
-    # VALIDATION.md B: ISO 6336-1 method B, x = 0, solid blanks, standard rack.
+    # docs/validation.md B: ISO 6336-1 method B, x = 0, solid blanks, standard rack.
     q = 0.04723 + 0.15551 / z1 + (0.25791 / z2 if z2 else 0.0)
     c_prime = (1 / q) * 0.8 * 1.0 * 0.975
     return c_prime * (0.75 * eps + 0.25)  # N/(mm um)
 
 
 def test_mean_stiffness_in_iso_band(paper):
-    # Band: within a factor 1.5 of ISO c_gamma_alpha (VALIDATION.md B). The energy
+    # Band: within a factor 1.5 of ISO c_gamma_alpha (docs/validation.md B). The energy
     # method differs from ISO's fitted formula by its foundation model; for the
     # ring (z_n2 -> infinity in ISO for internal gears) our rigid rim makes it stiffer.
     width_mm = 88.0

@@ -97,11 +97,14 @@ class SweepTable(eqx.Module):
 
 @eqx.filter_jit
 def _chunk(system, values, params, outputs, kwargs):
-    c, status = jax.vmap(lambda v: evaluate(system, v, params, outputs, kwargs))(values)
-    ok = status == STATUS.successful
-    c = jnp.where(ok[:, None] & jnp.isfinite(c), c, jnp.nan)
-    status = STATUS.where(jnp.all(jnp.isfinite(c), axis=1) | ~ok, status, STATUS.nonfinite)
-    return c, status_code_array(status)
+    def one(v):
+        c, status = evaluate(system, v, params, outputs, kwargs)
+        ok = status == STATUS.successful
+        c = jnp.where(ok & jnp.isfinite(c), c, jnp.nan)
+        status = STATUS.where(jnp.all(jnp.isfinite(c)) | ~ok, status, STATUS.nonfinite)
+        return c, status_code_array(status)
+
+    return jax.vmap(one)(values)
 
 
 def sweep(

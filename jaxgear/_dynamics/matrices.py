@@ -3,7 +3,7 @@
 Coordinates, carrier frame: carrier $(x_c, y_c, u_c)$, ring $(x_r, y_r[, u_r])$,
 sun $(x_s, y_s, u_s)$, planets $(\\zeta_n, \\eta_n, u_n)$, $u = r\\theta$.
 Every spring is a deflection $\\delta = b^\\top q + e$ with stiffness $k$, so
-$K = \\sum k\\,b b^\\top$. Mesh deflections (DESIGN.md §2.4, Lin & Parker 1999),
+$K = \\sum k\\,b b^\\top$. Mesh deflections (Lin & Parker 1999),
 $\\psi_{sn} = \\psi_n - \\alpha_s$, $\\psi_{rn} = \\psi_n + \\alpha_r$:
 
 $\\delta_{sn} = -x_s\\sin\\psi_{sn} + y_s\\cos\\psi_{sn} - \\zeta_n\\sin\\alpha_s - \\eta_n\\cos\\alpha_s + u_s + u_n$

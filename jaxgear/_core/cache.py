@@ -1,0 +1,40 @@
+"""JAX's persistent compilation cache, in the user's cache directory (opt-in for library users)."""
+
+import os
+import pathlib
+
+import jax
+import platformdirs
+
+#: Set to 1 to keep the command line from turning the cache on.
+NO_CACHE_ENV = "JAXGEAR_NO_CACHE"
+
+
+def default_cache_dir() -> pathlib.Path:
+    """`<user cache dir>/jaxgear/jax` (platformdirs: e.g. `~/.cache/jaxgear/jax` on Linux)."""
+    return pathlib.Path(platformdirs.user_cache_dir("jaxgear")) / "jax"
+
+
+def enable_compilation_cache(
+    path: str | os.PathLike | None = None, *, min_compile_time_secs: float = 0.5
+) -> pathlib.Path:
+    """Turn on JAX's persistent compilation cache, so a new process reuses compiled solves.
+
+    A first `load_sharing` compiles for tens of seconds; with the cache filled a
+    new process loads the compiled program from disk instead. This sets global
+    JAX configuration, so the library never calls it on import: call it once at
+    the top of a script (the `jaxgear` command line does, unless `--no-cache` or
+    `JAXGEAR_NO_CACHE=1`).
+
+    **Arguments:**
+
+    - `path`: the cache folder (default `default_cache_dir()`); created if missing.
+    - `min_compile_time_secs`: programs that compile faster than this are not stored.
+
+    **Returns:** the cache folder.
+    """
+    folder = pathlib.Path(path) if path is not None else default_cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(folder))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", float(min_compile_time_secs))
+    return folder
