@@ -74,7 +74,7 @@ class LoadSharing(eqx.Module):
         return STATUS[self.status]
 
 
-@eqx.filter_jit  # one XLA call instead of ~30 eager ops (3.2 -> 1.0 ms a call, measured)
+@eqx.filter_jit  # one XLA call instead of ~30 eager ops
 def coefficients(sim: Simulation) -> LoadSharing:
     """Load-sharing coefficients from a `Simulation`'s steady-state window."""
     n_p = sim.mesh_forces_sun.shape[-1]

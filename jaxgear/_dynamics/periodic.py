@@ -33,8 +33,7 @@ onto it):
    consecutive solves, so the orbit is known at those cuts too, and this
    march runs on the quarter segments side by side, each on its own steps in
    step-index time: a quarter of the sequential steps (this pass costs
-   per-step overhead, not arithmetic; on the paper's stage the march without
-   its saves went from 10.2 to 7.4 ms, 2-core CPU). Each piece's end must
+   per-step overhead, not arithmetic). Each piece's end must
    meet the next one's start: their largest relative gap (`SEGMENT_TOL`) is
    checked.
 

@@ -56,8 +56,8 @@ class SegmentInputs(eqx.Module):
     They depend on time only, not on the state. Evaluated inside the solve,
     XLA on the CPU fused them into their consumer, a product with the (2P,
     segments, columns) mesh deflections, and so re-evaluated the sines and
-    interpolants once per column: the maps solve took 54 ms, against 41 ms
-    with constant inputs (paper stage, 2-core CPU). With a Tsit5 solver
+    interpolants once per column (a quarter of the maps solve's time on the
+    paper's stage, see `benchmarks/README.md`). With a Tsit5 solver
     (`StagedTsit5`, `diffrax.Tsit5`) the field is only ever called at a
     step's stage times, which the grid fixes, so they are all evaluated up
     front in one vectorised call (`steps x 6` times) and the field looks its

@@ -26,7 +26,7 @@ class Block(eqx.Module):
     #   dv = [-K  -C  -B^T M^-1  f] [x; v; k b x + (k e + c e') g; g],
     # so dv is one GEMM's output and the Runge–Kutta stage sums read one
     # materialised array per stage (XLA on the CPU otherwise re-evaluates the
-    # sums that make dv inside every stage sum: measured 10-20 % slower).
+    # sums that make dv inside every stage sum, which is slower).
     mesh: jax.Array  # (2P, d): b Q, the mesh rows
     dv_rows: jax.Array  # (d, 2d + 2P + 1): the matrix above
     all_rows: jax.Array  # (d + 2P, 2d + 2P + 1): those, then F's: [0, c b Q, I, 0] (for the force integrals)

@@ -1,11 +1,10 @@
 """Tsitouras' 5(4) Runge–Kutta with its stages written out: a diffrax solver for large states.
 
 `diffrax.Tsit5` runs its seven stages in an inner while loop with a stage
-buffer. On the CPU, with the periodic solve's stacked state (~40 000
-numbers), that loop cost 2.2 ms a step with a vector field that does
-nothing, against 0.05 ms for a 1,400-number state (diffrax 0.7.2, 2-core
-CPU): a cost that grows with the state, not with the field. `StagedTsit5`
-is the same method
+buffer; on the CPU, with the periodic solve's stacked state (tens of
+thousands of numbers), that loop costs per step in proportion to the state,
+not to the field (measured in `benchmarks/README.md`). `StagedTsit5` is the
+same method
 (diffrax's own Tsit5 Butcher tableau, FSAL, Tsit5's 5th-order dense output)
 with the stages unrolled in Python, so XLA sees straight-line code. On a
 fixed step grid it gives Tsit5's numbers to rounding; it has no error
