@@ -18,13 +18,14 @@ def integrate(f, a, b, order: int):
 
     **Arguments:**
 
-    - `f`: a function of a 1-D array of nodes.
+    - `f`: a function of a 1-D array of nodes, returning values with the
+      nodes on the last axis (so several integrands can share one evaluation).
     - `a`, `b`: the limits (may be traced).
     - `order`: number of nodes (static).
 
-    **Returns:** the integral, a scalar array.
+    **Returns:** the integral, shape `f(t).shape[:-1]`.
     """
     x, w = gauss_legendre(order)
     half = 0.5 * (b - a)
     t = 0.5 * (a + b) + half * jnp.asarray(x)
-    return half * jnp.sum(jnp.asarray(w) * f(t))
+    return half * jnp.sum(jnp.asarray(w) * f(t), axis=-1)

@@ -136,12 +136,9 @@ def _periodic(system: PlanetarySystem, settings: SolveSettings) -> Simulation:
     symmetric = cyclic_symmetric(system.gears, system.ring_structure.n_bolts)
     blocks = symmetry_blocks(model.layout) if symmetric else [(np.eye(n), False)]
     inputs = SegmentInputs(model, window, steps_per_period, solver)
-    cuts, results, num_steps = segment_maps(model, blocks, inputs, solver, adjoint)
+    cuts, result, num_steps = segment_maps(model, blocks, inputs, solver, adjoint)
     phi, c = compose(cuts[-1])
     y_star = solve(jnp.eye(2 * n, dtype=dtype) - phi, c)
-    result = results[0]
-    for r in results[1:]:
-        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, r, result)
 
     if not settings.tooth_separation:
         ys, integrals, defect, march_result, march_steps = march_orbit(

@@ -99,6 +99,7 @@ class SegmentInputs(eqx.Module):
             c = jnp.asarray(TSIT5_STAGES, dtype=dtype)
             times = grid[:-1].reshape(q, m)[:, :, None] + c * h[:, :, None]  # (splits, m, stages)
             k, f = jax.vmap(lambda t: mesh_inputs(model, t, offsets))(jnp.ravel(times))
+            k, f = jax.lax.optimization_barrier((k, f))
             self.k, self.forcing = (a.reshape((q, m * c.shape[0]) + a.shape[1:]) for a in (k, f))
             self.model = None
         else:
@@ -106,12 +107,12 @@ class SegmentInputs(eqx.Module):
             self.model = model
 
     def __call__(self, t, split=0):
-        """The inputs of every segment at local time `t`, inside the `split`-th sub-segment (static)."""
+        """The inputs of every segment at local time `t`, inside the `split`-th sub-segment (may be traced)."""
         if self.k is None or self.forcing is None:
             assert self.model is not None
             return mesh_inputs(self.model, t, self.offsets)
         m = self.sub_steps.shape[0]
-        g = self.grid[split * m : (split + 1) * m + 1]
+        g = jax.lax.dynamic_slice_in_dim(self.grid, split * m, m + 1)
         j = jnp.clip(jnp.searchsorted(g, t, side="right", method="compare_all") - 1, 0, m - 1)
         frac = (t - g[j]) / (g[j + 1] - g[j])
         row = self._row(j, frac)

@@ -95,12 +95,12 @@ def segment_solve(field, z0, grid, solver, adjoint):
 def segment_maps(model, blocks, inputs, solver, adjoint):
     """Every segment's affine map from its start to each of its `inputs.splits` cut points.
 
-    Returns `(maps, results, num_steps)`: `maps` (splits, rows 2·dof,
+    Returns `(maps, result, num_steps)`: `maps` (splits, rows 2·dof,
     segments, 2·dof + 1), homogeneous columns then the forced one; the last
-    is the one-period map. Parallel in time: the `window` one-period segments
+    is the one-period map; `result`, the first unsuccessful solve's (diffrax). Parallel in time: the `window` one-period segments
     are integrated side by side, as the middle axis of the state, from the
     identity, in `splits` consecutive solves (each saves only its end). With
-    the planet symmetry (`_symmetry`) each invariant block is integrated in
+    the planet symmetry (`symmetry.py`) each invariant block is integrated in
     its own coordinates, and a 2-D pair only on half its basis (the other
     half is $J$ of it); without it there is one block, the whole space.
     """
@@ -131,16 +131,21 @@ def segment_maps(model, blocks, inputs, solver, adjoint):
         return z[1], dv
 
     m = (inputs.grid.shape[0] - 1) // inputs.splits
-    maps, results, num_steps = [], [], 0
-    for i in range(inputs.splits):
-        sol = segment_solve(
-            lambda t, z, args, i=i: field(t, z, i), z, inputs.grid[i * m : (i + 1) * m + 1], solver, adjoint
-        )
+
+    def one_split(carry, i):
+        # The i-th of the consecutive solves, as one scanned body: one copy of the
+        # solver loop in the compiled program instead of one per split.
+        z, result, steps = carry
+        grid = jax.lax.dynamic_slice_in_dim(inputs.grid, i * m, m + 1)
+        sol = segment_solve(lambda t, z, args: field(t, z, i), z, grid, solver, adjoint)
+        assert sol.ys is not None
         z = jax.tree_util.tree_map(lambda a: a[-1], sol.ys)
-        maps.append(full_maps(model, blocks, parts, z))
-        results.append(sol.result)
-        num_steps = num_steps + sol.stats["num_steps"]
-    return jnp.stack(maps), results, num_steps
+        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, sol.result, result)
+        return (z, result, steps + sol.stats["num_steps"]), full_maps(model, blocks, parts, z)
+
+    init = (z, diffrax.RESULTS.successful, jnp.zeros((), dtype=jnp.int32))
+    (_, result, num_steps), maps = jax.lax.scan(one_split, init, jnp.arange(inputs.splits))
+    return maps, result, num_steps
 
 
 def full_maps(model, blocks, parts, z):
@@ -148,7 +153,7 @@ def full_maps(model, blocks, parts, z):
     # state, (rows 2·dof, segments, 2·dof + 1).
     n = model.layout.size
     dtype = model.mass.dtype
-    maps = 0.0
+    maps = []
     for (q, paired), (_, d, _), x_end, v_end in zip(blocks, parts, *z):
         end = jnp.concatenate([x_end, v_end])  # (2d, segments, cols)
         homog = end[:, :, :-1]
@@ -166,8 +171,11 @@ def full_maps(model, blocks, parts, z):
         t_b = t_b.at[:n, :d].set(qq).at[n:, d:].set(qq)  # state basis of the block
         phi = jnp.einsum("ia,asb,jb->sij", t_b, homog, t_b)
         c = jnp.einsum("ia,as->si", t_b, end[:, :, -1])
-        maps = maps + jnp.moveaxis(jnp.concatenate([phi, c[:, :, None]], axis=-1), 0, 1)
-    return maps
+        maps.append(jnp.moveaxis(jnp.concatenate([phi, c[:, :, None]], axis=-1), 0, 1))
+    total = maps[0]
+    for m in maps[1:]:  # the blocks' shares add up to the whole state's map
+        total = total + m
+    return total
 
 
 def compose(maps):

@@ -112,24 +112,24 @@ def tooth_compliances(gear: SpurGear, material: Material, contact_radius, order:
         moment = ca * (xi_c - xi) - sa * hc
         inertia = (2.0 * h) ** 3 * b / 12.0
         area = 2.0 * h * b
-        return moment**2 / (e * inertia), 1.2 * ca**2 / (g * area), sa**2 / (e * area)
+        # Bending, shear and axial densities, stacked: one evaluation of the flank serves all three.
+        return jnp.stack([moment**2 / (e * inertia), 1.2 * ca**2 / (g * area), sa**2 / (e * area)])
 
     def on_involute(alpha):
         _, _, x, h, dx = _involute_point(gear, alpha)
         xi = (x_root - x) if gear.internal else (x - x_root)
-        jac = jnp.abs(dx)
-        return tuple(d * jac for d in densities(xi, h))
+        return densities(xi, h) * jnp.abs(dx)
 
-    parts = [integrate(lambda a, k=k: on_involute(a)[k], seg_inv[0], seg_inv[1], order) for k in range(3)]
+    parts = integrate(on_involute, seg_inv[0], seg_inv[1], order)
     if seg_rad is not None:
         r0, r1, beta_b = seg_rad
 
         def on_radial(r):
             xi = (r - r0) * jnp.cos(beta_b)
             h = r * jnp.sin(beta_b)
-            return tuple(d * jnp.cos(beta_b) for d in densities(xi, h))
+            return densities(xi, h) * jnp.cos(beta_b)
 
-        parts = [p + integrate(lambda r, k=k: on_radial(r)[k], r0, r1, order) for k, p in enumerate(parts)]
+        parts = parts + integrate(on_radial, r0, r1, order)
 
     if gear.internal:
         foundation = jnp.zeros_like(parts[0])

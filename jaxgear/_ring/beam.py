@@ -100,14 +100,17 @@ def _expm(m):
     # <= 13 for beta <= 2 pi and h/R <= 0.5, so ||A beta / 2^6|| <= 0.21 and 14
     # terms leave a truncation error below 1e-22: exact in float64, and far
     # cheaper to compile and differentiate than a general Pade expm.
+    # Loops, not unrolled code: the same products in the same order, a twentieth
+    # of the compiled program (this runs once per solve, outside the ODE loop).
     x = m / 2.0**_SQUARINGS
     eye = jnp.eye(m.shape[-1], dtype=m.dtype)
-    result = eye
-    for k in range(_TAYLOR_TERMS, 0, -1):
-        result = eye + (x @ result) / k
-    for _ in range(_SQUARINGS):
-        result = result @ result
-    return result
+
+    def horner(i, result):
+        k = _TAYLOR_TERMS - i
+        return eye + (x @ result) / k.astype(m.dtype)
+
+    result = jax.lax.fori_loop(0, _TAYLOR_TERMS, horner, eye)
+    return jax.lax.fori_loop(0, _SQUARINGS, lambda _, r: r @ r, result)
 
 
 def transfer_matrix(section: RingSection, angle) -> Array:
