@@ -8,6 +8,10 @@ For each entry point, three numbers (float64, the paper's stage, CPU):
   cold run before it (so compilation is a disk read);
 - warm in-process: the same call again in the cold run's process (min of 3).
 
+Every subprocess runs with `EQX_ON_ERROR=nan`, as the CLI does (equinox's
+runtime checks are then storable in the cache; see
+`jaxgear.enable_compilation_cache`).
+
 The CLI main job (`jaxgear`) is timed as a whole process: cold with
 `--no-cache`, warm cache with a filled cache folder.
 
@@ -71,6 +75,9 @@ print("RESULT", json.dumps({{"first": first, "warm": min(again) if again else No
 def _env(cache: str | None) -> dict:
     env = dict(os.environ)
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
+    # As the CLI does: equinox's runtime checks as NaN, not host callbacks, so that JAX
+    # stores the solves in its persistent cache (see `jaxgear.enable_compilation_cache`).
+    env["EQX_ON_ERROR"] = "nan"
     if cache is not None:
         env["JAX_COMPILATION_CACHE_DIR"] = cache
         env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"

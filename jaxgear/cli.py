@@ -12,6 +12,12 @@ import sys
 def _setup(cache: bool) -> None:
     import os
 
+    if cache:
+        # Runtime checks in compiled programs (equinox's error_if, used by diffrax on
+        # its step grids) are host callbacks, which JAX's persistent cache does not
+        # store; as NaN they are storable, and a failed check shows as a non-finite
+        # state in the result's status. Read by equinox at import, so set here first.
+        os.environ.setdefault("EQX_ON_ERROR", "nan")
     import jax
     import matplotlib
 

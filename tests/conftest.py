@@ -1,7 +1,14 @@
 import os
 import pathlib
 
-import jax
+# Runtime checks inside compiled programs (equinox's error_if, which diffrax uses to
+# check its step grids) are host callbacks, and JAX does not store programs with host
+# callbacks in its persistent cache. As NaN instead (a failed check then shows as a
+# non-finite state, which every jaxgear result reports in its status), the suite's
+# compiled solves are shared by all its processes. Read by equinox at import.
+os.environ.setdefault("EQX_ON_ERROR", "nan")
+
+import jax  # noqa: E402
 import pytest
 
 jax.config.update("jax_enable_x64", True)

@@ -26,6 +26,13 @@ def enable_compilation_cache(
     the top of a script (the `jaxgear` command line does, unless `--no-cache` or
     `JAXGEAR_NO_CACHE=1`).
 
+    JAX does not store a program that holds host callbacks, and equinox's
+    runtime checks (`eqx.error_if`, which diffrax uses to check its step grids)
+    are host callbacks by default; so the solves are stored only when the
+    environment has `EQX_ON_ERROR=nan` (read by equinox when it is imported,
+    so set it before `import jaxgear`). A failed check then gives NaN, which
+    every jaxgear result reports as `STATUS.nonfinite`. The command line sets it.
+
     **Arguments:**
 
     - `path`: the cache folder (default `default_cache_dir()`); created if missing.

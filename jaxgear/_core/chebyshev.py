@@ -30,6 +30,10 @@ class Chebyshev(eqx.Module):
             b1, b2 = 2.0 * xi * b1 - b2 + c[k], b1
         return xi * b1 - b2 + c[0]
 
+    def scaled(self, factor) -> "Chebyshev":
+        """$f$ times `factor` (the coefficients scaled)."""
+        return Chebyshev(self.coefficients * factor, self.lower, self.upper)
+
 
 def chebyshev_fit(f, lower, upper, degree: int) -> Chebyshev:
     """Interpolate `f` (vectorised over a 1-D array) at `degree` + 1 Chebyshev points of the first kind."""

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 from .._core.chebyshev import Chebyshev, chebyshev_fit
 from .._core.custom_types import Array, MeshName
 from .._core.linalg import solve
-from .._gears.mesh import MAX_PAIRS, pair_stiffness
+from .._gears.mesh import MAX_PAIRS, cycle_mean, pair_stiffness
 from .._gears.phasing import mesh_phases
 from .._gears.planetary import mesh_geometry
 from .._system.lumped_stage import LumpedStage
@@ -81,11 +81,16 @@ class MeshTable(eqx.Module):
             total = total + terms[..., i]
         return total
 
+    def scaled(self, factor) -> "MeshTable":
+        """The same table with the stiffness multiplied by `factor` (e.g. to nondimensional units)."""
+        return MeshTable(self.pair.scaled(factor), self.base_pitch, self.contact_ratio)
 
-def _mesh_table(system: PlanetarySystem, mesh: MeshName, scale) -> MeshTable:
+
+def _mesh_table(system: PlanetarySystem, mesh: MeshName) -> MeshTable:
+    # The mesh's stiffness over its cycle (N/m) from a Chebyshev fit of one pair along the path.
     geo = mesh_geometry(system.gears, mesh)
     f = jax.vmap(lambda s: pair_stiffness(system.gears, system.material, mesh, s, system.quadrature_order))
-    pair = chebyshev_fit(lambda s: f(s) * scale, 0.0, geo.length, PAIR_DEGREE)
+    pair = chebyshev_fit(f, 0.0, geo.length, PAIR_DEGREE)
     return MeshTable(pair, geo.base_pitch, geo.contact_ratio)
 
 
@@ -153,7 +158,14 @@ class PlanetaryModel(eqx.Module):
         omega_c = carrier_speed(system)
         t_m = mesh_period(system)
         f_ref = nominal_mesh_force(system)
-        k_ref = mean_mesh_stiffness(system, "sun")
+        # Both meshes' pair stiffness and the ring's K_fr are fitted once (N/m); the
+        # cycle means that set the scales and the mesh damping are read from those
+        # fits (one evaluation of the energy method per mesh in the compiled program).
+        sun_table = _mesh_table(system, "sun")
+        ring_table = _mesh_table(system, "ring")
+        span = 2 * jnp.pi / system.ring_structure.n_bolts
+        order = system.quadrature_order
+        k_ref = cycle_mean(g, "sun", sun_table, order)
         d_st = f_ref / k_ref
         stiff = d_st / f_ref  # N/m -> nondimensional
         psi = g.planet_angles
@@ -171,18 +183,18 @@ class PlanetaryModel(eqx.Module):
         c_p = 2 * zb * jnp.sqrt(kp * dyn.planet.mass)
         c_lin = jnp.diag(c_sup) + c_p * (bz.T @ bz + be.T @ be) + omega_c * gyro
 
-        self.sun_table = _mesh_table(system, "sun", stiff)
-        self.ring_table = _mesh_table(system, "ring", stiff)
-        span = 2 * jnp.pi / system.ring_structure.n_bolts
+        self.sun_table = sun_table.scaled(stiff)
+        self.ring_table = ring_table.scaled(stiff)
         if rigid_ring:
             self.ring_flex = None
+            k_r_mean = cycle_mean(g, "ring", ring_table, order)
         else:
-            kfr = lambda a: ring_structural_stiffness(system, a) * stiff  # noqa: E731
-            self.ring_flex = chebyshev_fit(kfr, 0.0, span, RING_DEGREE)
+            # K_fr over one bolt span; mid-span is one of the fit's nodes.
+            ring_flex = chebyshev_fit(lambda a: ring_structural_stiffness(system, a), 0.0, span, RING_DEGREE)
+            k_fr_mid = ring_flex(0.5 * span)
+            self.ring_flex = ring_flex.scaled(stiff)
+            k_r_mean = cycle_mean(g, "ring", lambda ph: 1.0 / (1.0 / ring_table(ph) + 1.0 / k_fr_mid), order)
         k_s_mean = k_ref
-        k_r_mean = mean_mesh_stiffness(
-            system, "ring", jnp.pi / system.ring_structure.n_bolts, rigid_ring=rigid_ring
-        )
         zm = dyn.mesh_damping_ratio
         c_s = 2 * zm * jnp.sqrt(k_s_mean * _mesh_equivalent_mass(dyn, "sun"))
         c_r = 2 * zm * jnp.sqrt(k_r_mean * _mesh_equivalent_mass(dyn, "ring"))
