@@ -161,25 +161,19 @@ def optimise(
     if not lo < x0 < hi:
         raise ValueError(f"initial={x0!r} is invalid: it must lie strictly inside bounds {bounds!r}.")
 
+    # One parameter: forward mode (one tangent) is the cheap derivative. The
+    # fundamental period is read here, from the concrete system.
+    load_sharing_kwargs.setdefault("adjoint", "forward")
+    load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
+    problem = (param, lo, hi, output, min_stiffness, penalty, tuple(sorted(load_sharing_kwargs.items())))
+    speeds_arg = None if speeds is None else jnp.asarray(speeds, dtype=jnp.result_type(float))
+
+    def grad_fn(u):
+        return _design_value_and_grad(system, u, speeds_arg, problem)
+
     def to_value(u):
         return lo + (hi - lo) * jax.nn.sigmoid(u)
 
-    def loss(u):
-        return design_objective(
-            system,
-            param,
-            to_value(u),
-            output=output,
-            speeds=speeds,
-            min_stiffness=min_stiffness,
-            penalty=penalty,
-            **load_sharing_kwargs,
-        )
-
-    # One parameter: forward mode (one tangent) is the cheap derivative.
-    load_sharing_kwargs.setdefault("adjoint", "forward")
-
-    grad_fn = eqx.filter_jit(_forward_value_and_grad(loss))
     decay = (final_learning_rate / learning_rate) ** (1.0 / max(steps - 1, 1))
     opt = optax.adam(optax.exponential_decay(learning_rate, 1, decay))
     u = jnp.asarray(np.log((x0 - lo) / (hi - x0)))
@@ -203,6 +197,26 @@ def optimise(
     k_min = float("nan") if min_stiffness is None else float(min_stiffness)
     viol = 0.0 if min_stiffness is None else max(0.0, 1.0 - k / k_min)
     return DesignResult(param, v, worst, k, k_min, viol, (lo, hi), np.array(hist_v), np.array(hist_j), status)
+
+
+def _design_loss(system, u, speeds, problem):
+    param, lo, hi, output, min_stiffness, penalty, kwargs = problem
+    value = lo + (hi - lo) * jax.nn.sigmoid(u)
+    return design_objective(
+        system,
+        param,
+        value,
+        output=output,
+        speeds=speeds,
+        min_stiffness=min_stiffness,
+        penalty=penalty,
+        **dict(kwargs),
+    )
+
+
+@eqx.filter_jit  # module level: one compiled program for every optimise call on the same problem
+def _design_value_and_grad(system, u, speeds, problem):
+    return _forward_value_and_grad(lambda u: _design_loss(system, u, speeds, problem))(u)
 
 
 class Calibration(eqx.Module):
@@ -263,12 +277,14 @@ def calibrate(
     kwargs.setdefault("adjoint", "forward")  # few unknowns: forward mode
     kwargs = tuple(sorted(kwargs.items()))
 
-    def misfit(z):
-        c, status = evaluate(system, jnp.asarray(sc) * z, params, outputs, kwargs)
-        return jnp.mean(((c - target) / target) ** 2), (c, status)
+    scale_arg = jnp.asarray(sc)
 
-    value_and_grad = eqx.filter_jit(_forward_value_and_grad(misfit))
-    value_fn = eqx.filter_jit(lambda z: misfit(z)[0])
+    def value_and_grad(z):
+        return _misfit_value_and_grad(system, z, scale_arg, target, params, outputs, kwargs)
+
+    def value_fn(z):
+        return _misfit_value(system, z, scale_arg, target, params, outputs, kwargs)
+
     # Backtracking (Armijo) line search: it needs values only, so the whole fit
     # stays in forward mode (the zoom search would reverse-differentiate value_fn).
     opt = optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(max_backtracking_steps=20))
@@ -281,8 +297,23 @@ def calibrate(
             break
         updates, state = opt.update(g, state, z, value=loss, grad=g, value_fn=value_fn)
         z = optax.apply_updates(z, updates)
-    loss, (c, st) = misfit(z)
+    (loss, (c, st)), _ = value_and_grad(z)  # the compiled program of the iterations
     values = np.asarray(z) * sc
     return Calibration(
         params, outputs, values, np.asarray(c), np.asarray(target), float(np.sqrt(loss)), it, st
     )
+
+
+def _misfit(system, z, scale, target, params, outputs, kwargs):
+    c, status = evaluate(system, scale * z, params, outputs, kwargs)
+    return jnp.mean(((c - target) / target) ** 2), (c, status)
+
+
+@eqx.filter_jit  # module level: compiled once for every calibrate call on the same problem
+def _misfit_value_and_grad(system, z, scale, target, params, outputs, kwargs):
+    return _forward_value_and_grad(lambda z: _misfit(system, z, scale, target, params, outputs, kwargs))(z)
+
+
+@eqx.filter_jit
+def _misfit_value(system, z, scale, target, params, outputs, kwargs):
+    return _misfit(system, z, scale, target, params, outputs, kwargs)[0]

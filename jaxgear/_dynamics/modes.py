@@ -62,18 +62,21 @@ def classify(shapes, masses, names, tol: float = 1e-8) -> tuple[str, ...]:
 
 def lumped_modes(stage: LumpedStage) -> Modes:
     """Modes of a `LumpedStage` (constant mesh stiffnesses)."""
+    frequencies, shapes, m = _eigen(stage)
+    names = stage_layout(stage).names
+    return Modes(frequencies=frequencies, shapes=shapes, kinds=classify(shapes, m, names), names=names)
+
+
+_lumped_stage = eqx.filter_jit(lumped_stage)  # one compiled program, not hundreds of eager operations
+
+
+@eqx.filter_jit
+def _eigen(stage: LumpedStage):
     m, k = stage_matrices(stage)
     s = 1.0 / jnp.sqrt(m)
     lam, v = jnp.linalg.eigh(s[:, None] * k * s[None, :])
     lam = jnp.where(lam > 0, lam, 0.0)  # rigid-body modes: round-off to 0 Hz
-    shapes = s[:, None] * v
-    names = stage_layout(stage).names
-    return Modes(
-        frequencies=jnp.sqrt(lam) / (2 * jnp.pi),
-        shapes=shapes,
-        kinds=classify(shapes, m, names),
-        names=names,
-    )
+    return jnp.sqrt(lam) / (2 * jnp.pi), s[:, None] * v, m
 
 
 def modes(system: PlanetarySystem | LumpedStage) -> Modes:
@@ -86,4 +89,4 @@ def modes(system: PlanetarySystem | LumpedStage) -> Modes:
     """
     if isinstance(system, LumpedStage):
         return lumped_modes(system)
-    return lumped_modes(lumped_stage(system))
+    return lumped_modes(_lumped_stage(system))
