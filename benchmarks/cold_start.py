@@ -116,6 +116,7 @@ def main() -> None:
     parser.add_argument("--json", default=None, help="write the results here")
     parser.add_argument("--only", nargs="*", default=None, help="entry point names to run")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--merge", action="store_true", help="replace only the rows run in an existing --json")
     args = parser.parse_args()
     rows = []
     for name, call in ENTRY_POINTS.items():
@@ -148,6 +149,12 @@ def main() -> None:
             }
         )
         print(json.dumps(rows[-1]), flush=True)
+    if args.merge and args.json and pathlib.Path(args.json).exists():
+        done = {r["entry point"] for r in rows}
+        old = json.loads(pathlib.Path(args.json).read_text())["rows"]
+        rows = [next((r for r in rows if r["entry point"] == o["entry point"]), o) for o in old]
+        rows += [r for r in rows if r["entry point"] not in {o["entry point"] for o in old}]
+        del done
     result = {"machine": platform.platform(), "cpus": os.cpu_count(), "float": "float64", "rows": rows}
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(result, indent=1) + "\n")

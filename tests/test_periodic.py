@@ -8,16 +8,7 @@ import jaxgear as jg
 
 from helpers import assert_close, rejects
 
-COEFFICIENTS = (
-    "external",
-    "internal",
-    "mean_based_external",
-    "mean_based_internal",
-    "peak_based_external",
-    "peak_based_internal",
-    "dynamic_factor_external",
-    "dynamic_factor_internal",
-)
+COEFFICIENTS = jg.OUTPUTS  # every coefficient a LoadSharing reports
 
 
 @pytest.fixture(scope="module")
