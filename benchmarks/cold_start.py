@@ -116,7 +116,9 @@ def main() -> None:
     parser.add_argument("--json", default=None, help="write the results here")
     parser.add_argument("--only", nargs="*", default=None, help="entry point names to run")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--merge", action="store_true", help="replace only the rows run in an existing --json")
+    parser.add_argument(
+        "--merge", action="store_true", help="replace only the rows run in an existing --json"
+    )
     args = parser.parse_args()
     rows = []
     for name, call in ENTRY_POINTS.items():

@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from .._core.status import STATUS, status_code_array, status_codes, status_from_codes, status_messages
+from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, check_value, get_parameter
 from .._system.system import PlanetarySystem
@@ -207,8 +207,6 @@ def sweep(
             status[i] = status_codes(STATUS.invalid_input)
             coef[i] = np.nan
     item = status_from_codes(status)
-    words = status_messages(item)
-    messages = [
-        m if m else ("" if code == 0 else str(words[i])) for i, (m, code) in enumerate(zip(messages, status))
-    ]
+    words = {int(c): str(STATUS[status_from_codes(int(c))]) for c in set(status.tolist())}
+    messages = [m if m else ("" if code == 0 else words[int(code)]) for m, code in zip(messages, status)]
     return SweepTable(params, outputs, grid, coef, item, tuple(messages), time.perf_counter() - start, n_dev)

@@ -41,8 +41,3 @@ def status_code_array(status: STATUS):
 def status_from_codes(codes) -> STATUS:
     """A `STATUS` item holding the integer `codes` (any shape; numpy or jax)."""
     return eqx.tree_at(lambda s: s._value, STATUS.successful, jnp.asarray(codes, dtype=jnp.int32))
-
-
-def status_messages(status) -> np.ndarray:
-    """The message of every entry of a `STATUS` item, as a numpy array of strings."""
-    return np.asarray(STATUS[status])

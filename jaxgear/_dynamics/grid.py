@@ -96,6 +96,8 @@ def time_grid(
 
     grid = place(grid, kinks, 0, 0.0)
     # A jump is straddled by two points JUMP_GAP apart: no step ends or starts
-    # on the wrong side of it, so every step sees one smooth piece.
-    grid = place(grid, jumps, 0, -JUMP_GAP)
-    return place(grid, jumps, 1, JUMP_GAP)
+    # on the wrong side of it, so every step sees one smooth piece. In float32 the
+    # gap must stay resolvable at the grid's largest time (it is 1e-9 in float64).
+    gap = max(JUMP_GAP, 16 * float(jnp.finfo(dtype).eps) * n_periods)
+    grid = place(grid, jumps, 0, -gap)
+    return place(grid, jumps, 1, gap)

@@ -144,7 +144,8 @@ def _periodic(system: PlanetarySystem, settings: SolveSettings) -> Simulation:
         ys, integrals, defect, march_result, march_steps = march_orbit(
             model, cuts, y_star, inputs, saves_per_period, solver, adjoint
         )
-        joined = defect < SEGMENT_TOL
+        # The join tolerance, or what the precision allows (float32: ~1e-4).
+        joined = defect < max(SEGMENT_TOL, 1e3 * float(jnp.finfo(dtype).eps))
     else:
         ys, integrals, defect, phi, march_result, march_steps = newton_orbit(
             model, y_star, window, ts, steps_per_period, solver, adjoint
