@@ -127,9 +127,10 @@ def coefficients(sim: Simulation) -> LoadSharing:
 def load_sharing(system: PlanetarySystem, **simulate_kwargs) -> LoadSharing:
     """Dynamic load-sharing coefficients of `system` (a `PlanetarySystem`).
 
-    **Arguments:** `system`; keywords of `simulate` (`method=` default
-    `jaxgear.Periodic()`, the periodic orbit; `jaxgear.Transient(periods=...)`
-    for a transient march; `steps_per_period`, `saves_per_period`, `adjoint`, ...).
+    **Arguments:**
+
+    - `system`.
+    - keywords of `simulate` (`method=` default `jaxgear.Periodic()`, the periodic orbit; `jaxgear.Transient(periods=...)` for a transient march; `steps_per_period`, `saves_per_period`, `adjoint`, ...).
 
     **Returns:** a `LoadSharing`. Differentiable in every float leaf of
     `system`, e.g.

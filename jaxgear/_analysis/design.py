@@ -135,13 +135,16 @@ def optimise(
     """Minimise the worst-case load-sharing coefficient over `speeds` within `bounds`, subject to
     the ring–planet mesh stiffness $\\bar k_{rp} \\ge$ `min_stiffness` (N/m).
 
-    **Arguments:** `param` (default the sleeve thickness, m) and its `bounds`;
-    `output` (a `LoadSharing` coefficient name); `speeds` (rad/s; default the
-    system's own); `min_stiffness` (N/m, or None for no constraint);
-    `penalty`, the weight of the squared relative violation; `steps` of
-    Adam, its step decaying from `learning_rate` to `final_learning_rate`
-    (in the reparametrised variable); `initial` (default mid-bounds); other
-    keywords go to `load_sharing` (`method=` default the periodic orbit).
+    **Arguments:**
+
+    - `param` (default the sleeve thickness, m) and its `bounds`.
+    - `output` (a `LoadSharing` coefficient name).
+    - `speeds` (rad/s; default the system's own).
+    - `min_stiffness` (N/m, or None for no constraint).
+    - `penalty`, the weight of the squared relative violation.
+    - `steps` of Adam, its step decaying from `learning_rate` to `final_learning_rate` (in the reparametrised variable).
+    - `initial` (default mid-bounds).
+    - other keywords go to `load_sharing` (`method=` default the periodic orbit).
 
     **Returns:** a `DesignResult`.
 
@@ -251,14 +254,15 @@ def calibrate(
 ) -> Calibration:
     """Fit the named parameters so that `load_sharing` reproduces `targets`.
 
-    **Arguments:** `targets`, `{output: value}` (e.g.
-    `{"external": 1.058, "internal": 1.073}`, the paper's Table II
-    t = 6 mm row); `params`, the unknowns (names of `PARAMETERS`); `initial`
-    (default the system's values); `scale`, the typical size of each
-    unknown (default `|initial|`, or 1e-5 m where that is 0), so the
-    optimiser works on O(1) variables; `max_iterations` of `optax.lbfgs`;
-    `tol`, stop when the mean squared relative misfit falls below it. Other
-    keywords go to `load_sharing` (`method=` default the periodic orbit).
+    **Arguments:**
+
+    - `targets`, `{output: value}` (e.g. `{"external": 1.058, "internal": 1.073}`, the paper's Table II t = 6 mm row).
+    - `params`, the unknowns (names of `PARAMETERS`).
+    - `initial` (default the system's values).
+    - `scale`, the typical size of each unknown (default `|initial|`, or 1e-5 m where that is 0), so the optimiser works on O(1) variables.
+    - `max_iterations` of `optax.lbfgs`.
+    - `tol`, stop when the mean squared relative misfit falls below it.
+    - other keywords go to `load_sharing` (`method=` default the periodic orbit).
 
     **Returns:** a `Calibration`.
     """

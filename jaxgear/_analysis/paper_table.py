@@ -74,9 +74,11 @@ def paper_table(
 ) -> TableII:
     """Reproduce Table II: fit the pin error to t = 6 mm internal, predict the rest.
 
-    **Arguments:** `system_factory`, a function of keyword overrides returning
-    a system (default `paper_system`); `tol`, absolute tolerance on the fitted
-    coefficient; further keywords go to `load_sharing`.
+    **Arguments:**
+
+    - `system_factory`, a function of keyword overrides returning a system (default `paper_system`).
+    - `tol`, absolute tolerance on the fitted coefficient.
+    - further keywords go to `load_sharing`.
 
     The fit is a secant iteration on the error amplitude (the coefficient is
     close to affine in it while the teeth stay in contact).

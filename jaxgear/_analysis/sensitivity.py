@@ -154,9 +154,13 @@ def finite_difference(
 ) -> float:
     """Central finite difference of one coefficient (for checking gradients; eager).
 
-    **Arguments:** `system`; `param`, a name of `PARAMETERS`; `output`, a
-    `LoadSharing` coefficient; `rel_step`, the step relative to the value (or
-    absolute where it is 0); other keywords go to `load_sharing`.
+    **Arguments:**
+
+    - `system`.
+    - `param`, a name of `PARAMETERS`.
+    - `output`, a `LoadSharing` coefficient.
+    - `rel_step`, the step relative to the value (or absolute where it is 0).
+    - other keywords go to `load_sharing`.
 
     **Returns:** the derivative, 1/unit of `param`.
     """

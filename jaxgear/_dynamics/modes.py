@@ -82,10 +82,9 @@ def _eigen(stage: LumpedStage):
 def modes(system: PlanetarySystem | LumpedStage) -> Modes:
     """Natural frequencies (Hz), kinds and shapes.
 
-    **Arguments:** a `LumpedStage` (e.g. `lin_parker_1999()`) or a
-    `PlanetarySystem`, whose meshes are taken at their cycle-mean stiffness
-    (ring mesh mid-way between bolts, flexible ring included) with the carrier
-    at rest.
+    **Arguments:**
+
+    - a `LumpedStage` (e.g. `lin_parker_1999()`) or a `PlanetarySystem`, whose meshes are taken at their cycle-mean stiffness (ring mesh mid-way between bolts, flexible ring included) with the carrier at rest.
     """
     if isinstance(system, LumpedStage):
         return lumped_modes(system)

@@ -31,7 +31,10 @@ from .layout import Layout
 def cyclic_symmetric(gears: PlanetaryGears, n_bolts: int) -> bool:
     """True when every planet sees the same mesh stiffness at every instant (see the module doc).
 
-    **Arguments:** `gears`; `n_bolts`, the ring's bolt count.
+    **Arguments:**
+
+    - `gears`.
+    - `n_bolts`, the ring's bolt count.
     """
     n = gears.n_planets
     return n > 1 and gears.sun.n_teeth % n == 0 and gears.ring.n_teeth % n == 0 and n_bolts % n == 0

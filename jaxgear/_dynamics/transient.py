@@ -29,10 +29,10 @@ DEFAULT_TRANSIENT_PERIODS = 200
 class Transient(AbstractMethod):
     """March from the static deflection through `periods` mesh periods, then the window.
 
-    **Arguments:** `periods`, the mesh periods discarded before the window
-    (static; rounded up to whole fundamental periods; default 200). The run
-    starts from the static deflection under the mean stiffness;
-    `Simulation.transient_decay` says how much of the slowest mode can be left.
+    **Arguments:**
+
+    - `periods`, the mesh periods discarded before the window (static; rounded up to whole fundamental periods; default 200). The run starts from the static deflection under the mean stiffness.
+    - `Simulation.transient_decay` says how much of the slowest mode can be left.
     """
 
     periods: int = eqx.field(static=True, default=DEFAULT_TRANSIENT_PERIODS)

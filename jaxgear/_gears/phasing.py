@@ -24,7 +24,9 @@ def mesh_phases(gears: PlanetaryGears) -> tuple[Array, Array]:
     $\\gamma_{s1} = s_{\\mathrm{pitch},s}/p_b - 1/4$ and
     $\\gamma_{r1} = s_{\\mathrm{pitch},r}/p_b - \\operatorname{frac}(z_p/2 - 1/4)$.
 
-    **Arguments:** `gears`, the `PlanetaryGears`.
+    **Arguments:**
+
+    - `gears`, the `PlanetaryGears`.
 
     **Returns:** `(gamma_sun, gamma_ring)`, each of shape `(n_planets,)`.
     """

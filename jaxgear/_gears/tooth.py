@@ -47,8 +47,10 @@ SAINSOT_COEFFICIENTS = {
 def sainsot_coefficient(name: str, theta_f, h_f):
     """Sainsot polynomial $X^*(h_f, \\theta_f)$ for $X \\in \\{L, M, P, Q\\}$.
 
-    **Arguments:** `theta_f`, half angle of the tooth root (rad); `h_f`,
-    $r_f / r_{int}$ (-).
+    **Arguments:**
+
+    - `theta_f`, half angle of the tooth root (rad).
+    - `h_f`, $r_f / r_{int}$ (-).
     """
     a, b, c, d, e, f = SAINSOT_COEFFICIENTS[name]
     return a / theta_f**2 + b * h_f**2 + c * h_f / theta_f + d / theta_f + e * h_f + f

@@ -34,9 +34,13 @@ from .._gears.material import Material
 class RingSection(eqx.Module):
     """Circular curved-beam geometry and material.
 
-    **Arguments:** `radius` $R$ of the centroidal axis (m); `thickness` $h$,
-    radial (m); `width` $b$, axial (m); `material`; `shear_coefficient`
-    $\\kappa$ (-, 5/6 for a rectangle).
+    **Arguments:**
+
+    - `radius` $R$ of the centroidal axis (m).
+    - `thickness` $h$, radial (m).
+    - `width` $b$, axial (m).
+    - `material`.
+    - `shear_coefficient` $\\kappa$ (-, 5/6 for a rectangle).
     """
 
     radius: Array = eqx.field(converter=as_float)
@@ -197,10 +201,10 @@ def bolted_ring_compliance(section: RingSection, n_bolts: int, angle) -> Array:
 def free_ring_response(section: RingSection, angles, loads) -> Array:
     """Displacements of a free closed ring under self-equilibrated point loads.
 
-    **Arguments:** `angles`, shape `(k,)`, sorted ascending in $[0, 2\\pi)$
-    with `angles[0] == 0` (add zero loads where displacements are wanted);
-    `loads`, shape `(k, 3)`, rows $(F_r, F_t, M)$ in N and N·m. The loads must
-    be self-equilibrated.
+    **Arguments:**
+
+    - `angles`, shape `(k,)`, sorted ascending in $[0, 2\\pi)$ with `angles[0] == 0` (add zero loads where displacements are wanted).
+    - `loads`, shape `(k, 3)`, rows $(F_r, F_t, M)$ in N and N·m. The loads must be self-equilibrated.
 
     Rigid-body motion is removed by the gauge $u = w = \\varphi = 0$ at
     $\\theta = 0$; quantities such as diameter changes do not depend on it.

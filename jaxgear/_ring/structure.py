@@ -141,9 +141,10 @@ def ring_structural_compliance(
 ) -> Array:
     """Deflection along the line of action per unit mesh force, $1/K_{fr}$ (m/N).
 
-    **Arguments:** `ring_gear` (internal `SpurGear`), `material`, `structure`
-    (`RingStructure`), `angle` of the mesh point from a bolt (rad, any value:
-    periodic with $2\\pi/n_b$); `rigid_rim`, `rigid_sleeve` drop either part.
+    **Arguments:**
+
+    - `ring_gear` (internal `SpurGear`), `material`, `structure` (`RingStructure`), `angle` of the mesh point from a bolt (rad, any value: periodic with $2\\pi/n_b$).
+    - `rigid_rim`, `rigid_sleeve` drop either part.
     """
     rim, sleeve = ring_sections(ring_gear, material, structure)
     g1, m02 = mesh_load_vectors(ring_gear, rim, sleeve)

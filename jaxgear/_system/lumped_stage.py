@@ -10,9 +10,13 @@ from .members import StageDynamics
 class LumpedStage(eqx.Module):
     """A planetary stage with constant mesh stiffnesses (for modes and checks).
 
-    **Arguments:** `dynamics` (`StageDynamics`); `sun_mesh_stiffness`,
-    `ring_mesh_stiffness` (N/m); `sun_pressure_angle`, `ring_pressure_angle`
-    (rad); `n_planets` (static); `carrier_speed` $\\Omega_c$ (rad/s).
+    **Arguments:**
+
+    - `dynamics` (`StageDynamics`).
+    - `sun_mesh_stiffness`, `ring_mesh_stiffness` (N/m).
+    - `sun_pressure_angle`, `ring_pressure_angle` (rad).
+    - `n_planets` (static).
+    - `carrier_speed` $\\Omega_c$ (rad/s).
     """
 
     dynamics: StageDynamics

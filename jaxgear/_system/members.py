@@ -15,9 +15,12 @@ from .._core.custom_types import Array
 class CentralMember(eqx.Module):
     """Sun, ring or carrier: translations $x, y$ on supports, rotation $u$.
 
-    **Arguments:** `mass` (kg); `rotational_mass` $I/r^2$ (kg);
-    `support_stiffness`, the same in $x$ and $y$ (N/m);
-    `torsional_stiffness` on $u$ (N/m).
+    **Arguments:**
+
+    - `mass` (kg).
+    - `rotational_mass` $I/r^2$ (kg).
+    - `support_stiffness`, the same in $x$ and $y$ (N/m).
+    - `torsional_stiffness` on $u$ (N/m).
     """
 
     mass: Array = eqx.field(converter=as_float)
@@ -35,8 +38,11 @@ class CentralMember(eqx.Module):
 class PlanetMember(eqx.Module):
     """A planet: radial $\\zeta$, tangential $\\eta$ and rotation $u$ on its carrier bearing.
 
-    **Arguments:** `mass` (kg); `rotational_mass` $I/r_b^2$ (kg);
-    `bearing_stiffness` $k_p$, isotropic (N/m).
+    **Arguments:**
+
+    - `mass` (kg).
+    - `rotational_mass` $I/r_b^2$ (kg).
+    - `bearing_stiffness` $k_p$, isotropic (N/m).
     """
 
     mass: Array = eqx.field(converter=as_float)
@@ -79,9 +85,10 @@ class StageDynamics(eqx.Module):
 class OperatingPoint(eqx.Module):
     """Speed and torque.
 
-    **Arguments:** `input_speed`, the sun's speed, ring fixed (rad/s);
-    `input_torque` on the sun (N·m). The carrier carries the load torque
-    $T_{in}(1 + z_r/z_s)$.
+    **Arguments:**
+
+    - `input_speed`, the sun's speed, ring fixed (rad/s).
+    - `input_torque` on the sun (N·m). The carrier carries the load torque $T_{in}(1 + z_r/z_s)$.
     """
 
     input_speed: Array = eqx.field(converter=as_float)

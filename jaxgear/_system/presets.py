@@ -172,16 +172,22 @@ def paper_system(**overrides) -> PlanetarySystem:
 
     **Arguments:** keyword overrides, SI units (traced values pass through, so
     `jax.grad` of a function of `paper_system(face_width=b)` works):
-    `face_width` (all three gears), `module`, `pressure_angle` (rad),
-    `n_planets`, `sleeve_thickness`, `sleeve_height`, `n_bolts`,
-    `rim_thickness`, `youngs_modulus`, `poisson_ratio`, `quadrature_order`,
-    `input_torque` (N·m), `input_speed` (rad/s), `mesh_damping_ratio`,
-    `support_damping_ratio`, `planet_bearing_stiffness` (N/m),
-    `pin_tangential_error` (planet 1, m), `mesh_error` (both meshes, m),
-    `bolt_phase` (rad), and `errors`: `False` zeroes every error, an
-    `ErrorModel` replaces them.
+
+    - `face_width` (all three gears), `module`, `pressure_angle` (rad);
+    - `n_planets`, `n_bolts`, `quadrature_order` (static integers);
+    - `sleeve_thickness`, `sleeve_height`, `rim_thickness` (m);
+    - `youngs_modulus` (Pa), `poisson_ratio`;
+    - `input_torque` (N·m), `input_speed` (rad/s);
+    - `mesh_damping_ratio`, `support_damping_ratio`, `planet_bearing_stiffness` (N/m);
+    - `pin_tangential_error` (planet 1, m), `mesh_error` (both meshes, m), `bolt_phase` (rad);
+    - `errors`: `False` zeroes every error, an `ErrorModel` replaces them.
+
     The sun and planet bores scale with the module (the Sainsot ratio
     $h_f = r_f/r_{int}$ stays fixed); the ring rim keeps its thickness.
+
+    **Returns:** a `PlanetarySystem`.
+
+    **Raises:** `ValueError` for an unknown override or an invalid value.
     """
     unknown = set(overrides) - set(_PAPER_OVERRIDES)
     if unknown:

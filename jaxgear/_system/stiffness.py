@@ -26,9 +26,11 @@ def ring_structural_stiffness(
 ):
     """The flexible ring's stiffness along the line of action, $K_{fr}$ (N/m).
 
-    **Arguments:** `system`, a `PlanetarySystem`; `angle` of the mesh point
-    from a bolt (rad; periodic with $2\\pi/n_b$; any shape); `rigid_rim`,
-    `rigid_sleeve`: make that part rigid (both: infinite).
+    **Arguments:**
+
+    - `system`, a `PlanetarySystem`.
+    - `angle` of the mesh point from a bolt (rad; periodic with $2\\pi/n_b$; any shape).
+    - `rigid_rim`, `rigid_sleeve`: make that part rigid (both: infinite).
 
     Paper §III.B: $K_{fr} = F/(\\delta_r + \\delta_t)$.
     """
@@ -142,8 +144,13 @@ def mesh_stiffness(
 ) -> MeshStiffness:
     """Time-varying mesh stiffness of the `"sun"` or `"ring"` mesh over one cycle.
 
-    **Arguments:** `system`; `mesh`; `n` grid points in [0, 1) (static);
-    `bolt_angle` of the ring mesh point from a bolt (rad); `rigid_ring`.
+    **Arguments:**
+
+    - `system`.
+    - `mesh`.
+    - `n` grid points in [0, 1) (static).
+    - `bolt_angle` of the ring mesh point from a bolt (rad).
+    - `rigid_ring`.
 
     **Returns:** a `MeshStiffness` (compiled once per mesh, `n` and flag).
     """
