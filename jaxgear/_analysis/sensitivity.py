@@ -60,11 +60,6 @@ def _jacobian(system, values, params, outputs, kwargs, mode):
         c, status = evaluate(system, v, params, outputs, kwargs)
         return c, (c, status)
 
-    if mode == "forward" and values.shape[0] == 1:
-        # One parameter: one jvp, without jacfwd's vmap over a basis of one
-        # tangent (a smaller program to trace and compile).
-        c, tangent, (_, status) = jax.jvp(with_aux, (values,), (jnp.ones_like(values),), has_aux=True)
-        return c, tangent[:, None], status
     jac = jax.jacfwd if mode == "forward" else jax.jacrev
     d, (c, status) = jac(with_aux, has_aux=True)(values)
     return c, d, status
