@@ -75,6 +75,9 @@ from ._ring.beam import transfer_matrix as transfer_matrix
 from ._ring.structure import RingStructure as RingStructure
 from ._ring.structure import ring_sections as ring_sections
 from ._ring.structure import ring_structural_compliance as ring_structural_compliance
+from ._system.budget import BUDGET_PARTS as BUDGET_PARTS
+from ._system.budget import ComplianceBudget as ComplianceBudget
+from ._system.budget import compliance_budget as compliance_budget
 from ._system.errors import ErrorModel as ErrorModel
 from ._system.lumped_stage import LumpedStage as LumpedStage
 from ._system.members import CentralMember as CentralMember

@@ -74,6 +74,25 @@ def _sleeve_report(system, out: pathlib.Path, n: int) -> None:
     print(f"saved {path}")
 
 
+def _budget_report(system) -> None:
+    import numpy as np
+
+    import jaxgear as jg
+
+    budget = jg.compliance_budget(system)
+    t_mm = float(system.ring_structure.sleeve_thickness) * 1e3
+    print(f"\nCompliance budget of a planet's load path (t = {t_mm:g} mm; per unit mesh force, "
+          "referred to the mesh lines)")
+    print(f"{'part':<18}{'compliance (1e-9 m/N)':>23}{'share':>8}")
+    for name, c, share in zip(budget.parts, budget.compliance, budget.share):
+        print(f"{name.replace('_', ' '):<18}{float(c) * 1e9:23.3f}{float(share):8.1%}")
+    print(f"{'total':<18}{float(budget.total) * 1e9:23.3f}")
+    top = budget.parts[int(np.argmax(np.asarray(budget.share)))]
+    if top != "ring_structure":
+        print(f"The {top.replace('_', ' ')} dominates: a thinner sleeve changes at most "
+              f"{float(budget.share[2]):.1%} of this path.")
+
+
 def _paper_report(out: pathlib.Path) -> None:
     import jaxgear as jg
 
@@ -169,6 +188,7 @@ def main(argv=None) -> int:
         _stiffness_report(system, out, args.n)
     if args.command in ("paper", "ring"):
         _sleeve_report(system, out, args.n)
+        _budget_report(system)
     if args.command == "paper":
         _paper_report(out)
     if args.command == "sensitivity":

@@ -1,0 +1,94 @@
+"""The package's ring model against the 3-D finite-element reference (`jaxgear.fe`).
+
+For each sleeve thickness t = 3...18 mm, at a bolt and at mid-span: the FE
+line-of-action stiffness K_fr on three meshes refined by 1.5 (its last change
+and the Richardson estimate), the package's K_fr (`ring_structural_stiffness`,
+the paper's in-plane two-ring model), their ratio, and the FE peak stresses
+under the nominal mesh force; wall time per thickness.
+
+    .venv/bin/python benchmarks/ring_fe.py --json benchmarks/ring_fe.json --figure benchmarks/ring_fe.png
+
+About 10 minutes on two CPU cores (needs the `fe` extra).
+"""
+
+import argparse
+import json
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import numpy as np  # noqa: E402
+
+import jaxgear  # noqa: E402
+import jaxgear.fe as fe  # noqa: E402
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--thicknesses", type=float, nargs="+", default=[3, 6, 9, 12, 15, 18], help="mm")
+    parser.add_argument("--json", default=None)
+    parser.add_argument("--figure", default=None)
+    args = parser.parse_args()
+    base = jaxgear.paper_system()
+    angles = fe.default_angles(base)
+    rows = []
+    print(f"{'t mm':>5} {'angle':>9} {'FE K (GN/m)':>12} {'last chg':>9} {'order':>6} "
+          f"{'paper K':>9} {'paper/FE':>9} {'dofs':>8} {'s':>6}")
+    for t_mm in args.thicknesses:
+        system = jaxgear.replace(base, sleeve_thickness=t_mm * 1e-3)
+        start = time.perf_counter()
+        conv = fe.convergence(system, angles)
+        fe_time = time.perf_counter() - start
+        stress = fe.ring_stress(system, refinement=fe.REFINEMENTS[-1])
+        paper = np.asarray(jaxgear.ring_structural_stiffness(system, angles))
+        for j, name in enumerate(["bolt", "mid-span"]):
+            k_fe = float(conv.extrapolated[j])
+            row = {
+                "sleeve_thickness_mm": t_mm,
+                "angle": name,
+                "angle_rad": float(angles[j]),
+                "fe_stiffness": [float(k) for k in conv.stiffness[:, j]],
+                "fe_extrapolated": k_fe,
+                "fe_last_change": float(conv.last_change[j]),
+                "fe_order": float(conv.order[j]),
+                "paper_model": float(paper[j]),
+                "paper_over_fe": float(paper[j]) / k_fe,
+                "n_dofs": list(conv.n_dofs),
+                "fe_seconds": fe_time,
+                "sleeve_stress_pa": stress.sleeve,
+                "rim_stress_pa": stress.rim,
+            }
+            rows.append(row)
+            print(f"{t_mm:5.1f} {name:>9} {k_fe / 1e9:12.4f} {row['fe_last_change']:9.2%} {row['fe_order']:6.2f} "
+                  f"{paper[j] / 1e9:9.4f} {row['paper_over_fe']:9.3f} {conv.n_dofs[-1]:8d} {fe_time:6.0f}",
+                  flush=True)
+        print(f"      stresses at mid-span, nominal force {stress.force / 1e3:.2f} kN: "
+              f"sleeve {stress.sleeve / 1e6:.1f} MPa, rim {stress.rim / 1e6:.1f} MPa", flush=True)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"machine": "2-core CPU", "rows": rows}, fh, indent=1)
+    if args.figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for name, marker in [("bolt", "o"), ("mid-span", "s")]:
+            sel = [r for r in rows if r["angle"] == name]
+            t = [r["sleeve_thickness_mm"] for r in sel]
+            ax.semilogy(t, [r["fe_extrapolated"] / 1e9 for r in sel], "-" + marker, label=f"3-D FE, {name}")
+            ax.semilogy(t, [r["paper_model"] / 1e9 for r in sel], "--" + marker, mfc="none",
+                        label=f"paper's in-plane model, {name}")
+        ax.set_xlabel("sleeve thickness t (mm)")
+        ax.set_ylabel("ring structural stiffness K_fr (GN/m)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(args.figure, dpi=120)
+
+
+if __name__ == "__main__":
+    main()
