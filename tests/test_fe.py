@@ -74,7 +74,7 @@ def test_load_has_the_mesh_force_resultant(system, coarse):
         mz = np.sum((x[0, iy] - p[0]) * load[iy]) - np.sum((x[1, ix] - p[1]) * load[ix])
         assert_close(mz, m, atol=1e-12)
         # It acts on the root surface only, within the patch.
-        on = np.abs(load) > 0
+        on = np.abs(load) > 1e-12 * np.abs(load).max()  # off-facet basis functions give rounding only
         r = np.hypot(x[0], x[1])
         assert np.all(np.abs(r[on] - g.root_radius) < 1e-4)  # edge midpoints of the facets sit a sag inside
 
