@@ -34,8 +34,10 @@ def main():
     base = jaxgear.paper_system()
     angles = fe.default_angles(base)
     rows = []
-    print(f"{'t mm':>5} {'angle':>9} {'FE K (GN/m)':>12} {'last chg':>9} {'order':>6} "
-          f"{'paper K':>9} {'paper/FE':>9} {'dofs':>8} {'s':>6}")
+    print(
+        f"{'t mm':>5} {'angle':>9} {'FE K (GN/m)':>12} {'last chg':>9} {'order':>6} "
+        f"{'paper K':>9} {'paper/FE':>9} {'dofs':>8} {'s':>6}"
+    )
     for t_mm in args.thicknesses:
         system = jaxgear.replace(base, sleeve_thickness=t_mm * 1e-3)
         start = time.perf_counter()
@@ -61,11 +63,16 @@ def main():
                 "rim_stress_pa": stress.rim,
             }
             rows.append(row)
-            print(f"{t_mm:5.1f} {name:>9} {k_fe / 1e9:12.4f} {row['fe_last_change']:9.2%} {row['fe_order']:6.2f} "
-                  f"{paper[j] / 1e9:9.4f} {row['paper_over_fe']:9.3f} {conv.n_dofs[-1]:8d} {fe_time:6.0f}",
-                  flush=True)
-        print(f"      stresses at mid-span, nominal force {stress.force / 1e3:.2f} kN: "
-              f"sleeve {stress.sleeve / 1e6:.1f} MPa, rim {stress.rim / 1e6:.1f} MPa", flush=True)
+            print(
+                f"{t_mm:5.1f} {name:>9} {k_fe / 1e9:12.4f} {row['fe_last_change']:9.2%} {row['fe_order']:6.2f} "
+                f"{paper[j] / 1e9:9.4f} {row['paper_over_fe']:9.3f} {conv.n_dofs[-1]:8d} {fe_time:6.0f}",
+                flush=True,
+            )
+        print(
+            f"      stresses at mid-span, nominal force {stress.force / 1e3:.2f} kN: "
+            f"sleeve {stress.sleeve / 1e6:.1f} MPa, rim {stress.rim / 1e6:.1f} MPa",
+            flush=True,
+        )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"machine": "2-core CPU", "rows": rows}, fh, indent=1)
@@ -80,8 +87,13 @@ def main():
             sel = [r for r in rows if r["angle"] == name]
             t = [r["sleeve_thickness_mm"] for r in sel]
             ax.semilogy(t, [r["fe_extrapolated"] / 1e9 for r in sel], "-" + marker, label=f"3-D FE, {name}")
-            ax.semilogy(t, [r["paper_model"] / 1e9 for r in sel], "--" + marker, mfc="none",
-                        label=f"paper's in-plane model, {name}")
+            ax.semilogy(
+                t,
+                [r["paper_model"] / 1e9 for r in sel],
+                "--" + marker,
+                mfc="none",
+                label=f"paper's in-plane model, {name}",
+            )
         ax.set_xlabel("sleeve thickness t (mm)")
         ax.set_ylabel("ring structural stiffness K_fr (GN/m)")
         ax.grid(True, which="both", alpha=0.3)

@@ -81,16 +81,20 @@ def _budget_report(system) -> None:
 
     budget = jg.compliance_budget(system)
     t_mm = float(system.ring_structure.sleeve_thickness) * 1e3
-    print(f"\nCompliance budget of a planet's load path (t = {t_mm:g} mm; per unit mesh force, "
-          "referred to the mesh lines)")
+    print(
+        f"\nCompliance budget of a planet's load path (t = {t_mm:g} mm; per unit mesh force, "
+        "referred to the mesh lines)"
+    )
     print(f"{'part':<18}{'compliance (1e-9 m/N)':>23}{'share':>8}")
     for name, c, share in zip(budget.parts, budget.compliance, budget.share):
         print(f"{name.replace('_', ' '):<18}{float(c) * 1e9:23.3f}{float(share):8.1%}")
     print(f"{'total':<18}{float(budget.total) * 1e9:23.3f}")
     top = budget.parts[int(np.argmax(np.asarray(budget.share)))]
     if top != "ring_structure":
-        print(f"The {top.replace('_', ' ')} dominates: a thinner sleeve changes at most "
-              f"{float(budget.share[2]):.1%} of this path.")
+        print(
+            f"The {top.replace('_', ' ')} dominates: a thinner sleeve changes at most "
+            f"{float(budget.share[2]):.1%} of this path."
+        )
 
 
 def _paper_report(out: pathlib.Path) -> None:

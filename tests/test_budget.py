@@ -5,9 +5,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import assert_close
 
 import jaxgear as jg
+
+from helpers import assert_close
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +41,9 @@ def test_parts_are_their_sources(system):
 
 def test_ring_share_gradient_matches_finite_differences(system):
     def share(t):
-        return jg.compliance_budget(eqx.tree_at(lambda s: s.ring_structure.sleeve_thickness, system, t)).share[2]
+        return jg.compliance_budget(
+            eqx.tree_at(lambda s: s.ring_structure.sleeve_thickness, system, t)
+        ).share[2]
 
     t0 = 6e-3
     g = float(eqx.filter_jit(jax.grad(share))(jnp.asarray(t0)))

@@ -2,15 +2,16 @@
 
 import numpy as np
 import pytest
-from helpers import assert_close
 
 import jaxgear as jg
 
+from helpers import assert_close
+
 skfem = pytest.importorskip("skfem")
-import jaxgear.fe as fe  # noqa: E402
-from jaxgear.fe.geometry import ring_geometry  # noqa: E402
-from jaxgear.fe.solve import elasticity_matrix, tooth_load  # noqa: E402
 from skfem.models.elasticity import lame_parameters, linear_elasticity  # noqa: E402
+
+import jaxgear.fe as fe  # noqa: E402
+from jaxgear.fe import elasticity_matrix, ring_geometry, tooth_load  # noqa: E402
 
 COARSE = fe.Resolution(rim_axial=2, sleeve_axial=3, fine_size=20e-3, far_size=60e-3)
 
@@ -110,7 +111,14 @@ def test_invalid_input_names_the_parameter(system):
 def test_mesh_convergence(system):
     """Three meshes refined by 1.5 (coarser than the benchmark's): K_fr changes under 3 % at the last step,
     at about second order (quadratic elements; benchmarks/ring_fe.py runs the finer 1, 1.5, 2.25)."""
-    conv = fe.convergence(system, refinements=(1.0, 1.5, 2.25), resolution=fe.Resolution(fine_size=16e-3, far_size=64e-3))
+    conv = fe.convergence(
+        system, refinements=(1.0, 1.5, 2.25), resolution=fe.Resolution(fine_size=16e-3, far_size=64e-3)
+    )
     assert np.all(conv.last_change < 0.03), conv.last_change
     assert np.all((conv.order > 1.0) & (conv.order < 4.0)), conv.order
     assert np.all(np.abs(conv.extrapolated / conv.stiffness[-1] - 1) < 0.03)
+
+
+def test_public_names_are_documented():
+    missing = [n for n in fe.__all__ if not (getattr(fe, n).__doc__ or "").strip()]
+    assert not missing, missing

@@ -34,7 +34,14 @@ from .._core.custom_types import Array
 from .stiffness import mean_mesh_stiffness, ring_structural_stiffness
 from .system import PlanetarySystem
 
-BUDGET_PARTS = ("sun_mesh_teeth", "ring_mesh_teeth", "ring_structure", "planet_bearing", "sun_support", "carrier_support")
+BUDGET_PARTS = (
+    "sun_mesh_teeth",
+    "ring_mesh_teeth",
+    "ring_structure",
+    "planet_bearing",
+    "sun_support",
+    "carrier_support",
+)
 
 
 class ComplianceBudget(NamedTuple):

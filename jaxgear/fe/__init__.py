@@ -2,7 +2,7 @@
 
 A 3-D linear-elastic solid of the ring gear's structure — the toothed rim,
 the thin-walled sleeve and its bolted flange (geometry and its ASCII sketch:
-`jaxgear.fe.geometry`) — meshed with structured quadratic hexahedra and solved
+`jaxgear.fe.Flange` and `help(jaxgear.fe)`) — meshed with structured quadratic hexahedra and solved
 with scikit-fem and SciPy. It is the independent check of the package's ring
 models (`jaxgear.ring_structural_stiffness`): no published number gives the
 sleeve's compliance, so the anchor is this converged model of the same
@@ -23,9 +23,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import nominal_mesh_force
-from .geometry import Flange, RingGeometry, ring_geometry
-from .mesh import FLANGE, RIM, SLEEVE, Resolution, ring_mesh
-from .solve import RingSolution, solve_ring, tooth_load, von_mises
+from ._geometry import Flange, RingGeometry, ring_geometry
+from ._mesh import RIM, SLEEVE, Resolution, ring_mesh
+from ._solve import RingSolution, elasticity_matrix, solve_ring, tooth_load, von_mises
 
 __all__ = [
     "REFINEMENTS",
@@ -37,6 +37,9 @@ __all__ = [
     "RingStress",
     "convergence",
     "default_angles",
+    "elasticity_matrix",
+    "tooth_load",
+    "von_mises",
     "ring_geometry",
     "ring_mesh",
     "ring_solution",
@@ -52,8 +55,15 @@ def default_angles(system) -> np.ndarray:
     return np.array([0.0, np.pi / int(system.ring_structure.n_bolts)])
 
 
-def ring_solution(system, angles=None, *, flange: Flange | None = None, refinement: float = 1.0,
-                  resolution: Resolution | None = None, force: float = 1.0) -> RingSolution:
+def ring_solution(
+    system,
+    angles=None,
+    *,
+    flange: Flange | None = None,
+    refinement: float = 1.0,
+    resolution: Resolution | None = None,
+    force: float = 1.0,
+) -> RingSolution:
     """The FE solve for a mesh force `force` (N) at each of `angles` (rad from a bolt; default bolt and mid-span).
 
     **Arguments:**
@@ -134,7 +144,9 @@ def ring_stress(system, angle=None, *, force: float | None = None, **kwargs) -> 
     # stresses; the rim's bending stress is read in its outer half there.
     d_theta = np.mod(np.arctan2(x[1], x[0]) - angle + np.pi, 2 * np.pi) - np.pi
     half_rim = 0.5 * (ro - g.root_radius)
-    near_patch = (np.abs(d_theta) * r <= sol.ring.load_half_angle * g.root_radius + half_rim) & (r < g.root_radius + half_rim)
+    near_patch = (np.abs(d_theta) * r <= sol.ring.load_half_angle * g.root_radius + half_rim) & (
+        r < g.root_radius + half_rim
+    )
     rim_mask = (region == RIM) & ~corner & ~near_patch
     s_val, s_at = _peak(vm, x, sleeve_mask)
     r_val, r_at = _peak(vm, x, rim_mask)

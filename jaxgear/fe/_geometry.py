@@ -81,13 +81,25 @@ class RingGeometry:
     def __post_init__(self):
         f = self.flange
         rules = [
-            ("sleeve_thickness", self.sleeve_thickness, 0 < self.sleeve_thickness < self.outer_radius - self.root_radius,
-             "0 < t < R_o - r_f (the sleeve is the outer part of the rim's outer cylinder)"),
-            ("flange.bolt_radius", f.bolt_radius, self.outer_radius + 0.5 * f.bolt_patch < f.bolt_radius < f.outer_radius - 0.5 * f.bolt_patch,
-             "R_o + patch/2 < r_b < R_fo - patch/2 (the bolt patch lies on the flange)"),
+            (
+                "sleeve_thickness",
+                self.sleeve_thickness,
+                0 < self.sleeve_thickness < self.outer_radius - self.root_radius,
+                "0 < t < R_o - r_f (the sleeve is the outer part of the rim's outer cylinder)",
+            ),
+            (
+                "flange.bolt_radius",
+                f.bolt_radius,
+                self.outer_radius + 0.5 * f.bolt_patch < f.bolt_radius < f.outer_radius - 0.5 * f.bolt_patch,
+                "R_o + patch/2 < r_b < R_fo - patch/2 (the bolt patch lies on the flange)",
+            ),
             ("flange.thickness", f.thickness, f.thickness > 0, "> 0"),
-            ("flange.bolt_patch", f.bolt_patch, 0 < f.bolt_patch < 2 * np.pi * f.bolt_radius / self.n_bolts,
-             "0 < patch < the bolt pitch"),
+            (
+                "flange.bolt_patch",
+                f.bolt_patch,
+                0 < f.bolt_patch < 2 * np.pi * f.bolt_radius / self.n_bolts,
+                "0 < patch < the bolt pitch",
+            ),
         ]
         for name, value, ok, rule in rules:
             if not ok:

@@ -1,6 +1,6 @@
 """Linear-elastic solve of the ring structure under one mesh force (scikit-fem).
 
-Quadratic (serendipity) hexahedra on the structured mesh of `mesh.py`. The mesh force of one ring–planet
+Quadratic (serendipity) hexahedra on the structured mesh (`jaxgear.fe.ring_mesh`). The mesh force of one ring–planet
 tooth pair acts on the root surface under the loaded tooth (one tooth pitch
 wide, over the face width) as a traction with the force's resultant and its
 moment about the root point: the radial pressure varies linearly across the
@@ -15,13 +15,14 @@ $F$: the compliance is $f^\\top K^{-1} f / F^2$.
 import dataclasses
 
 import numpy as np
+import pymetis
 import scipy.sparse
 import scipy.sparse.linalg
 import skfem
 from skfem.models.elasticity import lame_parameters
 
-from .geometry import RingGeometry
-from .mesh import FLANGE, RIM, SLEEVE, Resolution, RingMesh, ring_mesh
+from ._geometry import RingGeometry
+from ._mesh import Resolution, RingMesh, ring_mesh
 
 # Serendipity quadratic hexahedra: quadratic along every edge, so one element
 # through the sleeve wall carries its bending without locking, with about half
@@ -77,7 +78,7 @@ def elasticity_matrix(mesh, basis: skfem.Basis, lam: float, mu: float, chunk: in
     basis functions, some fifty times slower on this element.
     """
     scalar = skfem.Basis(mesh, ELEMENT(), quadrature=basis.quadrature)
-    grads = np.stack([scalar.basis[i][0].grad for i in range(len(scalar.basis))])  # (n, 3, el, q)
+    grads = np.stack([np.asarray(scalar.basis[i][0].grad) for i in range(len(scalar.basis))])  # (n, 3, el, q)
     dx = scalar.dx  # (el, q)
     n = grads.shape[0]
     dofs = basis.element_dofs  # (3n, el): local vector dof 3i + c is scalar dof i, component c
@@ -103,26 +104,19 @@ def elasticity_matrix(mesh, basis: skfem.Basis, lam: float, mu: float, chunk: in
     ).tocsr()
 
 
-def factorise(a: scipy.sparse.spmatrix):
+def factorise(a):
     """Sparse LU of the (SPD) condensed stiffness matrix; returns a solve function.
 
     A METIS nested-dissection order (`pymetis`, in the `fe` extra) with SuperLU
     in symmetric mode: on the 93k-unknown mesh 9.6 s, against 21.6 s with
     SuperLU's own symmetric minimum-degree order and some ten times that with
-    its default column order. Without `pymetis` the minimum-degree order is used.
+    its default column order.
     """
-    a = a.tocsr()
-    try:
-        import pymetis
-    except ImportError:
-        lu = scipy.sparse.linalg.splu(
-            a.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
-        )
-        return lu.solve
+    a = scipy.sparse.csr_matrix(a)
     graph = (a - scipy.sparse.diags(a.diagonal())).tocsr()
     graph.eliminate_zeros()
     perm, _ = pymetis.nested_dissection(
-        adjacency=pymetis.CSRAdjacency(adj_starts=graph.indptr, adjacent=graph.indices)
+        adjacency=pymetis.CSRAdjacency(adj_starts=graph.indptr, adjacent=graph.indices)  # pyright: ignore[reportArgumentType]
     )
     p = np.asarray(perm)
     lu = scipy.sparse.linalg.splu(
@@ -151,7 +145,9 @@ def _held_dofs(g: RingGeometry, rm: RingMesh, basis: skfem.Basis) -> np.ndarray:
         dth = np.mod(th + 0.5 * span, span) - 0.5 * span  # angle from the nearest bolt
         half = 0.5 * f.bolt_patch
         tol = 1e-9
-        held = on_face & (np.abs(r - f.bolt_radius) <= half + tol) & (np.abs(dth * f.bolt_radius) <= half + tol)
+        held = (
+            on_face & (np.abs(r - f.bolt_radius) <= half + tol) & (np.abs(dth * f.bolt_radius) <= half + tol)
+        )
     return np.nonzero(held)[0]
 
 
@@ -237,9 +233,11 @@ def solve_ring(
 def von_mises(sol: RingSolution, g: RingGeometry, case: int = 0) -> np.ndarray:
     """Von Mises stress of load case `case` at every element's quadrature points (Pa), shape (elements, points)."""
     lam, mu = lame_parameters(g.youngs_modulus, g.poisson_ratio)
-    grad = sol.basis.interpolate(sol.displacement[:, case]).grad  # (3, 3, elements, points)
+    grad = np.asarray(sol.basis.interpolate(sol.displacement[:, case]).grad)  # type: ignore[attr-defined]  # (3, 3, elements, points)
     eps = 0.5 * (grad + np.swapaxes(grad, 0, 1))
     tr = eps[0, 0] + eps[1, 1] + eps[2, 2]
     stress = 2.0 * mu * eps + lam * tr * np.eye(3)[:, :, None, None]
-    dev = stress - np.eye(3)[:, :, None, None] * (stress[0, 0] + stress[1, 1] + stress[2, 2])[None, None] / 3.0
+    dev = (
+        stress - np.eye(3)[:, :, None, None] * (stress[0, 0] + stress[1, 1] + stress[2, 2])[None, None] / 3.0
+    )
     return np.sqrt(1.5 * np.einsum("ij...,ij...->...", dev, dev))

@@ -1,4 +1,4 @@
-"""Structured hexahedral mesh of the ring structure (see `geometry.py` for the sketch).
+"""Structured hexahedral mesh of the ring structure (see the sketch in `jaxgear.fe`).
 
 The cross-section $(r, z)$ is a tensor grid through every edge of the rim,
 sleeve and flange and of the bolt patches; cells outside the L-shaped section
@@ -12,13 +12,11 @@ import dataclasses
 import numpy as np
 import skfem
 
-from .geometry import RingGeometry, graded
+from ._geometry import RingGeometry, graded
 
 RIM, SLEEVE, FLANGE = 0, 1, 2
 # Local vertex offsets (r, theta, z) of skfem's hexahedron (its `init_tensor` order).
-_OFFSETS = np.array(
-    [(0, 0, 0), (0, 1, 0), (1, 0, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1), (1, 1, 1)]
-)
+_OFFSETS = np.array([(0, 0, 0), (0, 1, 0), (1, 0, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1), (1, 1, 1)])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,18 +94,24 @@ def ring_mesh(g: RingGeometry, angles, res: Resolution = Resolution()) -> RingMe
     angles = np.atleast_1d(np.asarray(angles, dtype=float))
     span = 2 * np.pi / g.n_bolts
     if angles.min() < -span or angles.max() > 2 * span or np.ptp(angles) > span:
-        raise ValueError(f"angles={angles.tolist()!r} are invalid: they must lie within one bolt pitch ({span:.6g} rad).")
+        raise ValueError(
+            f"angles={angles.tolist()!r} are invalid: they must lie within one bolt pitch ({span:.6g} rad)."
+        )
     half = np.pi / g.n_teeth
     if angles.size > 1 and np.diff(np.sort(angles)).min() < 2 * half:
-        raise ValueError(f"angles={angles.tolist()!r} are invalid: load patches (one tooth pitch wide) must not overlap.")
+        raise ValueError(
+            f"angles={angles.tolist()!r} are invalid: load patches (one tooth pitch wide) must not overlap."
+        )
     f = g.flange
     t, ro, rf = g.sleeve_thickness, g.outer_radius, g.root_radius
     r_nodes = np.concatenate(
         [
             np.linspace(rf, ro - t, res.rim_radial + 1),
             np.linspace(ro - t, ro, res.wall + 1)[1:],
-            graded([ro, f.bolt_radius - 0.5 * f.bolt_patch, f.bolt_radius + 0.5 * f.bolt_patch, f.outer_radius],
-                   f.bolt_patch)[1:],
+            graded(
+                [ro, f.bolt_radius - 0.5 * f.bolt_patch, f.bolt_radius + 0.5 * f.bolt_patch, f.outer_radius],
+                f.bolt_patch,
+            )[1:],
         ]
     )
     z1, z2 = g.face_width, g.face_width + g.sleeve_height
@@ -120,7 +124,7 @@ def ring_mesh(g: RingGeometry, angles, res: Resolution = Resolution()) -> RingMe
         ]
     )
     theta, half_load = _circumferential(g, angles, res)
-    nr, nt, nz = len(r_nodes), len(theta), len(z_nodes)
+    nt, nz = len(theta), len(z_nodes)
     rc = 0.5 * (r_nodes[1:] + r_nodes[:-1])
     zc = 0.5 * (z_nodes[1:] + z_nodes[:-1])
     R, Z = np.meshgrid(rc, zc, indexing="ij")
@@ -134,12 +138,7 @@ def ring_mesh(g: RingGeometry, angles, res: Resolution = Resolution()) -> RingMe
     i = np.repeat(ci, nt)
     k = np.repeat(ck, nt)
     j = np.tile(cj, len(ci))
-    corners = np.stack(
-        [
-            ((i + di) * nt + np.mod(j + dj, nt)) * nz + (k + dk)
-            for di, dj, dk in _OFFSETS
-        ]
-    )
+    corners = np.stack([((i + di) * nt + np.mod(j + dj, nt)) * nz + (k + dk) for di, dj, dk in _OFFSETS])
     used, t_local = np.unique(corners, return_inverse=True)
     t_local = t_local.reshape(corners.shape)
     ii, rem = np.divmod(used, nt * nz)
@@ -147,4 +146,6 @@ def ring_mesh(g: RingGeometry, angles, res: Resolution = Resolution()) -> RingMe
     r, th, z = r_nodes[ii], theta[jj], z_nodes[kk]
     p = np.stack([r * np.cos(th), r * np.sin(th), z])
     mesh = skfem.MeshHex(p, t_local.astype(np.int64))
-    return RingMesh(mesh, region[ci, ck].repeat(nt), theta, angles, float(half_load), float(np.diff(r_nodes).min()))
+    return RingMesh(
+        mesh, region[ci, ck].repeat(nt), theta, angles, float(half_load), float(np.diff(r_nodes).min())
+    )
