@@ -4,7 +4,7 @@ For each sleeve thickness t = 3...18 mm, at a bolt and at mid-span: the FE
 line-of-action stiffness K_fr on three meshes refined by 1.5 (its last change
 and the Richardson estimate), the package's K_fr (`ring_structural_stiffness`,
 the paper's in-plane two-ring model), their ratio, and the FE peak stresses
-under the nominal mesh force; wall time per thickness.
+under the nominal mesh force (with their change from the previous mesh); wall time per thickness.
 
     .venv/bin/python benchmarks/ring_fe.py --json benchmarks/ring_fe.json --figure benchmarks/ring_fe.png
 
@@ -44,6 +44,7 @@ def main():
         conv = fe.convergence(system, angles)
         fe_time = time.perf_counter() - start
         stress = fe.ring_stress(system, refinement=fe.REFINEMENTS[-1])
+        coarser = fe.ring_stress(system, refinement=fe.REFINEMENTS[-2])
         paper = np.asarray(jaxgear.ring_structural_stiffness(system, angles))
         for j, name in enumerate(["bolt", "mid-span"]):
             k_fe = float(conv.extrapolated[j])
@@ -61,6 +62,10 @@ def main():
                 "fe_seconds": fe_time,
                 "sleeve_stress_pa": stress.sleeve,
                 "rim_stress_pa": stress.rim,
+                "sleeve_stress_change": abs(stress.sleeve / coarser.sleeve - 1),
+                "rim_stress_change": abs(stress.rim / coarser.rim - 1),
+                "sleeve_stress_at": stress.sleeve_at,
+                "rim_stress_at": stress.rim_at,
             }
             rows.append(row)
             print(
@@ -70,7 +75,8 @@ def main():
             )
         print(
             f"      stresses at mid-span, nominal force {stress.force / 1e3:.2f} kN: "
-            f"sleeve {stress.sleeve / 1e6:.1f} MPa, rim {stress.rim / 1e6:.1f} MPa",
+            f"sleeve {stress.sleeve / 1e6:.1f} MPa (last refinement {abs(stress.sleeve / coarser.sleeve - 1):.1%}), "
+            f"rim {stress.rim / 1e6:.1f} MPa ({abs(stress.rim / coarser.rim - 1):.1%})",
             flush=True,
         )
     if args.json:
