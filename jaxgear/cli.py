@@ -89,8 +89,10 @@ def _budget_report(system) -> None:
     for name, c, share in zip(budget.parts, budget.compliance, budget.share):
         print(f"{name.replace('_', ' '):<18}{float(c) * 1e9:23.3f}{float(share):8.1%}")
     print(f"{'total':<18}{float(budget.total) * 1e9:23.3f}")
-    print("(ring structure: the paper's in-plane model; the 3-D finite-element reference finds the real "
-          "sleeve 2-24x stiffer below t = 12 mm, docs/validation.md G)")
+    print(
+        "(ring structure: the paper's in-plane model; the 3-D finite-element reference finds the real "
+        "sleeve 2-24x stiffer below t = 12 mm, docs/validation.md G)"
+    )
     top = budget.parts[int(np.argmax(np.asarray(budget.share)))]
     if top != "ring_structure":
         print(
