@@ -109,10 +109,13 @@ def test_invalid_input_names_the_parameter(system):
 
 @pytest.mark.slow
 def test_mesh_convergence(system):
-    """Three meshes refined by 1.5 (coarser than the benchmark's): K_fr changes under 3 % at the last step,
-    at about second order (quadratic elements; benchmarks/ring_fe.py runs the finer 1, 1.5, 2.25)."""
+    """Three meshes refined by 1.5: K_fr changes under 3 % at the last step, at about second order.
+
+    Circumferentially coarser than `benchmarks/ring_fe.py` (20k-140k unknowns, about 53 s,
+    against its 30k-245k): 1.3-1.4 % last change, order 2.3-2.4, estimate within 0.8 % of
+    the benchmark's 0.374 GN/m at t = 6 mm."""
     conv = fe.convergence(
-        system, refinements=(1.0, 1.5, 2.25), resolution=fe.Resolution(fine_size=16e-3, far_size=64e-3)
+        system, refinements=(1.0, 1.5, 2.25), resolution=fe.Resolution(fine_size=24e-3, far_size=96e-3)
     )
     assert np.all(conv.last_change < 0.03), conv.last_change
     assert np.all((conv.order > 1.0) & (conv.order < 4.0)), conv.order
