@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import nominal_mesh_force
-from ._geometry import Flange, RingGeometry, ring_geometry
+from ._geometry import Flange, RingGeometry, angle_offset, ring_geometry
 from ._mesh import RIM, SLEEVE, Resolution, ring_mesh
 from ._solve import RingSolution, elasticity_matrix, solve_ring, tooth_load, von_mises
 
@@ -132,8 +132,8 @@ def ring_stress(system, angle=None, *, force: float | None = None, **kwargs) -> 
     angle = float(np.pi / int(system.ring_structure.n_bolts)) if angle is None else float(angle)
     force = float(nominal_mesh_force(system)) if force is None else float(force)
     sol = ring_solution(system, [angle], force=force, **kwargs)
-    g = ring_geometry(system, kwargs.get("flange"))
-    vm = von_mises(sol, g, 0)
+    g = sol.geometry
+    vm = von_mises(sol, 0)
     x = sol.basis.mapping.F(sol.basis.quadrature[0])  # (3, elements, points)
     r, z = np.hypot(x[0], x[1]), x[2]
     region = sol.ring.region[:, None]
@@ -142,7 +142,7 @@ def ring_stress(system, angle=None, *, force: float | None = None, **kwargs) -> 
     corner = (r >= ro - 2 * t) & (z >= b - t)
     # Under the load patch the surface carries the patch's local (contact-like)
     # stresses; the rim's bending stress is read in its outer half there.
-    d_theta = np.mod(np.arctan2(x[1], x[0]) - angle + np.pi, 2 * np.pi) - np.pi
+    d_theta = angle_offset(np.arctan2(x[1], x[0]), angle)
     half_rim = 0.5 * (ro - g.root_radius)
     near_patch = (np.abs(d_theta) * r <= sol.ring.load_half_angle * g.root_radius + half_rim) & (
         r < g.root_radius + half_rim

@@ -132,3 +132,8 @@ def graded(breaks, size: float) -> np.ndarray:
         n = max(1, int(np.ceil((b - a) / size - 1e-9)))
         pieces.append(np.linspace(a, b, n + 1)[1:])
     return np.concatenate(pieces)
+
+
+def angle_offset(theta, angle):
+    """`theta - angle` wrapped into $[-\\pi, \\pi)$ (rad)."""
+    return np.mod(theta - angle + np.pi, 2 * np.pi) - np.pi

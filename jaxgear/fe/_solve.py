@@ -21,7 +21,7 @@ import scipy.sparse.linalg
 import skfem
 from skfem.models.elasticity import lame_parameters
 
-from ._geometry import RingGeometry
+from ._geometry import RingGeometry, angle_offset
 from ._mesh import Resolution, RingMesh, ring_mesh
 
 # Serendipity quadratic hexahedra: quadratic along every edge, so one element
@@ -55,6 +55,7 @@ class RingSolution:
     - `compliance`: line-of-action deflection per unit mesh force at each angle (m/N).
     """
 
+    geometry: RingGeometry
     ring: RingMesh
     basis: skfem.Basis
     displacement: np.ndarray
@@ -70,12 +71,12 @@ class RingSolution:
 
 
 def elasticity_matrix(mesh, basis: skfem.Basis, lam: float, mu: float, chunk: int = 512):
-    """The isotropic linear-elastic stiffness matrix on `basis` (a vector `ElementHex2` basis).
+    """The isotropic linear-elastic stiffness matrix on `basis` (a vector basis of `ELEMENT`).
 
-    The same matrix as `skfem.asm(linear_elasticity(lam, mu), basis)`, built
-    from the scalar element's gradients by `numpy.einsum` over element chunks:
-    the generic form assembly evaluates the form once per pair of the 81 local
-    basis functions, some fifty times slower on this element.
+    The same matrix as `skfem.asm(linear_elasticity(lam, mu), basis)` (to 6e-16),
+    built from the scalar element's gradients by `numpy.einsum` over element
+    chunks: the generic form assembly evaluates the form once per pair of local
+    basis functions (60 x 60 here): 6.1 s against 0.85 s on a 1170-element mesh.
     """
     scalar = skfem.Basis(mesh, ELEMENT(), quadrature=basis.quadrature)
     grads = np.stack([np.asarray(scalar.basis[i][0].grad) for i in range(len(scalar.basis))])  # (n, 3, el, q)
@@ -173,9 +174,6 @@ def solve_ring(
     rf = g.root_radius
     comps = basis.split_indices()  # dof indices of the x, y, z components
 
-    def offset(th, angle):
-        return np.mod(th - angle + np.pi, 2 * np.pi) - np.pi
-
     def patch_load(angle):
         # Three nodal load vectors on the patch -- radial pressure, tangential
         # shear, radial pressure varying linearly across the patch -- combined
@@ -186,7 +184,7 @@ def solve_ring(
             th = np.arctan2(x[1], x[0])
             # Facet midpoints of the faceted cylinder lie a chord's sag inside r_f.
             near_root = np.abs(np.hypot(x[0], x[1]) - rf) < 0.25 * rm.radial_size
-            return near_root & (np.abs(offset(th, angle)) <= rm.load_half_angle + 1e-9)
+            return near_root & (np.abs(angle_offset(th, angle)) <= rm.load_half_angle + 1e-9)
 
         fbasis = skfem.FacetBasis(rm.mesh, element, facets=rm.mesh.facets_satisfying(on_patch), intorder=4)
 
@@ -194,7 +192,7 @@ def solve_ring(
             @skfem.LinearForm
             def traction(v, w):
                 th = np.arctan2(w.x[1], w.x[0])
-                s = rf * offset(th, angle) / (rm.load_half_angle * rf)
+                s = rf * angle_offset(th, angle) / (rm.load_half_angle * rf)
                 if kind == 0:
                     tx, ty = np.cos(th), np.sin(th)
                 elif kind == 1:
@@ -227,11 +225,12 @@ def solve_ring(
     u = np.zeros_like(loads)
     u[free] = solve(loads[free])
     compliance = np.einsum("ij,ij->j", loads, u) / force**2
-    return RingSolution(rm, basis, u, loads, force, compliance, int(free.size))
+    return RingSolution(g, rm, basis, u, loads, force, compliance, int(free.size))
 
 
-def von_mises(sol: RingSolution, g: RingGeometry, case: int = 0) -> np.ndarray:
+def von_mises(sol: RingSolution, case: int = 0) -> np.ndarray:
     """Von Mises stress of load case `case` at every element's quadrature points (Pa), shape (elements, points)."""
+    g = sol.geometry
     lam, mu = lame_parameters(g.youngs_modulus, g.poisson_ratio)
     grad = np.asarray(sol.basis.interpolate(sol.displacement[:, case]).grad)  # type: ignore[attr-defined]  # (3, 3, elements, points)
     eps = 0.5 * (grad + np.swapaxes(grad, 0, 1))
