@@ -3,8 +3,10 @@
 For each sleeve thickness t = 3...18 mm, at a bolt and at mid-span: the FE
 line-of-action stiffness K_fr on three meshes refined by 1.5 (its last change
 and the Richardson estimate), the package's K_fr (`ring_structural_stiffness`,
-the paper's in-plane two-ring model), their ratio, and the FE peak stresses
-under the nominal mesh force (with their change from the previous mesh); wall time per thickness.
+for the default solid-of-revolution model and for the paper's in-plane two-ring
+model), their ratios to FE, and the peak stresses under the nominal mesh force
+of the FE (with their change from the previous mesh) and of the solid model
+(`jaxgear.ring_stress`); wall time per thickness.
 
     .venv/bin/python benchmarks/ring_fe.py --json benchmarks/ring_fe.json --figure benchmarks/ring_fe.png
 
@@ -12,6 +14,7 @@ About 10 minutes on two CPU cores (needs the `fe` extra).
 """
 
 import argparse
+import dataclasses
 import json
 import time
 
@@ -19,6 +22,7 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
+import equinox as eqx  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxgear  # noqa: E402
@@ -36,7 +40,7 @@ def main():
     rows = []
     print(
         f"{'t mm':>5} {'angle':>9} {'FE K (GN/m)':>12} {'last chg':>9} {'order':>6} "
-        f"{'paper K':>9} {'paper/FE':>9} {'dofs':>8} {'s':>6}"
+        f"{'solid K':>9} {'solid/FE':>9} {'paper K':>9} {'paper/FE':>9} {'dofs':>8} {'s':>6}"
     )
     for t_mm in args.thicknesses:
         system = jaxgear.replace(base, sleeve_thickness=t_mm * 1e-3)
@@ -45,7 +49,11 @@ def main():
         fe_time = time.perf_counter() - start
         stress = fe.ring_stress(system, refinement=fe.REFINEMENTS[-1])
         coarser = fe.ring_stress(system, refinement=fe.REFINEMENTS[-2])
-        paper = np.asarray(jaxgear.ring_structural_stiffness(system, angles))
+        paper_ring = dataclasses.replace(system.ring_structure, model="paper")
+        paper_sys = eqx.tree_at(lambda s: s.ring_structure, system, paper_ring)
+        paper = np.asarray(jaxgear.ring_structural_stiffness(paper_sys, angles))
+        model = np.asarray(jaxgear.ring_structural_stiffness(system, angles))
+        ours = jaxgear.ring_stress(system)
         for j, name in enumerate(["bolt", "mid-span"]):
             k_fe = float(conv.extrapolated[j])
             row = {
@@ -58,6 +66,12 @@ def main():
                 "fe_order": float(conv.order[j]),
                 "paper_model": float(paper[j]),
                 "paper_over_fe": float(paper[j]) / k_fe,
+                "solid_model": float(model[j]),
+                "solid_over_fe": float(model[j]) / k_fe,
+                "solid_sleeve_stress_pa": float(ours.sleeve),
+                "solid_rim_stress_pa": float(ours.rim),
+                "solid_sleeve_stress_at": [float(x) for x in ours.sleeve_at],
+                "solid_rim_stress_at": [float(x) for x in ours.rim_at],
                 "n_dofs": list(conv.n_dofs),
                 "fe_seconds": fe_time,
                 "sleeve_stress_pa": stress.sleeve,
@@ -70,13 +84,16 @@ def main():
             rows.append(row)
             print(
                 f"{t_mm:5.1f} {name:>9} {k_fe / 1e9:12.4f} {row['fe_last_change']:9.2%} {row['fe_order']:6.2f} "
+                f"{model[j] / 1e9:9.4f} {row['solid_over_fe']:9.3f} "
                 f"{paper[j] / 1e9:9.4f} {row['paper_over_fe']:9.3f} {conv.n_dofs[-1]:8d} {fe_time:6.0f}",
                 flush=True,
             )
         print(
             f"      stresses at mid-span, nominal force {stress.force / 1e3:.2f} kN: "
             f"sleeve {stress.sleeve / 1e6:.1f} MPa (last refinement {abs(stress.sleeve / coarser.sleeve - 1):.1%}), "
-            f"rim {stress.rim / 1e6:.1f} MPa ({abs(stress.rim / coarser.rim - 1):.1%})",
+            f"rim {stress.rim / 1e6:.1f} MPa ({abs(stress.rim / coarser.rim - 1):.1%}); solid model: "
+            f"sleeve {float(ours.sleeve) / 1e6:.1f} MPa ({float(ours.sleeve) / stress.sleeve:.3f} of FE), "
+            f"rim {float(ours.rim) / 1e6:.1f} MPa ({float(ours.rim) / stress.rim:.3f})",
             flush=True,
         )
     if args.json:
@@ -93,6 +110,13 @@ def main():
             sel = [r for r in rows if r["angle"] == name]
             t = [r["sleeve_thickness_mm"] for r in sel]
             ax.semilogy(t, [r["fe_extrapolated"] / 1e9 for r in sel], "-" + marker, label=f"3-D FE, {name}")
+            ax.semilogy(
+                t,
+                [r["solid_model"] / 1e9 for r in sel],
+                ":" + marker,
+                mfc="none",
+                label=f"solid model, {name}",
+            )
             ax.semilogy(
                 t,
                 [r["paper_model"] / 1e9 for r in sel],

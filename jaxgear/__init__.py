@@ -28,6 +28,8 @@ from ._analysis.evaluate import OUTPUTS as OUTPUTS
 from ._analysis.paper_table import PAPER_TABLE_II as PAPER_TABLE_II
 from ._analysis.paper_table import TableII as TableII
 from ._analysis.paper_table import paper_table as paper_table
+from ._analysis.ring_response import ring_deflection as ring_deflection
+from ._analysis.ring_response import ring_stress as ring_stress
 from ._analysis.sensitivity import Sensitivity as Sensitivity
 from ._analysis.sensitivity import coefficient_function as coefficient_function
 from ._analysis.sensitivity import finite_difference as finite_difference
@@ -72,6 +74,7 @@ from ._ring.beam import arc_compliance as arc_compliance
 from ._ring.beam import bolted_ring_compliance as bolted_ring_compliance
 from ._ring.beam import free_ring_response as free_ring_response
 from ._ring.beam import transfer_matrix as transfer_matrix
+from ._ring.stress import RingStress as RingStress
 from ._ring.structure import RingStructure as RingStructure
 from ._ring.structure import ring_sections as ring_sections
 from ._ring.structure import ring_structural_compliance as ring_structural_compliance

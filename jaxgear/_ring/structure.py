@@ -53,7 +53,11 @@ contact point's angle from the nearest bolt is the tooth centre line's; the
 two rings are superposed (paper), not coupled; ring mass is not modelled.
 """
 
+import functools
+from typing import Literal
+
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -61,7 +65,15 @@ from .._core.checks import as_float, concrete_values, require_int, require_posit
 from .._core.custom_types import Array
 from .._gears.gear import SpurGear
 from .._gears.material import Material
+from . import solid
 from .beam import RingSection, bolted_ring_compliance
+
+RING_MODELS = ("solid", "paper")
+# The solid model's section mesh (elements across the rim below the sleeve wall, along the rim,
+# along the sleeve) and its default harmonic count: within 2 % of the converged model (and of
+# the 3-D reference) on K_fr for t = 3...18 mm; see docs/validation.md, anchor G.
+SECTION_ELEMENTS = (2, 4, 8)
+RIGID_FACTOR = 1e4  # a "rigid" part of the solid model: its modulus times this
 
 
 class RingStructure(eqx.Module):
@@ -72,7 +84,19 @@ class RingStructure(eqx.Module):
     - `sleeve_thickness`: wall thickness $t$ (m).
     - `sleeve_height`: axial height $H$ (m); Table I gives 66 mm.
     - `n_bolts`: number of equally spaced bolts $n_b \\ge 2$ (static).
-    - `shear_coefficient`: Timoshenko $\\kappa$ of both rings (-).
+    - `shear_coefficient`: Timoshenko $\\kappa$ of both rings (-), paper model only.
+    - `flange_thickness`: axial thickness $t_f$ of the sleeve's bolted flange (m); default 12 mm.
+    - `bolt_offset`: bolt-circle radius minus the rim's outer radius, $r_b - R_o$ (m);
+      default 11.125 mm (the paper stage's 0.64 m bolt circle).
+    - `flange_width`: flange outer radius minus $R_o$ (m); default 26.125 mm.
+    - `bolt_patch`: side of the square each bolt holds on the flange's far face (m);
+      default 14 mm (an M12 bolt head). The paper gives none of the four flange values.
+    - `model` (static): `"solid"` (default), the rim, sleeve and flange as one elastic
+      solid of revolution over circumferential Fourier harmonics with discrete bolts
+      (`jaxgear/_ring/solid.py`; within 2 % of the 3-D finite-element reference,
+      `docs/validation.md` anchor G), or `"paper"`, the paper's two in-plane rings (§III.B;
+      0.04-3x the reference's stiffness for t = 3...18 mm).
+    - `n_harmonics` (static): Fourier harmonics of the solid model; default 128.
 
     The rim's thickness follows from the ring gear: `ring.rim_radius` minus
     its root radius.
@@ -82,12 +106,36 @@ class RingStructure(eqx.Module):
     sleeve_height: Array = eqx.field(converter=as_float)
     n_bolts: int = eqx.field(static=True)
     shear_coefficient: Array = eqx.field(converter=as_float, default=5.0 / 6.0)
+    flange_thickness: Array = eqx.field(converter=as_float, default=12e-3)
+    bolt_offset: Array = eqx.field(converter=as_float, default=11.125e-3)
+    flange_width: Array = eqx.field(converter=as_float, default=26.125e-3)
+    bolt_patch: Array = eqx.field(converter=as_float, default=14e-3)
+    model: Literal["solid", "paper"] = eqx.field(static=True, default="solid")
+    n_harmonics: int = eqx.field(static=True, default=128)
 
     def __check_init__(self):
         require_positive("sleeve_thickness", self.sleeve_thickness)
         require_positive("sleeve_height", self.sleeve_height)
         require_int("n_bolts", self.n_bolts, 2)
         require_positive("shear_coefficient", self.shear_coefficient)
+        require_positive("flange_thickness", self.flange_thickness)
+        require_positive("bolt_patch", self.bolt_patch)
+        require_positive("bolt_offset", self.bolt_offset)
+        require_positive("flange_width", self.flange_width)
+        if self.model not in RING_MODELS:
+            raise ValueError(f"model={self.model!r} is invalid: it must be one of {RING_MODELS}.")
+        require_int("n_harmonics", self.n_harmonics, 8)
+        patch, offset, width = (
+            concrete_values(x) for x in (self.bolt_patch, self.bolt_offset, self.flange_width)
+        )
+        if patch is not None and offset is not None and width is not None:
+            if np.any(offset <= 0.5 * patch) or np.any(offset + 0.5 * patch >= width):
+                raise ValueError(
+                    f"bolt_offset={float(np.max(offset)):.6g} m is invalid: the bolt patch "
+                    f"(bolt_patch={float(np.max(patch)):.6g} m) must lie on the flange, "
+                    "bolt_patch/2 < bolt_offset < flange_width - bolt_patch/2 "
+                    f"(flange_width={float(np.max(width)):.6g} m)."
+                )
 
 
 def check_sleeve_fits(ring_gear: SpurGear, structure: RingStructure) -> None:
@@ -144,8 +192,15 @@ def ring_structural_compliance(
     **Arguments:**
 
     - `ring_gear` (internal `SpurGear`), `material`, `structure` (`RingStructure`), `angle` of the mesh point from a bolt (rad, any value: periodic with $2\\pi/n_b$).
-    - `rigid_rim`, `rigid_sleeve` drop either part.
+    - `rigid_rim`, `rigid_sleeve` drop either part (solid model: that part's modulus
+      times `RIGID_FACTOR`; the sleeve's includes its flange).
+
+    The model is `structure.model`'s.
     """
+    if structure.model == "solid":
+        return solid_compliance(
+            ring_gear, material, structure, angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve
+        )
     rim, sleeve = ring_sections(ring_gear, material, structure)
     g1, m02 = mesh_load_vectors(ring_gear, rim, sleeve)
     total = jnp.zeros_like(jnp.asarray(angle, dtype=g1.dtype))
@@ -156,3 +211,89 @@ def ring_structural_compliance(
         c_sl = bolted_ring_compliance(sleeve, structure.n_bolts, angle)
         total = total + m02**2 * c_sl[..., 2, 2]
     return total
+
+
+@functools.cache
+def section_mesh() -> solid.SectionMesh:
+    """The solid model's section mesh (static topology, `SECTION_ELEMENTS`)."""
+    return solid.section_mesh(*SECTION_ELEMENTS)
+
+
+def section_geometry(ring_gear: SpurGear, structure: RingStructure) -> solid.SectionGeometry:
+    """Breakpoints of the solid model's section (m): see `jaxgear/_ring/solid.py`'s sketch."""
+    r_o = ring_gear.rim_radius
+    t = structure.sleeve_thickness
+    r_b = r_o + structure.bolt_offset
+    half = 0.5 * structure.bolt_patch
+    b, h = ring_gear.face_width, structure.sleeve_height
+    r = jnp.stack(
+        jnp.broadcast_arrays(
+            ring_gear.root_radius, r_o - t, r_o, r_b - half, r_b + half, r_o + structure.flange_width
+        )
+    )
+    z = jnp.stack(jnp.broadcast_arrays(jnp.zeros_like(b), b, b + h, b + h + structure.flange_thickness))
+    return solid.SectionGeometry(r, z)
+
+
+def root_point_load(ring_gear: SpurGear) -> Array:
+    """Unit mesh force on the ring at its root point: $(F_r, F_t, M)$ per N (-, -, m).
+
+    Contact at the pitch point A, off the tooth centre line by the tooth's
+    half-thickness angle; force along the line of action (paper Fig. 6);
+    moment about the root point $(r_f, 0)$ of the tooth's frame.
+    """
+    alpha_a = ring_gear.pressure_angle
+    r_a = ring_gear.pitch_radius
+    beta_a = ring_gear.half_tooth_angle(alpha_a)
+    a_x, a_y = r_a * jnp.cos(beta_a), r_a * jnp.sin(beta_a)
+    f_r = jnp.sin(alpha_a + beta_a)
+    f_t = -jnp.cos(alpha_a + beta_a)
+    return jnp.stack([f_r, f_t, (a_x - ring_gear.root_radius) * f_t - a_y * f_r])
+
+
+def element_scale(rigid_rim: bool, rigid_sleeve: bool) -> np.ndarray:
+    """Each section element's modulus factor: 1, or `RIGID_FACTOR` for a part made rigid."""
+    region = section_mesh().region
+    rigid = (region == solid.RIM) & rigid_rim | (region != solid.RIM) & rigid_sleeve
+    return np.where(rigid, RIGID_FACTOR, 1.0)
+
+
+def solid_harmonics(
+    ring_gear: SpurGear, material: Material, structure: RingStructure, *, rigid_rim=False, rigid_sleeve=False
+) -> solid.Harmonics:
+    """The solid model's per-harmonic solve (bolt-free part) for the unit mesh force."""
+    return solid.solve_harmonics(
+        section_mesh(),
+        section_geometry(ring_gear, structure),
+        material.youngs_modulus,
+        material.poisson_ratio,
+        root_point_load(ring_gear),
+        jnp.pi / ring_gear.n_teeth,
+        structure.n_harmonics,
+        jnp.asarray(element_scale(rigid_rim, rigid_sleeve)),
+    )
+
+
+def bolt_half_angle(ring_gear: SpurGear, structure: RingStructure) -> Array:
+    """Half the angle a bolt patch spans on the bolt circle (rad)."""
+    return 0.5 * structure.bolt_patch / (ring_gear.rim_radius + structure.bolt_offset)
+
+
+def solid_compliance(
+    ring_gear: SpurGear,
+    material: Material,
+    structure: RingStructure,
+    angle,
+    *,
+    rigid_rim: bool = False,
+    rigid_sleeve: bool = False,
+) -> Array:
+    """$1/K_{fr}$ of the solid model (m/N) at each mesh-point `angle` from a bolt (rad, any shape)."""
+    angle = jnp.asarray(angle, dtype=jnp.result_type(float))
+    if rigid_rim and rigid_sleeve:
+        return jnp.zeros_like(angle)
+    h = solid_harmonics(ring_gear, material, structure, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
+    beta = bolt_half_angle(ring_gear, structure)
+    flat = jnp.ravel(angle)
+    c = jax.vmap(lambda a: solid.bolted(h, a, structure.n_bolts, beta).compliance)(flat)
+    return c.reshape(angle.shape)

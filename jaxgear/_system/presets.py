@@ -140,6 +140,7 @@ def _assumption(name: str) -> float | int:
 
 
 _PAPER_OVERRIDES = (
+    "ring_model",
     "face_width",
     "module",
     "pressure_angle",
@@ -180,7 +181,10 @@ def paper_system(**overrides) -> PlanetarySystem:
     - `input_torque` (N·m), `input_speed` (rad/s);
     - `mesh_damping_ratio`, `support_damping_ratio`, `planet_bearing_stiffness` (N/m);
     - `pin_tangential_error` (planet 1, m), `mesh_error` (both meshes, m), `bolt_phase` (rad);
-    - `errors`: `False` zeroes every error, an `ErrorModel` replaces them.
+    - `errors`: `False` zeroes every error, an `ErrorModel` replaces them;
+    - `ring_model`: the flexible ring's model, `"solid"` (default, validated against
+      the 3-D finite-element reference) or `"paper"` (the paper's in-plane rings, with
+      which the paper's own numbers were computed).
 
     The sun and planet bores scale with the module (the Sainsot ratio
     $h_f = r_f/r_{int}$ stays fixed); the ring rim keeps its thickness.
@@ -228,6 +232,7 @@ def paper_system(**overrides) -> PlanetarySystem:
         sleeve_thickness=o("sleeve_thickness", _assumption("sleeve_thickness")),
         sleeve_height=o("sleeve_height", 66e-3),
         n_bolts=o("n_bolts", int(_assumption("n_bolts"))),
+        model=o("ring_model", "solid"),
     )
     n_p = gears.n_planets
     a = gears.center_distance

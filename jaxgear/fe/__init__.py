@@ -25,7 +25,7 @@ import numpy as np
 from .. import nominal_mesh_force
 from ._geometry import Flange, RingGeometry, angle_offset, ring_geometry
 from ._mesh import RIM, SLEEVE, Resolution, ring_mesh
-from ._solve import RingSolution, elasticity_matrix, solve_ring, tooth_load, von_mises
+from ._solve import RingSolution, elasticity_matrix, sampling_basis, solve_ring, tooth_load, von_mises
 
 __all__ = [
     "REFINEMENTS",
@@ -118,7 +118,10 @@ def ring_stress(system, angle=None, *, force: float | None = None, **kwargs) -> 
     - `angle`: the mesh point's angle from a bolt (rad); default mid-span.
     - `force`: mesh force (N); default `jaxgear.nominal_mesh_force(system)`.
 
-    The stresses are read at the elements' quadrature points. The section's
+    The stresses are read on a 3 x 3 x 3 grid of points in every element,
+    its faces included (the wall's surfaces, where the bending stress peaks;
+    the quadrature points lie up to 14 % of a wall's half-thickness inside
+    them). The section's
     re-entrant corners (rim–sleeve and sleeve–flange) are stress
     singularities of the sharp-cornered solid, so points within one wall
     thickness $t$ of them are left out: the sleeve's peak is over
@@ -133,8 +136,9 @@ def ring_stress(system, angle=None, *, force: float | None = None, **kwargs) -> 
     force = float(nominal_mesh_force(system)) if force is None else float(force)
     sol = ring_solution(system, [angle], force=force, **kwargs)
     g = sol.geometry
-    vm = von_mises(sol, 0)
-    x = sol.basis.mapping.F(sol.basis.quadrature[0])  # (3, elements, points)
+    sample = sampling_basis(sol)
+    vm = von_mises(sol, 0, sample)
+    x = sample.mapping.F(sample.quadrature[0])  # (3, elements, points)
     r, z = np.hypot(x[0], x[1]), x[2]
     region = sol.ring.region[:, None]
     t, b, h, ro = g.sleeve_thickness, g.face_width, g.sleeve_height, g.outer_radius

@@ -228,11 +228,22 @@ def solve_ring(
     return RingSolution(g, rm, basis, u, loads, force, compliance, int(free.size))
 
 
-def von_mises(sol: RingSolution, case: int = 0) -> np.ndarray:
-    """Von Mises stress of load case `case` at every element's quadrature points (Pa), shape (elements, points)."""
+def sampling_basis(sol: RingSolution, per_axis: int = 3) -> skfem.Basis:
+    """A basis of the solution's mesh whose "quadrature" points are a tensor grid of `per_axis`
+    points per reference axis, faces included (the wall's surfaces, where bending stress peaks)."""
+    x = np.linspace(0.0, 1.0, per_axis)
+    pts = np.array(np.meshgrid(x, x, x, indexing="ij")).reshape(3, -1)
+    return skfem.Basis(
+        sol.ring.mesh, sol.basis.elem, quadrature=(pts, np.full(pts.shape[1], 1.0 / pts.shape[1]))
+    )
+
+
+def von_mises(sol: RingSolution, case: int = 0, basis: skfem.Basis | None = None) -> np.ndarray:
+    """Von Mises stress of load case `case` at the points of `basis` (default: the solve's quadrature points) (Pa), shape (elements, points)."""
     g = sol.geometry
     lam, mu = lame_parameters(g.youngs_modulus, g.poisson_ratio)
-    grad = np.asarray(sol.basis.interpolate(sol.displacement[:, case]).grad)  # type: ignore[attr-defined]  # (3, 3, elements, points)
+    basis = sol.basis if basis is None else basis
+    grad = np.asarray(basis.interpolate(sol.displacement[:, case]).grad)  # type: ignore[attr-defined]  # (3, 3, elements, points)
     eps = 0.5 * (grad + np.swapaxes(grad, 0, 1))
     tr = eps[0, 0] + eps[1, 1] + eps[2, 2]
     stress = 2.0 * mu * eps + lam * tr * np.eye(3)[:, :, None, None]

@@ -1,0 +1,72 @@
+"""Stress and deflection of the flexible ring under the operating mesh force.
+
+Both come from the solid model of the ring structure (`jaxgear/_ring/solid.py`:
+rim, sleeve and bolted flange as one elastic solid of revolution over
+circumferential Fourier harmonics, discrete bolts), validated against the 3-D
+finite-element reference `jaxgear.fe` (`docs/validation.md`, anchor G).
+The operating load is one planet's nominal mesh force
+$F = T_{in}/(N r_{b,s})$ (`jaxgear.nominal_mesh_force`) at the mesh point.
+"""
+
+import dataclasses
+
+import equinox as eqx
+import jax.numpy as jnp
+
+from .._dynamics.model import nominal_mesh_force
+from .._ring.stress import RingStress, solid_stress
+from .._system.stiffness import ring_structural_stiffness
+from .._system.system import PlanetarySystem
+
+
+def _solid(system: PlanetarySystem) -> PlanetarySystem:
+    if system.ring_structure.model == "solid":
+        return system
+    structure = dataclasses.replace(system.ring_structure, model="solid")
+    return eqx.tree_at(lambda s: s.ring_structure, system, structure)
+
+
+def _defaults(system: PlanetarySystem, angle, force):
+    dtype = jnp.result_type(float)
+    angle = jnp.pi / system.ring_structure.n_bolts if angle is None else angle
+    force = nominal_mesh_force(system) if force is None else force
+    return jnp.asarray(angle, dtype=dtype), jnp.asarray(force, dtype=dtype)
+
+
+def ring_stress(system: PlanetarySystem, angle=None, force=None) -> RingStress:
+    """Peak von Mises stress in the sleeve and in the rim (Pa) under one mesh force, and where.
+
+    **Arguments:**
+
+    - `system`: a `PlanetarySystem` (the solid ring model is used whatever
+      `system.ring_structure.model` says: the paper's rings give no stress field).
+    - `angle`: the mesh point's angle from a bolt (rad); default mid-span, $\\pi/n_b$.
+    - `force`: mesh force (N); default `jaxgear.nominal_mesh_force(system)`.
+
+    **Returns:** a `RingStress`: `sleeve`, `rim` (Pa) and their locations
+    `sleeve_at`, `rim_at` = $(r, \\theta, z)$ (m, rad from bolt 0, m from the
+    rim's free face). Nominal ("hot-spot") stresses: points within one wall
+    thickness of the section's sharp re-entrant corners are left out, as in
+    `jaxgear.fe.ring_stress` (a fillet's concentration factor multiplies
+    them). Linear in the force (so in the input torque); jittable and
+    differentiable in every float of `system`.
+    """
+    angle, force = _defaults(system, angle, force)
+    return _ring_stress(_solid(system), angle, force)
+
+
+@eqx.filter_jit
+def _ring_stress(system, angle, force):
+    return solid_stress(system.gears.ring, system.material, system.ring_structure, angle, force)
+
+
+def ring_deflection(system: PlanetarySystem, angle=None, force=None):
+    """Deflection of the ring structure along the line of action at the mesh (m).
+
+    **Arguments:** as `ring_stress`. The work-conjugate deflection
+    $F/K_{fr}$ of the loaded tooth root (teeth rigid; their compliance is the
+    mesh stiffness's), with $K_{fr}$ of `system.ring_structure.model`
+    (`jaxgear.ring_structural_stiffness`).
+    """
+    angle, force = _defaults(system, angle, force)
+    return force / ring_structural_stiffness(system, angle)

@@ -1,0 +1,515 @@
+"""The ring structure as an elastic solid of revolution over circumferential Fourier harmonics.
+
+The rim, the sleeve and its flange form a solid of revolution; its cross
+section in the $(r, z)$ half-plane is (the geometry of `jaxgear.fe`)::
+
+        z
+        ^      bolt strip (held: u = 0)
+  z_3 --+            . . .
+        |     +------=====---+  flange: axial thickness t_f, radii R_o - t ... R_o + w_f
+  z_2 --+     |  +-----------+
+        |     |  |  sleeve: wall t (radii R_o - t ... R_o), length H
+  z_1 --+  +--+  |
+        |  |rim  |  rim: root circle r_f ... R_o, face width B; the mesh force
+  0   --+  +-----+  acts on r = r_f under the loaded tooth (one tooth pitch wide)
+        +--+--+--+--+-------> r
+          r_f    R_o   r_b = R_o + d_b
+
+    z_1 = B,  z_2 = B + H,  z_3 = B + H + t_f
+
+Every displacement field is a Fourier series in $\\theta$; for an
+axisymmetric structure each harmonic $n$ decouples (the semi-analytical
+finite-element method: E. L. Wilson, "Structural analysis of axisymmetric
+solids", AIAA J. 3(12), 1965; Zienkiewicz & Taylor, *The Finite Element
+Method*, Vol. 1, "axisymmetric solids under non-symmetric load"). For the
+symmetric set $u_r = U\\cos n\\theta$, $u_\\theta = V\\sin n\\theta$,
+$u_z = W\\cos n\\theta$ the strains are
+
+$$\\varepsilon_{rr} = U_{,r},\\ \\varepsilon_{\\theta\\theta} = (U + nV)/r,\\ \\varepsilon_{zz} = W_{,z},\\
+\\gamma_{rz} = U_{,z} + W_{,r},\\ \\gamma_{r\\theta} = V_{,r} - (V + nU)/r,\\ \\gamma_{\\theta z} = V_{,z} - nW/r$$
+
+times $\\cos n\\theta$ (the first four) and $\\sin n\\theta$ (the last two);
+the antisymmetric set ($\\sin$, $-\\cos$, $\\sin$) has the same stiffness.
+The section is meshed with biquadratic (9-node) quadrilaterals, one through
+the sleeve wall (quadratic across it, so its bending does not lock); per
+harmonic $K_n = w_n (K_0 + n K_1 + n^2 K_2)$ with $w_0 = 2\\pi$,
+$w_{n \\ge 1} = \\pi$, a dense solve of a few hundred unknowns, all harmonics
+batched.
+
+The bolts are a continuous strip of width `bolt_patch` on the flange's far
+face, held in all three directions: the discrete bolts' effect on the ring's
+stiffness is 0.2–0.3 % in the 3-D reference (`docs/validation.md`, anchor G),
+so the model has no bolt-angle dependence. The mesh force is a traction on
+the root surface over one tooth pitch and the face width, with the force's
+resultant and its moment about the root point (radial pressure linear across
+the patch), as in the 3-D reference; the line-of-action compliance is the
+work-conjugate $f^\\top K^{-1} f / F^2$.
+"""
+
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._core.custom_types import Array
+
+# Gauss–Legendre, 3 points on [-1, 1]: exact for the biquadratic element's stiffness on a rectangle
+# up to the 1/r factor, which is smooth across an element.
+_GAUSS_X = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])
+_GAUSS_W = np.array([5.0, 8.0, 5.0]) / 9.0
+
+RIM, SLEEVE, FLANGE = 0, 1, 2
+
+
+class SectionMesh(NamedTuple):
+    """Static topology of the section mesh (NumPy; depends on element counts only).
+
+    - `r_counts`, `z_counts`: elements in each radial / axial interval.
+    - `cells`: (elements, 2) radial and axial cell index of each element.
+    - `region`: (elements,) `RIM`, `SLEEVE` or `FLANGE`.
+    - `nodes`: (elements, 9) compact node numbers, local order `3 a + b` for radial `a`, axial `b`.
+    - `node_grid`: (nodes, 2) index of each node on the (2 nr + 1) x (2 nz + 1) node grid.
+    - `strip`: the 3 nodes across the bolt strip on the far face (radii $r_b - p/2, r_b, r_b + p/2$).
+    - `load_nodes`, `load_weights`: nodes on the root surface r = r_f and their consistent
+      weights of a uniform traction along z (sum: 1, in units of B).
+    """
+
+    r_counts: tuple[int, ...]
+    z_counts: tuple[int, ...]
+    cells: np.ndarray
+    region: np.ndarray
+    nodes: np.ndarray
+    node_grid: np.ndarray
+    strip: np.ndarray
+    load_nodes: np.ndarray
+    load_weights: np.ndarray
+
+
+def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionMesh:
+    """The section mesh's topology for the given element counts.
+
+    Radial intervals: $[r_f, R_o - t]$ (`rim_radial` elements), the sleeve
+    wall $[R_o - t, R_o]$ (1), the flange inside, across and outside the
+    bolt strip (1 each). Axial: the rim $[0, B]$ (`rim_axial`), the sleeve
+    (`sleeve_axial`), the flange (1).
+    """
+    r_counts = (rim_radial, 1, 1, 1, 1)
+    z_counts = (rim_axial, sleeve_axial, 1)
+    r_band = np.repeat(np.arange(5), r_counts)
+    z_band = np.repeat(np.arange(3), z_counts)
+    cells, region = [], []
+    for i, rb in enumerate(r_band):
+        for j, zb in enumerate(z_band):
+            if zb == 0 and rb <= 1:
+                kind = RIM
+            elif zb == 1 and rb == 1:
+                kind = SLEEVE
+            elif zb == 2 and rb >= 1:
+                kind = FLANGE
+            else:
+                continue
+            cells.append((i, j))
+            region.append(kind)
+    cells = np.array(cells)
+    nzn = 2 * len(z_band) + 1
+    grid_ids = np.array([[2 * i + a, 2 * j + b] for i, j in cells for a in range(3) for b in range(3)])
+    flat = grid_ids[:, 0] * nzn + grid_ids[:, 1]
+    used, compact = np.unique(flat, return_inverse=True)
+    nodes = compact.reshape(len(cells), 9)
+    node_grid = np.stack([used // nzn, used % nzn], axis=1)
+    # The bolt strip: the far face's three nodes across radial interval 3 (at r_b - p/2, r_b, r_b + p/2).
+    strip_lo = 2 * sum(r_counts[:3])
+    strip = np.array([int(np.searchsorted(used, (strip_lo + a) * nzn + nzn - 1)) for a in range(3)])
+    # Root surface: radial node 0 over the rim's axial nodes; Simpson weights per element.
+    load_nodes, load_weights = [], []
+    for j in range(rim_axial):
+        for b, w in zip(range(3), (1.0, 4.0, 1.0)):
+            gid = 0 * nzn + 2 * j + b
+            load_nodes.append(int(np.searchsorted(used, gid)))
+            load_weights.append(w / (6.0 * rim_axial))
+    nodes_arr = np.array(load_nodes)
+    weights = np.zeros(len(used))
+    np.add.at(weights, nodes_arr, load_weights)
+    keep = np.unique(nodes_arr)
+    return SectionMesh(
+        r_counts, z_counts, cells, np.array(region), nodes, node_grid, strip, keep, weights[keep]
+    )
+
+
+def _graded(breaks: Array, counts: tuple[int, ...]) -> Array:
+    """Node coordinates (2 n + 1 per interval of n elements, shared ends) through `breaks`."""
+    pieces = [breaks[:1]]
+    for k, n in enumerate(counts):
+        s = jnp.arange(1, 2 * n + 1) / (2 * n)
+        pieces.append(breaks[k] + s * (breaks[k + 1] - breaks[k]))
+    return jnp.concatenate(pieces)
+
+
+class SectionGeometry(NamedTuple):
+    """The section's breakpoints (m): radial $r_f, R_o - t, R_o, r_b \\mp p/2, R_{fo}$; axial $0, B, B+H, z_3$."""
+
+    r_breaks: Array
+    z_breaks: Array
+
+
+def _shape_1d(x):
+    x = np.asarray(x, dtype=float)
+    return np.stack([0.5 * x * (x - 1.0), 1.0 - x * x, 0.5 * x * (x + 1.0)], -1), np.stack(
+        [x - 0.5, -2.0 * x, x + 0.5], -1
+    )
+
+
+def local_points(xs, weights=None) -> tuple[np.ndarray, np.ndarray]:
+    """Tensor grid of local points $(\\xi, \\eta)$ over `xs` and its weights: (p, 2), (p,)."""
+    xs = np.asarray(xs, dtype=float)
+    w = np.ones_like(xs) if weights is None else np.asarray(weights, dtype=float)
+    pts = np.array([(a, b) for a in xs for b in xs])
+    return pts, np.array([wa * wb for wa in w for wb in w])
+
+
+GAUSS = local_points(_GAUSS_X, _GAUSS_W)
+
+
+class ElementFields(NamedTuple):
+    """Per element and local point: radius, axial position, shapes, derivatives, volume weight (without $w_n$)."""
+
+    r: Array  # (el, p)
+    z: Array
+    n: Array  # (el, p, 9)
+    dn_dr: Array
+    dn_dz: Array
+    weight: Array  # (el, p): point weight x Jacobian x r
+
+
+def node_coordinates(mesh: SectionMesh, geom: SectionGeometry) -> tuple[Array, Array]:
+    """Radius and axial position of every node (m)."""
+    rn = _graded(geom.r_breaks, mesh.r_counts)[mesh.node_grid[:, 0]]
+    zn = _graded(geom.z_breaks, mesh.z_counts)[mesh.node_grid[:, 1]]
+    return rn, zn
+
+
+def element_fields(mesh: SectionMesh, geom: SectionGeometry, points=GAUSS) -> ElementFields:
+    """Shape data of every element at the local `points` (the elements are axis-aligned rectangles)."""
+    pts, pw = points
+    lx, dlx = _shape_1d(pts[:, 0])  # (p, 3)
+    lz, dlz = _shape_1d(pts[:, 1])
+    shape = np.einsum("pa,pb->pab", lx, lz).reshape(-1, 9)
+    d_xi = np.einsum("pa,pb->pab", dlx, lz).reshape(-1, 9)
+    d_eta = np.einsum("pa,pb->pab", lx, dlz).reshape(-1, 9)
+    rn = _graded(geom.r_breaks, mesh.r_counts)
+    zn = _graded(geom.z_breaks, mesh.z_counts)
+    i, j = mesh.cells[:, 0], mesh.cells[:, 1]
+    r0, r1 = rn[2 * i], rn[2 * i + 2]
+    z0, z1 = zn[2 * j], zn[2 * j + 2]
+    hr, hz = 0.5 * (r1 - r0), 0.5 * (z1 - z0)
+    r = 0.5 * (r0 + r1)[:, None] + hr[:, None] * pts[None, :, 0]
+    z = 0.5 * (z0 + z1)[:, None] + hz[:, None] * pts[None, :, 1]
+    n = jnp.broadcast_to(jnp.asarray(shape, dtype=r.dtype), (len(i), *shape.shape))
+    dn_dr = jnp.asarray(d_xi)[None] / hr[:, None, None]
+    dn_dz = jnp.asarray(d_eta)[None] / hz[:, None, None]
+    weight = jnp.asarray(pw)[None] * (hr * hz)[:, None] * r
+    return ElementFields(r, z, n, dn_dr, dn_dz, weight)
+
+
+def strain_operators(f: ElementFields) -> tuple[Array, Array]:
+    """$B = B_0 + n B_1$ at each Gauss point: (el, gp, 6, 27) each, strains (rr, tt, zz, rz, rt, tz), dofs (U, V, W) per node."""
+    z = jnp.zeros_like(f.n)
+    n_r = f.n / f.r[..., None]
+
+    def rows(*cols):  # each row: per-node (U, V, W) coefficients -> (el, gp, 27)
+        return jnp.stack(cols, axis=-1).reshape(*f.n.shape[:2], 27)
+
+    b0 = jnp.stack(
+        [
+            rows(f.dn_dr, z, z),
+            rows(n_r, z, z),
+            rows(z, z, f.dn_dz),
+            rows(f.dn_dz, z, f.dn_dr),
+            rows(z, f.dn_dr - n_r, z),
+            rows(z, f.dn_dz, z),
+        ],
+        axis=-2,
+    )
+    b1 = jnp.stack(
+        [rows(z, z, z), rows(z, n_r, z), rows(z, z, z), rows(z, z, z), rows(-n_r, z, z), rows(z, z, -n_r)],
+        axis=-2,
+    )
+    return b0, b1
+
+
+def elasticity(youngs_modulus, poisson_ratio) -> Array:
+    """Isotropic $D$ (6 x 6, Pa) for strains (rr, tt, zz, rz, rt, tz) with engineering shears."""
+    lam = youngs_modulus * poisson_ratio / ((1 + poisson_ratio) * (1 - 2 * poisson_ratio))
+    mu = 0.5 * youngs_modulus / (1 + poisson_ratio)
+    normal = lam * jnp.ones((3, 3)) + 2 * mu * jnp.eye(3)
+    return jnp.block([[normal, jnp.zeros((3, 3))], [jnp.zeros((3, 3)), mu * jnp.eye(3)]])
+
+
+def stiffness_parts(
+    mesh: SectionMesh, f: ElementFields, d: Array, scale: Array
+) -> tuple[Array, Array, Array]:
+    """Global $K_0, K_1, K_2$ (dense, all dofs) with $K_n/w_n = K_0 + n K_1 + n^2 K_2$.
+
+    `scale` (elements,) multiplies each element's modulus (1, or large for a rigid part).
+    """
+    b0, b1 = strain_operators(f)
+    w = (f.weight * scale[:, None])[..., None, None]
+    db0, db1 = d @ b0, d @ b1
+    t = lambda x: jnp.swapaxes(x, -1, -2)  # noqa: E731
+    k0 = jnp.sum(w * (t(b0) @ db0), axis=1)
+    k1 = jnp.sum(w * (t(b0) @ db1 + t(b1) @ db0), axis=1)
+    k2 = jnp.sum(w * (t(b1) @ db1), axis=1)
+    dofs = (3 * mesh.nodes[:, :, None] + np.arange(3)).reshape(len(mesh.cells), 27)
+    size = 3 * len(mesh.node_grid)
+    rows = np.repeat(dofs, 27, axis=1).ravel()
+    cols = np.tile(dofs, (1, 27)).ravel()
+
+    def assemble(ke):
+        return jnp.zeros((size, size), ke.dtype).at[rows, cols].add(ke.ravel())
+
+    return assemble(k0), assemble(k1), assemble(k2)
+
+
+def harmonic_weights(n_harmonics: int, dtype) -> Array:
+    """$w_n$: $2\\pi$ for $n = 0$, $\\pi$ above."""
+    return jnp.where(jnp.arange(n_harmonics + 1) == 0, 2 * jnp.pi, jnp.pi).astype(dtype)
+
+
+def patch_coefficients(n_harmonics: int, half_angle, amplitudes) -> tuple[Array, Array, Array]:
+    """Fourier coefficients of the patch traction about the load point, per unit $B r_f$.
+
+    `amplitudes` = $(P_0, P_1, Q_0)$: radial pressure $P_0 + P_1\\psi/\\varphi$ and
+    tangential shear $Q_0$ on $|\\psi| \\le \\varphi$ (Pa per unit). Returns the
+    radial cosine and sine coefficients and the tangential cosine coefficients
+    ($p = a_0 + \\sum a_n\\cos n\\psi + b_n \\sin n\\psi$), each (N + 1,).
+    """
+    p0, p1, q0 = amplitudes
+    n = jnp.arange(n_harmonics + 1)
+    phi = half_angle
+    safe = jnp.maximum(n, 1)
+    even = jnp.where(n == 0, phi / jnp.pi, 2 * jnp.sin(safe * phi) / (safe * jnp.pi))
+    odd = jnp.where(
+        n == 0, 0.0, 2 / (phi * jnp.pi) * (jnp.sin(safe * phi) / safe**2 - phi * jnp.cos(safe * phi) / safe)
+    )
+    return p0 * even, p1 * odd, q0 * even
+
+
+def patch_amplitudes(unit_load: Array, root_radius, half_angle, face_width) -> Array:
+    """$(P_0, P_1, Q_0)$ whose patch traction has resultant $(F_r, F_t)$ and moment $M$ about the root point."""
+    phi, rf, b = half_angle, root_radius, face_width
+    s, c = jnp.sin(phi), jnp.cos(phi)
+    odd = 2 / phi * (s - phi * c)
+    a = b * rf * jnp.array([[2 * s, 0.0, 0.0], [0.0, odd, 2 * s], [0.0, -rf * odd, rf * (2 * phi - 2 * s)]])
+    return jnp.linalg.solve(a, unit_load)
+
+
+class Harmonics(NamedTuple):
+    """The bolt-free part of the solve, shared by every bolt angle: per harmonic $n = 0 \\dots N$.
+
+    - `load`: (N + 1, 2, dofs), the unit mesh force's generalised loads (symmetric, antisymmetric set).
+    - `u_load`: (N + 1, 2, dofs), their response on the statically determinate support.
+    - `u_strip`: (N + 1, dofs, 9), the response to a unit load on each bolt-strip dof.
+    - `modes`: (6, dofs), the rigid-body modes, living in harmonic `MODE_HARMONIC` and set `MODE_SET`.
+    """
+
+    load: Array
+    u_load: Array
+    u_strip: Array
+    modes: Array
+    strip_dofs: np.ndarray
+
+
+MODE_HARMONIC = np.array([0, 0, 1, 1, 1, 1])
+MODE_SET = np.array([0, 0, 0, 0, 1, 1])
+
+
+def rigid_modes(mesh: SectionMesh, geom: SectionGeometry) -> Array:
+    """The six rigid-body modes as harmonic amplitudes (6, dofs): axial translation and rotation
+    about the axis ($n = 0$), then translation along and across the load point's radius and
+    the two tilts ($n = 1$, symmetric and antisymmetric set)."""
+    rn, zn = node_coordinates(mesh, geom)
+    zeros, ones = jnp.zeros_like(rn), jnp.ones_like(rn)
+
+    def per_node(u, v, w):
+        return jnp.stack([u, v, w], axis=1).ravel()
+
+    translation, tilt = per_node(ones, -ones, zeros), per_node(zn, -zn, -rn)
+    return jnp.stack(
+        [per_node(zeros, zeros, ones), per_node(zeros, rn, zeros), translation, tilt, translation, tilt]
+    )
+
+
+def solve_harmonics(
+    mesh: SectionMesh,
+    geom: SectionGeometry,
+    youngs_modulus,
+    poisson_ratio,
+    unit_load: Array,
+    half_angle,
+    n_harmonics: int,
+    scale: Array,
+) -> Harmonics:
+    """Every harmonic's response to one unit mesh force at $\\theta = 0$ and to unit bolt-strip loads.
+
+    **Arguments:** the section `mesh` and `geom`; `youngs_modulus` (Pa),
+    `poisson_ratio`; `unit_load` $(F_r, F_t, M)$ per N at the root point;
+    `half_angle` of the load patch (rad); `n_harmonics` $N$ (static);
+    `scale`, each element's modulus factor.
+
+    The harmonics 0 and 1 hold the six rigid-body modes; there a statically
+    determinate support (the middle strip node's $W, V$ at $n = 0$, its
+    $U, W$ at $n = 1$) makes the harmonic solvable. `bolted` adds the
+    rigid-body amplitudes as unknowns with the equilibrium of all loads as
+    their equations, so the support carries nothing and the result is exact.
+    """
+    f = element_fields(mesh, geom)
+    d = elasticity(youngs_modulus, poisson_ratio)
+    k0, k1, k2 = stiffness_parts(mesh, f, d, scale)
+    dtype = k0.dtype
+    rf, b = geom.r_breaks[0], geom.z_breaks[1]
+    amps = patch_amplitudes(unit_load, rf, half_angle, b)
+    a_n, b_n, d_n = patch_coefficients(n_harmonics, half_angle, amps)
+    wn = harmonic_weights(n_harmonics, dtype)
+    size = k0.shape[0]
+    ends = jnp.asarray(mesh.load_weights) * b * rf  # consistent nodal area per unit traction
+    u_dofs, v_dofs = 3 * mesh.load_nodes, 3 * mesh.load_nodes + 1
+    n = jnp.arange(n_harmonics + 1)
+    zero = n == 0
+
+    def vec(dofs, coef):
+        return jnp.zeros((n.size, size), dtype).at[:, dofs].set(coef[:, None] * ends[None, :])
+
+    # Symmetric set (cos, sin, cos): radial cosine load; at n = 0 it also carries the torsion
+    # (u_theta = V, the mean tangential shear). Antisymmetric set (sin, -cos, sin): radial sine
+    # load and the tangential cosine load (with the set's minus sign).
+    sym = vec(u_dofs, wn * a_n) + vec(v_dofs, jnp.where(zero, wn * d_n, 0.0))
+    anti = vec(u_dofs, wn * b_n) + vec(v_dofs, jnp.where(zero, 0.0, -wn * d_n))
+    loads = jnp.stack([sym, anti], axis=1)  # (N+1, 2, dofs)
+
+    strip_dofs = (3 * mesh.strip[:, None] + np.arange(3)).ravel()  # (9,): node-major, (U, V, W)
+    mid = 3 * int(mesh.strip[1])
+    held = np.zeros((n_harmonics + 1, size), bool)
+    held[0, [mid + 2, mid + 1]] = True
+    held[1, [mid, mid + 2]] = True
+    unit_strip = jnp.zeros((size, 9), dtype).at[strip_dofs, jnp.arange(9)].set(1.0)
+
+    def one(nn, w, rhs_load, hold):
+        k = w * (k0 + nn * k1 + nn**2 * k2)
+        cut = hold[:, None] | hold[None, :]
+        k = jnp.where(cut, 0.0, k) + jnp.diag(hold.astype(dtype))
+        rhs = jnp.where(hold[:, None], 0.0, jnp.concatenate([rhs_load.T, unit_strip], axis=1))
+        return jax.scipy.linalg.cho_solve(jax.scipy.linalg.cho_factor(k), rhs)  # (dofs, 11)
+
+    x = jax.vmap(one)(n.astype(dtype), wn, loads, jnp.asarray(held))
+    return Harmonics(loads, jnp.swapaxes(x[:, :, :2], 1, 2), x[:, :, 2:], rigid_modes(mesh, geom), strip_dofs)
+
+
+def _bolt_operators(n_harmonics: int, bolt_angles: Array, half_angle) -> Array:
+    """Generalised-load operators of a patch force at each bolt: (N + 1, 2 sets, n_b, 9 strip dofs).
+
+    A force $\\rho$ spread over $|\\theta - \\theta_j| \\le \\beta$ loads harmonic
+    $n$ by $\\rho\\,s_n(\\cos n\\theta_j, \\sin n\\theta_j)$ with
+    $s_n = \\sin(n\\beta)/(n\\beta)$; the patch average of the displacement is
+    the same operator's transpose. Components (r, theta, z): symmetric set
+    $(c, s, c)$ (at $n = 0$: $(1, 1, 1)$, theta being the torsion),
+    antisymmetric $(s, -c, s)$ (0 at $n = 0$).
+    """
+    n = jnp.arange(n_harmonics + 1)[:, None]
+    x = n * half_angle
+    zero = n == 0
+    sinc = jnp.where(zero, 1.0, jnp.sin(x) / jnp.where(zero, 1.0, x))
+    c = sinc * jnp.cos(n * bolt_angles[None, :])
+    s = sinc * jnp.sin(n * bolt_angles[None, :])
+    sym = jnp.stack([c, jnp.where(zero, 1.0, s), c], axis=-1)
+    anti = jnp.where(zero[..., None], 0.0, jnp.stack([s, -c, s], axis=-1))
+    return jnp.tile(jnp.stack([sym, anti], axis=1), 3)  # node-major strip dofs
+
+
+class Bolted(NamedTuple):
+    """The bolted ring under the unit mesh force at one bolt angle.
+
+    - `compliance`: work-conjugate line-of-action deflection per unit force (m/N).
+    - `bolt_forces`: (n_b, 3, 3), each bolt's force on the flange, strip node (inner,
+      middle, outer) x (r, theta, z), per unit mesh force (-).
+    - `rigid`: (6,) rigid-body amplitudes of the determinate solution (m/N, rad/N).
+    """
+
+    compliance: Array
+    bolt_forces: Array
+    rigid: Array
+
+
+def bolted(h: Harmonics, angle, n_bolts: int, bolt_half_angle) -> Bolted:
+    """Hold each bolt patch's mean strip displacement at zero, the bolts at $2\\pi j/n_b$ - `angle`.
+
+    The bolt forces are Lagrange multipliers; with the six rigid-body
+    amplitudes $\\alpha$ and the equilibrium of all loads they solve
+    $\\begin{pmatrix} H & \\Phi \\\\ \\Phi^\\top & 0 \\end{pmatrix}\\binom{\\rho}{\\alpha} = -\\binom{\\bar u_L}{r_L}$.
+    """
+    n_harmonics = h.load.shape[0] - 1
+    sd = h.strip_dofs
+    ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts - angle, bolt_half_angle)
+    g = h.u_strip[:, sd, :]  # (N+1, 9, 9)
+    u_bar = jnp.einsum("nsja,nsa->ja", ops, h.u_load[:, :, sd])  # (n_b, 9)
+    hh = jnp.einsum("nsja,nab,nsib->jaib", ops, g, ops).reshape(9 * n_bolts, 9 * n_bolts)
+    phi = jnp.stack(
+        [(ops[m, s_] * h.modes[k, sd]).ravel() for k, (m, s_) in enumerate(zip(MODE_HARMONIC, MODE_SET))],
+        axis=1,
+    )  # (9 n_b, 6)
+    r_load = jnp.einsum("kd,kd->k", h.load[MODE_HARMONIC, MODE_SET], h.modes)
+    kkt = jnp.block([[hh, phi], [phi.T, jnp.zeros((6, 6), hh.dtype)]])
+    sol = jnp.linalg.solve(kkt, -jnp.concatenate([u_bar.ravel(), r_load]))
+    rho, alpha = sol[: 9 * n_bolts].reshape(n_bolts, 9), sol[9 * n_bolts :]
+    comp = jnp.sum(h.load * h.u_load) + jnp.sum(u_bar * rho) + r_load @ alpha
+    return Bolted(comp, rho.reshape(n_bolts, 3, 3), alpha)
+
+
+def displacement(h: Harmonics, b: Bolted, angle, n_bolts: int, bolt_half_angle) -> Array:
+    """The harmonic amplitudes of the displacement, (N + 1, 2, dofs) (m per N of mesh force)."""
+    n_harmonics = h.load.shape[0] - 1
+    ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts - angle, bolt_half_angle)
+    strip_load = jnp.einsum("nsja,ja->nsa", ops, b.bolt_forces.reshape(n_bolts, 9))
+    u = h.u_load + jnp.einsum("nda,nsa->nsd", h.u_strip, strip_load)
+    return u.at[MODE_HARMONIC, MODE_SET].add(b.rigid[:, None] * h.modes)
+
+
+def stresses(mesh: SectionMesh, geom: SectionGeometry, d: Array, u: Array, points, theta: Array) -> Array:
+    """Stress (rr, tt, zz, rz, rt, tz) at the local `points` of every element and each `theta` (Pa per N).
+
+    Shape (theta, elements, points, 6). The symmetric set's first four
+    components go with $\\cos n\\theta$, its shears with $\\sin n\\theta$; the
+    antisymmetric set's with $\\sin n\\theta$ and $-\\cos n\\theta$.
+    """
+    f = element_fields(mesh, geom, points)
+    b0, b1 = strain_operators(f)
+    dofs = (3 * mesh.nodes[:, :, None] + np.arange(3)).reshape(len(mesh.cells), 27)
+    ue = u[:, :, dofs]  # (N+1, 2, el, 27)
+    n = jnp.arange(u.shape[0], dtype=u.dtype)
+    strain = jnp.einsum("epij,nsej->nsepi", b0, ue) + n[:, None, None, None, None] * jnp.einsum(
+        "epij,nsej->nsepi", b1, ue
+    )
+    stress = jnp.einsum("ij,nsepj->nsepi", d, strain)
+    c = jnp.cos(n[:, None] * theta[None, :])  # (N+1, theta)
+    s = jnp.sin(n[:, None] * theta[None, :])
+    normal = jnp.arange(6) < 4
+    sym = (
+        jnp.einsum("nt,nepi->tepi", c, stress[:, 0]) * normal
+        + jnp.einsum("nt,nepi->tepi", s, stress[:, 0]) * ~normal
+    )
+    anti = (
+        jnp.einsum("nt,nepi->tepi", s, stress[:, 1]) * normal
+        - jnp.einsum("nt,nepi->tepi", c, stress[:, 1]) * ~normal
+    )
+    # At n = 0 the symmetric set's shears are the torsion's (u_theta = V): constant in theta.
+    torsion = stress[0, 0] * ~normal
+    return sym + anti + torsion[None]
+
+
+def von_mises(stress: Array) -> Array:
+    """Von Mises stress of components (rr, tt, zz, rz, rt, tz) on the last axis (Pa)."""
+    sr, st, sz, trz, trt, ttz = (stress[..., i] for i in range(6))
+    return jnp.sqrt(
+        0.5 * ((sr - st) ** 2 + (st - sz) ** 2 + (sz - sr) ** 2) + 3.0 * (trz**2 + trt**2 + ttz**2)
+    )

@@ -1,0 +1,137 @@
+"""The default ring model: rim, sleeve and bolted flange as a solid of revolution (anchor G).
+
+Anchor G (docs/validation.md): the 3-D finite-element reference `jaxgear.fe`
+(Richardson estimates from three meshes, benchmarks/ring_fe.json). The issue's
+acceptance is 15 %; the model is within 2 % of every K_fr, so the tests hold it
+to 3 % (a change that loses accuracy shows).
+"""
+
+import dataclasses
+import math
+
+import equinox as eqx
+import jax
+import numpy as np
+import pytest
+
+import jaxgear as jg
+
+from helpers import assert_close, rejects
+
+# Anchor G: FE K_fr (GN/m) at a bolt and at mid-span, paper preset.
+FE_K = {
+    3: (0.2508, 0.2513),
+    6: (0.3740, 0.3748),
+    9: (0.4883, 0.4893),
+    12: (0.5854, 0.5866),
+    15: (0.6663, 0.6678),
+    18: (0.7373, 0.7389),
+}
+
+
+def _with_model(system, **changes):
+    return eqx.tree_at(lambda s: s.ring_structure, system, dataclasses.replace(system.ring_structure, **changes))
+
+
+@pytest.mark.parametrize("t_mm", [3, 9, 18])
+def test_solid_model_matches_fe_reference(t_mm):
+    system = jg.paper_system(sleeve_thickness=t_mm * 1e-3)
+    assert system.ring_structure.model == "solid"
+    angles = np.array([0.0, math.pi / system.ring_structure.n_bolts])
+    k = np.asarray(jg.ring_structural_stiffness(system, angles)) / 1e9
+    assert_close(k, np.array(FE_K[t_mm]), rtol=0.03, name=f"K_fr at t = {t_mm} mm (GN/m) vs FE")
+
+
+def test_paper_model_stays_selectable():
+    # Anchor G's table: the paper's in-plane model at 6 mm, mid-span, 0.0982 GN/m.
+    paper = jg.paper_system(ring_model="paper")
+    assert paper.ring_structure.model == "paper"
+    k = float(jg.ring_structural_stiffness(paper, math.pi / 24)) / 1e9
+    assert_close(k, 0.0982, rtol=2e-3, name="paper model K_fr, 6 mm, mid-span (GN/m)")
+
+
+def test_solid_model_is_periodic_in_the_bolt_angle(paper):
+    # Periodic with the bolt pitch; not mirror-symmetric about a bolt, since the mesh force's
+    # tangential part changes sign under the mirror.
+    span = 2 * math.pi / paper.ring_structure.n_bolts
+    theta = np.array([0.0, 0.2 * span, 0.35 * span])
+    k = np.asarray(jg.ring_structural_stiffness(paper, theta))
+    assert_close(np.asarray(jg.ring_structural_stiffness(paper, theta + 3 * span)), k, rtol=1e-10, name="period")
+    assert_close(np.asarray(jg.ring_structural_stiffness(paper, theta - span)), k, rtol=1e-10, name="period")
+    # Anchor G: the bolts' angle matters little in 3-D (0.2-0.3 % in the FE reference).
+    assert 0 < abs(k[2] / k[0] - 1) < 5e-3
+
+
+def test_harmonic_truncation():
+    # The default 128 harmonics against 256: the truncation error is under 2 % (stiffer, from above).
+    system = jg.paper_system(sleeve_thickness=18e-3)
+    k128 = float(jg.ring_structural_stiffness(system, 0.1))
+    k256 = float(jg.ring_structural_stiffness(_with_model(system, n_harmonics=256), 0.1))
+    assert 0 < k128 / k256 - 1 < 0.02
+
+
+def test_rigid_parts_bound_the_stiffness(paper):
+    mid = math.pi / paper.ring_structure.n_bolts
+    k = float(jg.ring_structural_stiffness(paper, mid))
+    rim_only = float(jg.ring_structural_stiffness(paper, mid, rigid_sleeve=True))
+    sleeve_only = float(jg.ring_structural_stiffness(paper, mid, rigid_rim=True))
+    # Not two springs in series: a rigid rim also stiffens the sleeve's edge, and a rigid
+    # sleeve the rim's; most of the compliance is their interaction (at 6 mm, 1/k is 3.5x the
+    # sum of the two one-part compliances).
+    assert k < rim_only and k < sleeve_only
+    assert 1 / k > 2 * (1 / rim_only + 1 / sleeve_only)
+
+
+def test_ring_deflection_is_force_over_stiffness(paper):
+    mid = math.pi / paper.ring_structure.n_bolts
+    d = float(jg.ring_deflection(paper))
+    expected = float(jg.nominal_mesh_force(paper)) / float(jg.ring_structural_stiffness(paper, mid))
+    assert_close(d, expected, rtol=1e-12, name="deflection (m)")
+    # 12.67 kN on 0.379 GN/m: about 33 micrometres at 6 mm (the paper model: ~130).
+    assert 25e-6 < d < 40e-6
+
+
+def test_ring_stress_is_linear_in_the_force(paper):
+    one = jg.ring_stress(paper, force=1e4)
+    two = jg.ring_stress(paper, force=2e4)
+    assert_close([two.sleeve, two.rim], [2 * one.sleeve, 2 * one.rim], rtol=1e-12, name="stress at 2F")
+    torque = jg.ring_stress(jg.paper_system(input_torque=6000.0))
+    nominal = jg.ring_stress(paper)
+    assert_close([torque.sleeve, torque.rim], [2 * nominal.sleeve, 2 * nominal.rim], rtol=1e-12, name="2x torque")
+
+
+def test_ring_stress_gradient_matches_finite_differences():
+    def sleeve(t):
+        return jg.ring_stress(jg.paper_system(sleeve_thickness=t)).sleeve
+
+    t0, h = 6e-3, 1e-7
+    g = float(jax.grad(sleeve)(t0))
+    fd = (float(sleeve(t0 + h)) - float(sleeve(t0 - h))) / (2 * h)
+    assert_close(g, fd, rtol=1e-5, name="d sleeve stress / dt (Pa/m)")
+    assert g < 0  # a thicker sleeve is less stressed
+
+
+def test_stiffness_gradient_matches_finite_differences():
+    def k(t):
+        return jg.ring_structural_stiffness(jg.paper_system(sleeve_thickness=t), 0.1)
+
+    t0, h = 9e-3, 1e-7
+    g = float(jax.grad(k)(t0))
+    fd = (float(k(t0 + h)) - float(k(t0 - h))) / (2 * h)
+    assert_close(g, fd, rtol=1e-5, name="dK_fr/dt (N/m per m)")
+
+
+@pytest.mark.parametrize(
+    "changes, name, value",
+    [
+        ({"model": "beam"}, "model", "beam"),
+        ({"n_harmonics": 4}, "n_harmonics", 4),
+        ({"bolt_offset": 5e-3}, "bolt_offset", 5e-3),
+        ({"bolt_offset": 30e-3}, "bolt_offset", 30e-3),
+        ({"flange_thickness": 0.0}, "flange_thickness", 0.0),
+        ({"bolt_patch": -1e-3}, "bolt_patch", -1e-3),
+    ],
+)
+def test_ring_structure_rejects_bad_values(paper, changes, name, value):
+    with rejects(name, name, value):
+        dataclasses.replace(paper.ring_structure, **changes)
