@@ -10,7 +10,8 @@ of the FE (with their change from the previous mesh) and of the solid model
 
     .venv/bin/python benchmarks/ring_fe.py --json benchmarks/ring_fe.json --figure benchmarks/ring_fe.png
 
-About 10 minutes on two CPU cores (needs the `fe` extra).
+About 30 minutes on two CPU cores (needs the `fe` extra). `--reuse-fe FILE` takes the
+FE columns from an earlier JSON and recomputes only the package's (seconds).
 """
 
 import argparse
@@ -34,7 +35,12 @@ def main():
     parser.add_argument("--thicknesses", type=float, nargs="+", default=[3, 6, 9, 12, 15, 18], help="mm")
     parser.add_argument("--json", default=None)
     parser.add_argument("--figure", default=None)
+    parser.add_argument("--reuse-fe", default=None, help="take the FE columns from this earlier JSON")
     args = parser.parse_args()
+    earlier = {}
+    if args.reuse_fe:
+        with open(args.reuse_fe) as fh:
+            earlier = {(r["sleeve_thickness_mm"], r["angle"]): r for r in json.load(fh)["rows"]}
     base = jaxgear.paper_system()
     angles = fe.default_angles(base)
     rows = []
@@ -45,10 +51,35 @@ def main():
     for t_mm in args.thicknesses:
         system = jaxgear.replace(base, sleeve_thickness=t_mm * 1e-3)
         start = time.perf_counter()
-        conv = fe.convergence(system, angles)
-        fe_time = time.perf_counter() - start
-        stress = fe.ring_stress(system, refinement=fe.REFINEMENTS[-1])
-        coarser = fe.ring_stress(system, refinement=fe.REFINEMENTS[-2])
+        if earlier:
+            old = [earlier[(t_mm, name)] for name in ("bolt", "mid-span")]
+            conv = fe.Convergence(
+                fe.REFINEMENTS,
+                tuple(old[0]["n_dofs"]),
+                np.array([r["fe_stiffness"] for r in old]).T,
+                np.array([r["fe_last_change"] for r in old]),
+                np.array([r["fe_order"] for r in old]),
+                np.array([r["fe_extrapolated"] for r in old]),
+            )
+            fe_time = old[0]["fe_seconds"]
+            at = {k: old[1][k] for k in ("sleeve_stress_at", "rim_stress_at")}
+            stress = fe.RingStress(
+                old[1]["sleeve_stress_pa"],
+                old[1]["rim_stress_pa"],
+                at["sleeve_stress_at"],
+                at["rim_stress_at"],
+                0.0,
+            )
+            stress = stress._replace(force=float(jaxgear.nominal_mesh_force(system)))
+            ratio = [1 + old[1]["sleeve_stress_change"], 1 + old[1]["rim_stress_change"]]
+            coarser = fe.RingStress(
+                stress.sleeve / ratio[0], stress.rim / ratio[1], (0, 0, 0), (0, 0, 0), 0.0
+            )
+        else:
+            conv = fe.convergence(system, angles)
+            fe_time = time.perf_counter() - start
+            stress = fe.ring_stress(system, refinement=fe.REFINEMENTS[-1])
+            coarser = fe.ring_stress(system, refinement=fe.REFINEMENTS[-2])
         paper_ring = dataclasses.replace(system.ring_structure, model="paper")
         paper_sys = eqx.tree_at(lambda s: s.ring_structure, system, paper_ring)
         paper = np.asarray(jaxgear.ring_structural_stiffness(paper_sys, angles))

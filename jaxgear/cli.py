@@ -89,10 +89,15 @@ def _budget_report(system) -> None:
     for name, c, share in zip(budget.parts, budget.compliance, budget.share):
         print(f"{name.replace('_', ' '):<18}{float(c) * 1e9:23.3f}{float(share):8.1%}")
     print(f"{'total':<18}{float(budget.total) * 1e9:23.3f}")
-    print(
-        "(ring structure: the paper's in-plane model; the 3-D finite-element reference finds the real "
-        "sleeve 2-24x stiffer below t = 12 mm, docs/validation.md G)"
-    )
+    if system.ring_structure.model == "paper":
+        print(
+            "(ring structure: the paper's in-plane model; the 3-D finite-element reference finds the real "
+            "sleeve 3-24x stiffer below t = 12 mm and 1.4-3x softer above, docs/validation.md G)"
+        )
+    else:
+        print(
+            "(ring structure: the solid model, within 2.7 % of the 3-D finite-element reference, docs/validation.md G)"
+        )
     top = budget.parts[int(np.argmax(np.asarray(budget.share)))]
     if top != "ring_structure":
         print(
@@ -101,20 +106,28 @@ def _budget_report(system) -> None:
         )
 
 
-def _paper_report(out: pathlib.Path) -> None:
+def _paper_report(out: pathlib.Path, ring_model: str) -> None:
+    import functools
+
     import jaxgear as jg
 
     print()
-    table = jg.paper_table()
+    table = jg.paper_table(functools.partial(jg.paper_system, ring_model=ring_model))
     print(table.format())
+    print(
+        f"(ring structure: the {ring_model} model; docs/validation.md F has this table for both ring models)"
+    )
     d_ext = table.external[1] - table.external[0]
     d_int = table.internal[1] - table.internal[0]
+    rise = "both coefficients rise, as the paper states" if min(d_ext, d_int) > 0 else "the coefficients move"
+    more = "internal" if abs(d_int) > abs(d_ext) else "external"
+    like = "as in Table II" if more == "internal" else "unlike Table II"
     print(
-        f"From t = 6 to 9 mm both coefficients rise, as the paper states (external {d_ext:+.4f}, internal "
-        f"{d_int:+.4f}: in our model the external moves more, unlike Table II). The sun and ring mesh of a "
-        "planet carry the same mean load (planet torque balance), so the mean-based coefficients of both "
-        "meshes coincide; their max-based values differ only by the meshes' dynamic fluctuation, which is "
-        "not monotone in t over 3-18 mm (see `jaxgear sweep`)."
+        f"From t = 6 to 9 mm {rise} (external {d_ext:+.5f}, internal {d_int:+.5f}: in our model the "
+        f"{more} moves more, {like}). The sun and ring mesh of a planet carry the same mean load (planet "
+        "torque balance), so the mean-based coefficients of both meshes coincide; their max-based values "
+        "differ only by the meshes' dynamic fluctuation, so which one is larger and which moves more is a "
+        "result of the error model and the ring model, not a law."
     )
     out.joinpath("table_ii.txt").write_text(table.format() + "\n")
 
@@ -173,6 +186,14 @@ def main(argv=None) -> int:
     parser.add_argument("--n", type=int, default=400, help="grid points per mesh cycle")
     parser.add_argument("--sleeve-thickness", type=float, default=None, help="sleeve thickness in mm")
     parser.add_argument(
+        "--ring-model",
+        choices=("solid", "paper"),
+        default="solid",
+        help="the flexible ring's model: 'solid' (default; rim, sleeve and bolted flange as a solid of "
+        "revolution, validated against the 3-D finite-element reference) or 'paper' (the paper's in-plane "
+        "rings)",
+    )
+    parser.add_argument(
         "--no-cache",
         action="store_true",
         help="do not use JAX's persistent compilation cache (default: on, in the user cache directory; "
@@ -182,7 +203,7 @@ def main(argv=None) -> int:
     _setup(cache=not args.no_cache)
     import jaxgear as jg
 
-    overrides = {}
+    overrides = {"ring_model": args.ring_model}
     if args.sleeve_thickness is not None:
         overrides["sleeve_thickness"] = args.sleeve_thickness * 1e-3
     try:
@@ -198,7 +219,7 @@ def main(argv=None) -> int:
         _sleeve_report(system, out, args.n)
         _budget_report(system)
     if args.command == "paper":
-        _paper_report(out)
+        _paper_report(out, args.ring_model)
     if args.command == "sensitivity":
         _sensitivity_report(system)
     if args.command == "sweep":

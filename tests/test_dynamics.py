@@ -107,12 +107,14 @@ def test_thinner_sleeve_shares_better(nominal):
     assert float(thick.external) > float(nominal.external)
     assert float(thick.internal) > float(nominal.internal)
     assert float(thick.mean_based_external) > float(nominal.mean_based_external)
-    # Our model's finding (not the paper's claim): the external coefficient moves
-    # more. Mean loads of a planet's two meshes are equal (planet torque balance),
-    # so only the meshes' dynamic fluctuation can separate them.
+    # Which one moves more is the model's finding, not a law: mean loads of a planet's two
+    # meshes are equal (planet torque balance), so only the meshes' dynamic fluctuation
+    # separates them. With the default solid ring the internal one moves more (as in the
+    # paper's Table II): 6 -> 9 mm, internal +2.0e-4, external +3.4e-5; the paper's in-plane
+    # ring model finds the reverse (external +1.9e-4, internal +1.0e-4).
     d_ext = float(thick.external) - float(nominal.external)
     d_int = float(thick.internal) - float(nominal.internal)
-    assert d_ext > d_int > 0
+    assert d_int > d_ext > 0
 
 
 def test_pin_error_makes_planet_one_lag(nominal):

@@ -15,6 +15,12 @@ from helpers import rejects
 THICKNESSES = (3e-3, 6e-3, 9e-3, 12e-3, 15e-3, 18e-3)  # paper Fig. 7
 
 
+@pytest.fixture
+def paper():
+    # This file tests the paper's in-plane ring model (tests/test_ring_solid.py the default).
+    return jg.paper_system(ring_model="paper")
+
+
 def test_mean_ring_stiffness_increases_with_sleeve_thickness(paper):
     study = jg.sleeve_study(paper, THICKNESSES, n=64)
     mean = np.asarray(study.mean)
@@ -26,7 +32,7 @@ def test_mean_ring_stiffness_increases_with_sleeve_thickness(paper):
 
 def test_limits_rigid_sleeve_and_rigid_ring():
     # A ring with a 200 mm rim lets the sleeve grow far past the paper's range.
-    system = jg.paper_system(rim_thickness=0.2)
+    system = jg.paper_system(rim_thickness=0.2, ring_model="paper")
     mid = math.pi / system.ring_structure.n_bolts
     rim_only = float(jg.ring_structural_stiffness(system, mid, rigid_sleeve=True))
     ts = (0.005, 0.01, 0.02, 0.04, 0.08, 0.16)

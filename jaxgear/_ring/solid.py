@@ -441,25 +441,35 @@ class Bolted(NamedTuple):
     rigid: Array
 
 
-def bolted(h: Harmonics, angle, n_bolts: int, bolt_half_angle) -> Bolted:
+def bolt_flexibility(h: Harmonics, n_bolts: int, bolt_half_angle) -> Array:
+    """$H$: the patch-mean strip displacement at each bolt per unit force at each bolt, (9 n_b, 9 n_b).
+
+    It depends on the bolts' angle differences only, so it serves every mesh-point angle.
+    """
+    n_harmonics = h.load.shape[0] - 1
+    ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts, bolt_half_angle)
+    g = h.u_strip[:, h.strip_dofs, :]  # (N+1, 9, 9)
+    return jnp.einsum("nsja,nab,nsib->jaib", ops, g, ops).reshape(9 * n_bolts, 9 * n_bolts)
+
+
+def bolted(h: Harmonics, flexibility: Array, angle, n_bolts: int, bolt_half_angle) -> Bolted:
     """Hold each bolt patch's mean strip displacement at zero, the bolts at $2\\pi j/n_b$ - `angle`.
 
-    The bolt forces are Lagrange multipliers; with the six rigid-body
-    amplitudes $\\alpha$ and the equilibrium of all loads they solve
+    `flexibility` is `bolt_flexibility(h, n_bolts, bolt_half_angle)`. The bolt
+    forces are Lagrange multipliers; with the six rigid-body amplitudes
+    $\\alpha$ and the equilibrium of all loads they solve
     $\\begin{pmatrix} H & \\Phi \\\\ \\Phi^\\top & 0 \\end{pmatrix}\\binom{\\rho}{\\alpha} = -\\binom{\\bar u_L}{r_L}$.
     """
     n_harmonics = h.load.shape[0] - 1
     sd = h.strip_dofs
     ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts - angle, bolt_half_angle)
-    g = h.u_strip[:, sd, :]  # (N+1, 9, 9)
     u_bar = jnp.einsum("nsja,nsa->ja", ops, h.u_load[:, :, sd])  # (n_b, 9)
-    hh = jnp.einsum("nsja,nab,nsib->jaib", ops, g, ops).reshape(9 * n_bolts, 9 * n_bolts)
     phi = jnp.stack(
         [(ops[m, s_] * h.modes[k, sd]).ravel() for k, (m, s_) in enumerate(zip(MODE_HARMONIC, MODE_SET))],
         axis=1,
     )  # (9 n_b, 6)
     r_load = jnp.einsum("kd,kd->k", h.load[MODE_HARMONIC, MODE_SET], h.modes)
-    kkt = jnp.block([[hh, phi], [phi.T, jnp.zeros((6, 6), hh.dtype)]])
+    kkt = jnp.block([[flexibility, phi], [phi.T, jnp.zeros((6, 6), flexibility.dtype)]])
     sol = jnp.linalg.solve(kkt, -jnp.concatenate([u_bar.ravel(), r_load]))
     rho, alpha = sol[: 9 * n_bolts].reshape(n_bolts, 9), sol[9 * n_bolts :]
     comp = jnp.sum(h.load * h.u_load) + jnp.sum(u_bar * rho) + r_load @ alpha

@@ -69,7 +69,7 @@ def solid_stress(
     mesh, geom = section_mesh(), section_geometry(ring_gear, structure)
     h = solid_harmonics(ring_gear, material, structure)
     beta = bolt_half_angle(ring_gear, structure)
-    b = solid.bolted(h, angle, structure.n_bolts, beta)
+    b = solid.bolted(h, solid.bolt_flexibility(h, structure.n_bolts, beta), angle, structure.n_bolts, beta)
     u = solid.displacement(h, b, angle, structure.n_bolts, beta)
     n_theta = 4 * structure.n_harmonics
     psi = 2 * jnp.pi * jnp.arange(n_theta) / n_theta - jnp.pi  # from the mesh point

@@ -70,9 +70,10 @@ from .beam import RingSection, bolted_ring_compliance
 
 RING_MODELS = ("solid", "paper")
 # The solid model's section mesh (elements across the rim below the sleeve wall, along the rim,
-# along the sleeve) and its default harmonic count: within 2 % of the converged model (and of
-# the 3-D reference) on K_fr for t = 3...18 mm; see docs/validation.md, anchor G.
-SECTION_ELEMENTS = (2, 4, 8)
+# along the sleeve); with the default 96 harmonics K_fr is 1.5-2.7 % above the 3-D reference
+# and 1.4-1.9 % above this model on a 4x finer mesh with 256 harmonics, for t = 3...18 mm, at
+# 0.3 of the cost of a (2, 4, 8) mesh with 128 harmonics (within 1.9 %); docs/validation.md, G.
+SECTION_ELEMENTS = (1, 3, 6)
 RIGID_FACTOR = 1e4  # a "rigid" part of the solid model: its modulus times this
 
 
@@ -93,10 +94,10 @@ class RingStructure(eqx.Module):
       default 14 mm (an M12 bolt head). The paper gives none of the four flange values.
     - `model` (static): `"solid"` (default), the rim, sleeve and flange as one elastic
       solid of revolution over circumferential Fourier harmonics with discrete bolts
-      (`jaxgear/_ring/solid.py`; within 2 % of the 3-D finite-element reference,
+      (`jaxgear/_ring/solid.py`; within 2.7 % of the 3-D finite-element reference,
       `docs/validation.md` anchor G), or `"paper"`, the paper's two in-plane rings (§III.B;
       0.04-3x the reference's stiffness for t = 3...18 mm).
-    - `n_harmonics` (static): Fourier harmonics of the solid model; default 128.
+    - `n_harmonics` (static): Fourier harmonics of the solid model; default 96.
 
     The rim's thickness follows from the ring gear: `ring.rim_radius` minus
     its root radius.
@@ -111,7 +112,7 @@ class RingStructure(eqx.Module):
     flange_width: Array = eqx.field(converter=as_float, default=26.125e-3)
     bolt_patch: Array = eqx.field(converter=as_float, default=14e-3)
     model: Literal["solid", "paper"] = eqx.field(static=True, default="solid")
-    n_harmonics: int = eqx.field(static=True, default=128)
+    n_harmonics: int = eqx.field(static=True, default=96)
 
     def __check_init__(self):
         require_positive("sleeve_thickness", self.sleeve_thickness)
@@ -294,6 +295,7 @@ def solid_compliance(
         return jnp.zeros_like(angle)
     h = solid_harmonics(ring_gear, material, structure, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
     beta = bolt_half_angle(ring_gear, structure)
+    flex = solid.bolt_flexibility(h, structure.n_bolts, beta)
     flat = jnp.ravel(angle)
-    c = jax.vmap(lambda a: solid.bolted(h, a, structure.n_bolts, beta).compliance)(flat)
+    c = jax.vmap(lambda a: solid.bolted(h, flex, a, structure.n_bolts, beta).compliance)(flat)
     return c.reshape(angle.shape)
