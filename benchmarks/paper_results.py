@@ -6,7 +6,8 @@ the paper's t = 6 mm internal coefficient, the other three numbers predicted),
 and Fig. 7's data (`jaxgear.sleeve_study`: K_fr and the cycle-mean ring-mesh
 stiffness for t = 3...18 mm, mesh point mid-way between bolts).
 
-    .venv/bin/python benchmarks/paper_results.py --json benchmarks/paper_results.json
+    .venv/bin/python benchmarks/paper_results.py --json benchmarks/paper_results.json \\
+        --figure benchmarks/paper_fig7.png
 
 A few minutes on two CPU cores.
 """
@@ -28,6 +29,7 @@ import jaxgear  # noqa: E402
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", default=None)
+    parser.add_argument("--figure", default=None, help="Fig. 7 with both ring models (PNG)")
     args = parser.parse_args()
     out = {"machine": "2-core CPU", "models": {}}
     for model in ("solid", "paper"):
@@ -70,6 +72,32 @@ def main():
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=1)
+    if args.figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for model, style in (("solid", "-o"), ("paper", "--s")):
+            f7 = out["models"][model]["fig_7"]
+            t = f7["thickness_mm"]
+            ax.plot(t, np.array(f7["mean_ring_mesh"]) / 1e9, style, label=f"mean k_rp, {model} ring model")
+            ax.fill_between(
+                t, np.array(f7["min_ring_mesh"]) / 1e9, np.array(f7["max_ring_mesh"]) / 1e9, alpha=0.15
+            )
+        ax.axhline(
+            out["models"]["solid"]["fig_7"]["rigid_ring_mean"] / 1e9, color="k", lw=0.8, label="rigid ring"
+        )
+        ax.set_xlabel("sleeve thickness t (mm)")
+        ax.set_ylabel("ring-planet mesh stiffness (GN/m)")
+        ax.set_title(
+            "Paper Fig. 7: ring mesh against sleeve thickness (band: min-max over a cycle)", fontsize=9
+        )
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(args.figure, dpi=120)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,8 @@
 XLA's CPU LAPACK custom calls, vmapped inside the same program as a long
 diffrax loop, were seen to deadlock in jaxlib's thread pool on this project's
 CI machine (a thread parked on a mutex in `jaxlib/cpu/_lapack.so`). The
-systems jaxgear solves are small (at most ~100 unknowns), so Gaussian
+systems jaxgear solves are small (at most ~100 unknowns; the solid ring model's
+per-harmonic ones, a few hundred, use the blocked Cholesky below), so Gaussian
 elimination with partial pivoting, written with `lax.fori_loop`, is cheap,
 differentiable in both modes and vmappable.
 """
@@ -37,3 +38,83 @@ def solve(a, b):
 
     x = jax.lax.fori_loop(0, n, back, jnp.zeros_like(m[:, n:]))
     return x[:, 0] if vector else x
+
+
+_BLOCK = 144  # Cholesky block size; on the solid ring model (285 unknowns) 144 compiled in 3.9 s and ran in 0.44 s, 32 in 6.4 s and 0.25 s
+
+
+def _unblocked_cholesky(a):
+    """Lower Cholesky factor of a small SPD `a` (column by column, `lax.fori_loop`)."""
+    n = a.shape[0]
+    rows = jnp.arange(n)
+
+    def column(j, lower):
+        v = a[:, j] - lower @ lower[j, :]
+        d = jnp.sqrt(v[j])
+        return lower.at[:, j].set(jnp.where(rows > j, v / d, jnp.where(rows == j, d, 0.0)))
+
+    return jax.lax.fori_loop(0, n, column, jnp.zeros_like(a))
+
+
+def _lower_inverse(lower):
+    """Inverse of a small lower-triangular matrix (forward substitution on the identity)."""
+    n = lower.shape[0]
+    eye = jnp.eye(n, dtype=lower.dtype)
+
+    def row(i, x):
+        return x.at[i].set((eye[i] - lower[i] @ x) / lower[i, i])
+
+    return jax.lax.fori_loop(0, n, row, jnp.zeros_like(lower))
+
+
+def cholesky(a):
+    """Blocked lower Cholesky factor of SPD `a` (n, n) in plain jnp: `(lower, inverse diagonal blocks)`.
+
+    Right-looking, blocks of `_BLOCK`; the panel solves and trailing updates
+    are matrix products, the diagonal blocks are factorised and inverted by
+    short `fori_loop`s. No LAPACK custom call (see the module docstring).
+    """
+    n = a.shape[0]
+    lower = jnp.zeros_like(a)
+    inverses = []
+    for k0 in range(0, n, _BLOCK):
+        k1 = min(k0 + _BLOCK, n)
+        l11 = _unblocked_cholesky(a[k0:k1, k0:k1])
+        inv = _lower_inverse(l11)
+        inverses.append(inv)
+        lower = lower.at[k0:k1, k0:k1].set(l11)
+        if k1 < n:
+            l21 = a[k1:, k0:k1] @ inv.T
+            lower = lower.at[k1:, k0:k1].set(l21)
+            a = a.at[k1:, k1:].add(-(l21 @ l21.T))
+    return lower, tuple(inverses)
+
+
+def cholesky_solve(factor, b):
+    """Solve $A x = b$ from `cholesky(a)`; `b` is (n,) or (n, k)."""
+    lower, inverses = factor
+    n = lower.shape[0]
+    starts = list(range(0, n, _BLOCK))
+    y = jnp.zeros_like(b)
+    for i, k0 in enumerate(starts):
+        k1 = min(k0 + _BLOCK, n)
+        y = y.at[k0:k1].set(inverses[i] @ (b[k0:k1] - lower[k0:k1, :k0] @ y[:k0]))
+    x = jnp.zeros_like(b)
+    for i in reversed(range(len(starts))):
+        k0 = starts[i]
+        k1 = min(k0 + _BLOCK, n)
+        x = x.at[k0:k1].set(inverses[i].T @ (y[k0:k1] - lower[k1:, k0:k1].T @ x[k1:]))
+    return x
+
+
+def spd_solve(a, b):
+    """Solve $A x = b$ for symmetric positive definite `a` (n, n), `b` (n,) or (n, k).
+
+    Blocked Cholesky in plain jnp (`cholesky`), differentiated implicitly
+    (`jax.lax.custom_linear_solve`: the derivative of $x$ is another solve
+    with the same matrix, so reverse mode stores no factorisation steps).
+    """
+    factor = cholesky(jax.lax.stop_gradient(a))
+    return jax.lax.custom_linear_solve(
+        lambda x: a @ x, b, lambda _, r: cholesky_solve(factor, r), symmetric=True
+    )

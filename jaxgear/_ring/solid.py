@@ -34,7 +34,8 @@ The section is meshed with biquadratic (9-node) quadrilaterals, one through
 the sleeve wall (quadratic across it, so its bending does not lock); per
 harmonic $K_n = w_n (K_0 + n K_1 + n^2 K_2)$ with $w_0 = 2\\pi$,
 $w_{n \\ge 1} = \\pi$, a dense solve of a few hundred unknowns, all harmonics
-batched.
+batched (a blocked Cholesky in plain jnp: no LAPACK custom call, see
+`jaxgear/_core/linalg.py`).
 
 The bolts are a continuous strip of width `bolt_patch` on the flange's far
 face, held in all three directions: the discrete bolts' effect on the ring's
@@ -54,6 +55,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core.custom_types import Array
+from .._core.linalg import solve as small_solve
+from .._core.linalg import spd_solve
 
 # Gauss–Legendre, 3 points on [-1, 1]: exact for the biquadratic element's stiffness on a rectangle
 # up to the 1/r factor, which is smooth across an element.
@@ -302,7 +305,7 @@ def patch_amplitudes(unit_load: Array, root_radius, half_angle, face_width) -> A
     s, c = jnp.sin(phi), jnp.cos(phi)
     odd = 2 / phi * (s - phi * c)
     a = b * rf * jnp.array([[2 * s, 0.0, 0.0], [0.0, odd, 2 * s], [0.0, -rf * odd, rf * (2 * phi - 2 * s)]])
-    return jnp.linalg.solve(a, unit_load)
+    return small_solve(a, unit_load)
 
 
 class Harmonics(NamedTuple):
@@ -400,7 +403,7 @@ def solve_harmonics(
         cut = hold[:, None] | hold[None, :]
         k = jnp.where(cut, 0.0, k) + jnp.diag(hold.astype(dtype))
         rhs = jnp.where(hold[:, None], 0.0, jnp.concatenate([rhs_load.T, unit_strip], axis=1))
-        return jax.scipy.linalg.cho_solve(jax.scipy.linalg.cho_factor(k), rhs)  # (dofs, 11)
+        return spd_solve(k, rhs)  # (dofs, 11)
 
     x = jax.vmap(one)(n.astype(dtype), wn, loads, jnp.asarray(held))
     return Harmonics(loads, jnp.swapaxes(x[:, :, :2], 1, 2), x[:, :, 2:], rigid_modes(mesh, geom), strip_dofs)
@@ -458,7 +461,8 @@ def bolted(h: Harmonics, flexibility: Array, angle, n_bolts: int, bolt_half_angl
     `flexibility` is `bolt_flexibility(h, n_bolts, bolt_half_angle)`. The bolt
     forces are Lagrange multipliers; with the six rigid-body amplitudes
     $\\alpha$ and the equilibrium of all loads they solve
-    $\\begin{pmatrix} H & \\Phi \\\\ \\Phi^\\top & 0 \\end{pmatrix}\\binom{\\rho}{\\alpha} = -\\binom{\\bar u_L}{r_L}$.
+    $\\begin{pmatrix} H & \\Phi \\\\ \\Phi^\\top & 0 \\end{pmatrix}\\binom{\\rho}{\\alpha} = -\\binom{\\bar u_L}{r_L}$,
+    by the Schur complement ($H$ is positive definite).
     """
     n_harmonics = h.load.shape[0] - 1
     sd = h.strip_dofs
@@ -469,9 +473,11 @@ def bolted(h: Harmonics, flexibility: Array, angle, n_bolts: int, bolt_half_angl
         axis=1,
     )  # (9 n_b, 6)
     r_load = jnp.einsum("kd,kd->k", h.load[MODE_HARMONIC, MODE_SET], h.modes)
-    kkt = jnp.block([[flexibility, phi], [phi.T, jnp.zeros((6, 6), flexibility.dtype)]])
-    sol = jnp.linalg.solve(kkt, -jnp.concatenate([u_bar.ravel(), r_load]))
-    rho, alpha = sol[: 9 * n_bolts].reshape(n_bolts, 9), sol[9 * n_bolts :]
+    # H is SPD: eliminate rho, then the 6 x 6 Schur complement gives alpha.
+    x = spd_solve(flexibility, jnp.concatenate([u_bar.reshape(-1, 1), phi], axis=1))
+    h_u, h_phi = x[:, 0], x[:, 1:]
+    alpha = small_solve(phi.T @ h_phi, r_load - phi.T @ h_u)
+    rho = (-(h_u + h_phi @ alpha)).reshape(n_bolts, 9)
     comp = jnp.sum(h.load * h.u_load) + jnp.sum(u_bar * rho) + r_load @ alpha
     return Bolted(comp, rho.reshape(n_bolts, 3, 3), alpha)
 
