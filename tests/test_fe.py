@@ -1,5 +1,8 @@
 """The 3-D finite-element reference of the ring structure (`jaxgear.fe`, issue 13; docs/validation.md G)."""
 
+import dataclasses
+
+import equinox as eqx
 import numpy as np
 import pytest
 
@@ -86,7 +89,10 @@ def test_stiffness_is_positive_and_consistent(system, coarse):
     assert_close(coarse.stiffness, 1 / np.einsum("ij,ij->j", coarse.load, coarse.displacement), rtol=1e-12)
     # The 3-D sleeve carries the rim far more stiffly than the paper's in-plane
     # sleeve ring at t = 6 mm (FE 0.37 GN/m, paper model 0.07-0.10 GN/m; benchmarks/ring_fe.json).
-    paper = np.asarray(jg.ring_structural_stiffness(system, fe.default_angles(system)))
+    paper_model = eqx.tree_at(
+        lambda s: s.ring_structure, system, dataclasses.replace(system.ring_structure, model="paper")
+    )
+    paper = np.asarray(jg.ring_structural_stiffness(paper_model, fe.default_angles(system)))
     assert np.all(coarse.stiffness > 2 * paper)
 
 

@@ -105,8 +105,8 @@ def test_ring_stress_matches_fe_reference(t_mm):
     # Acceptance 15 %; the model is within 4.3 % (sleeve) and 3.2 % (rim) for t = 3...18 mm.
     st = jg.ring_stress(jg.paper_system(sleeve_thickness=t_mm * 1e-3))
     assert_close(
-        [float(st.sleeve) / 1e6, float(st.rim) / 1e6],
-        FE_STRESS[t_mm],
+        np.array([float(st.sleeve), float(st.rim)]) / 1e6,
+        np.array(FE_STRESS[t_mm]),
         rtol=0.08,
         name=f"stresses at {t_mm} mm",
     )

@@ -40,7 +40,7 @@ def solve(a, b):
     return x[:, 0] if vector else x
 
 
-_BLOCK = 144  # Cholesky block size; on the solid ring model (285 unknowns) 144 compiled in 3.9 s and ran in 0.44 s, 32 in 6.4 s and 0.25 s
+_BLOCK = 48  # Cholesky block size: 97 solves of 285 unknowns (the solid ring model) compile in 2.0 s and run in 0.25 s at 48; 32: 3.4 s, 0.24 s; 144: 0.9 s, 0.38 s (LAPACK: 0.21 s)
 
 
 def _unblocked_cholesky(a):
