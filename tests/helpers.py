@@ -45,3 +45,19 @@ def rejects(match: str, name: str, value):
         assert re.search(match, message), f"{match!r} not in {message!r}"
     else:
         assert name in message and repr(value) in message, message[:500]
+
+
+def paper_ring_system(**overrides):
+    """The paper preset with the paper's in-plane ring model (`ring_model="paper"`).
+
+    For tests of the dynamics machinery (periodic against transient, solvers,
+    sweeps, sharding, design loops, symmetry), where the ring model is not what
+    is tested: one curved-beam solve instead of the default solid model's 97
+    harmonic solves, which keeps the suites inside CI's budget. The default
+    solid model runs in tests/test_ring_solid.py, the CLI tests, the nominal
+    load-sharing tests of tests/test_dynamics.py, the sleeve-thickness gradient
+    of tests/test_sensitivity.py and the notebooks.
+    """
+    import jaxgear as jg
+
+    return jg.paper_system(**{"ring_model": "paper", **overrides})

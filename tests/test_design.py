@@ -5,6 +5,8 @@ import pytest
 
 import jaxgear as jg
 
+from helpers import paper_ring_system
+
 SETTINGS = dict(steps_per_period=64, saves_per_period=8)  # the same objective for optimiser and sweep
 
 
@@ -12,7 +14,7 @@ SETTINGS = dict(steps_per_period=64, saves_per_period=8)  # the same objective f
 def test_optimiser_matches_brute_force_sweep():
     # The most flexible sleeve whose ring-planet mesh stiffness stays above a
     # limit: the limit is the stiffness at t = 10.3 mm, between sweep points.
-    s = jg.paper_system()
+    s = paper_ring_system()
     k_min = float(jg.ring_mesh_stiffness(s, "sleeve_thickness", 10.3e-3))
     bounds = (3e-3, 18e-3)
     res = jg.optimise(s, bounds=bounds, min_stiffness=k_min, steps=25, **SETTINGS)
@@ -35,7 +37,7 @@ def test_optimiser_matches_brute_force_sweep():
 @pytest.mark.slow  # ~110 s: L-BFGS iterations with forward-mode gradients
 def test_calibration_recovers_a_known_error():
     # Synthetic targets from a known pin-hole error of 45 um; start at 20 um.
-    s = jg.paper_system()
+    s = paper_ring_system()
     truth = jg.replace(s, pin_tangential_error=45e-6)
     ls = jg.load_sharing(truth, method="periodic", **SETTINGS)
     targets = {"external": float(ls.external), "internal": float(ls.internal)}
@@ -46,7 +48,7 @@ def test_calibration_recovers_a_known_error():
 
 
 def test_design_inputs_are_checked():
-    s = jg.paper_system()
+    s = paper_ring_system()
     with pytest.raises(ValueError, match=r"bounds=.*upper bound must exceed"):
         jg.optimise(s, bounds=(9e-3, 6e-3))
     with pytest.raises(ValueError, match=r"sleeve_thickness=-0.001 is invalid"):

@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 import jaxgear as jg
 
-from helpers import assert_close
+from helpers import assert_close, paper_ring_system
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +19,7 @@ def nominal():
 
 def test_identical_in_phase_planets_share_equally():
     # docs/validation.md E: no errors, N = 3 divides z_s and z_r (in phase), 24 bolts.
-    ls = jg.load_sharing(jg.paper_system(errors=False))
+    ls = jg.load_sharing(paper_ring_system(errors=False))
     for v in (
         ls.external,
         ls.internal,
@@ -61,7 +61,7 @@ def test_transient_has_died(nominal):
 def test_grid_converged():
     # Doubling the steps per mesh period moves the coefficients by < 1e-8
     # (on the periodic orbit, so no transient enters the comparison).
-    s = jg.paper_system()
+    s = paper_ring_system()
     a = jg.load_sharing(s, method="periodic", steps_per_period=128)
     b = jg.load_sharing(s, method="periodic", steps_per_period=256)
     assert_close(a.external, b.external, atol=1e-8)
@@ -72,7 +72,7 @@ def test_grid_converged():
 def test_matches_scipy_dop853():
     # Same vector field, same y0, 27 mesh periods from rest; scipy restarts at
     # every stiffness jump (the RHS is discontinuous there).
-    s = jg.paper_system()
+    s = paper_ring_system()
     sim = jg.simulate(s, method=jg.Transient(periods=0), steps_per_period=256)
     model = sim.model
     f = jax.jit(lambda t, y: model.vector_field(t, y))
@@ -129,7 +129,9 @@ def test_pin_error_makes_planet_one_lag(nominal):
 @pytest.mark.slow  # ~120 s: reverse- and forward-mode compiles of the transient march
 def test_gradient_with_respect_to_sleeve_thickness():
     def f(t):
-        return jg.load_sharing(jg.paper_system(sleeve_thickness=t), method=jg.Transient(periods=54)).internal
+        return jg.load_sharing(
+            paper_ring_system(sleeve_thickness=t), method=jg.Transient(periods=54)
+        ).internal
 
     g = float(jax.grad(f)(6e-3))
     h = 6e-8
@@ -139,7 +141,7 @@ def test_gradient_with_respect_to_sleeve_thickness():
     _, tangent = jax.jvp(
         lambda t: (
             jg.load_sharing(
-                jg.paper_system(sleeve_thickness=t), method=jg.Transient(periods=54), adjoint="forward"
+                paper_ring_system(sleeve_thickness=t), method=jg.Transient(periods=54), adjoint="forward"
             ).internal
         ),
         (6e-3,),
@@ -154,11 +156,11 @@ def test_gradient_with_respect_to_sleeve_thickness():
         (lambda: jg.CentralMember(-1.0, 1.0, 1e8, 0.0), r"mass=-1.*> 0"),
         (lambda: jg.CentralMember(1.0, 1.0, -1e8, 0.0), r"support_stiffness=-1e\+08.*>= 0"),
         (lambda: jg.PlanetMember(1.0, 1.0, float("nan")), r"bearing_stiffness=nan.*finite"),
-        (lambda: jg.paper_system(mesh_damping_ratio=-0.1), r"mesh_damping_ratio=-0.1.*>= 0"),
-        (lambda: jg.paper_system(input_torque=0.0), r"input_torque=0.*> 0"),
-        (lambda: jg.paper_system(input_speed=float("inf")), r"input_speed=inf.*finite"),
-        (lambda: jg.paper_system(n_planets=4), r"n_planets=4"),
-        (lambda: jg.paper_system(errors="yes"), r"errors='yes'"),
+        (lambda: paper_ring_system(mesh_damping_ratio=-0.1), r"mesh_damping_ratio=-0.1.*>= 0"),
+        (lambda: paper_ring_system(input_torque=0.0), r"input_torque=0.*> 0"),
+        (lambda: paper_ring_system(input_speed=float("inf")), r"input_speed=inf.*finite"),
+        (lambda: paper_ring_system(n_planets=4), r"n_planets=4"),
+        (lambda: paper_ring_system(errors="yes"), r"errors='yes'"),
     ],
 )
 def test_invalid_systems(make, match):
@@ -169,7 +171,7 @@ def test_invalid_systems(make, match):
 def test_failed_solve_is_reported_not_silent():
     # An unstable system (negative damping, set past the checks) blows up:
     # the result says so instead of handing back NaNs as numbers.
-    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, jg.paper_system(), jnp.asarray(-40.0))
+    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, paper_ring_system(), jnp.asarray(-40.0))
     sim = jg.simulate(s, method=jg.Transient(periods=0))
     assert bool(sim.status == jg.STATUS.nonfinite) and sim.message == "non-finite state"
     assert bool(jg.coefficients(sim).status == jg.STATUS.nonfinite)

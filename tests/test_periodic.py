@@ -6,21 +6,21 @@ import pytest
 
 import jaxgear as jg
 
-from helpers import assert_close, rejects
+from helpers import assert_close, paper_ring_system, rejects
 
 COEFFICIENTS = jg.OUTPUTS  # every coefficient a LoadSharing reports
 
 
 @pytest.fixture(scope="module")
 def periodic():
-    return jg.load_sharing(jg.paper_system(), method="periodic")
+    return jg.load_sharing(paper_ring_system(), method="periodic")
 
 
 def test_periodic_equals_long_transient(periodic):
     # The default transient (216 mesh periods, slowest mode down to 1.6e-6)
     # against the orbit itself: every coefficient within 1e-7 (issue 5), and
     # the transient has died, so the window is the same periodic orbit.
-    transient = jg.load_sharing(jg.paper_system(), method="transient")
+    transient = jg.load_sharing(paper_ring_system(), method="transient")
     for name in COEFFICIENTS:
         assert_close(getattr(periodic, name), getattr(transient, name), atol=1e-7, name=name)
     np.testing.assert_allclose(
@@ -35,7 +35,7 @@ def test_periodic_equals_long_transient(periodic):
 def test_orbit_is_periodic():
     # Shooting over two fundamental periods (54 mesh periods) finds the same
     # orbit: its second period repeats its first.
-    sim = jg.simulate(jg.paper_system(), method="periodic", periods=54, saves_per_period=8)
+    sim = jg.simulate(paper_ring_system(), method="periodic", periods=54, saves_per_period=8)
     half = sim.ys.shape[0] // 2
     assert float(sim.window[1]) == 54.0
     ys = np.asarray(sim.ys)
@@ -72,7 +72,7 @@ def test_unstable_orbit_is_flagged():
     # unstable, so the solve reports status 3 instead of numbers that look fine.
     import equinox as eqx
 
-    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, jg.paper_system(), jnp.asarray(-0.05))
+    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, paper_ring_system(), jnp.asarray(-0.05))
     sim = jg.simulate(s, method="periodic", saves_per_period=8)
     assert float(sim.floquet_radius) > 1.0
     assert bool(sim.status == jg.STATUS.unstable) and "Floquet" in sim.message
@@ -81,9 +81,9 @@ def test_unstable_orbit_is_flagged():
 
 def test_method_is_checked():
     with rejects(r"method='shoot'.*'transient' or 'periodic'", "method", "shoot"):
-        jg.simulate(jg.paper_system(), method="shoot")
+        jg.simulate(paper_ring_system(), method="shoot")
     with rejects(r"adjoint='sideways'", "adjoint", "sideways"):
-        jg.simulate(jg.paper_system(), adjoint="sideways")
+        jg.simulate(paper_ring_system(), adjoint="sideways")
 
 
 @pytest.mark.slow  # ~60 s: Newton shooting compile + a 500-period transient
@@ -91,7 +91,7 @@ def test_newton_shooting_with_tooth_separation():
     # Light load (100 N m) with the 2 um mesh errors: the ring meshes open
     # periodically. Newton shooting on the nonlinear map equals a 500-period
     # transient with the same contact-loss law.
-    s = jg.paper_system(input_torque=100.0)
+    s = paper_ring_system(input_torque=100.0)
     p = jg.load_sharing(s, method="periodic", tooth_separation=True, saves_per_period=16)
     t = jg.load_sharing(s, method=jg.Transient(periods=500), tooth_separation=True, saves_per_period=16)
     assert bool(p.contact_lost) and bool(p.status == jg.STATUS.successful)
@@ -113,7 +113,7 @@ def test_periodic_without_planet_symmetry_equals_transient():
     # 8 bolts behind 3 planets: each planet meets the bolts at its own angle,
     # so the planet symmetry is broken and the periodic solve integrates the
     # whole space (35 columns) on every one of the 81 one-period segments.
-    s = jg.paper_system(n_bolts=8)
+    s = paper_ring_system(n_bolts=8)
     from jaxgear._dynamics.symmetry import cyclic_symmetric
 
     assert not cyclic_symmetric(s.gears, s.ring_structure.n_bolts) and jg.fundamental_period(s) == 81
@@ -141,7 +141,7 @@ def test_periodic_with_other_solvers():
         def order(self, terms):
             return 5
 
-    s = jg.paper_system()
+    s = paper_ring_system()
     kw = dict(method="periodic", saves_per_period=16)
     base = jg.load_sharing(s, **kw)
     tsit5 = jg.load_sharing(s, solver=diffrax.Tsit5(), **kw)

@@ -12,6 +12,8 @@ import pytest
 
 import jaxgear as jg
 
+from helpers import paper_ring_system
+
 # Quasi-static: an input speed 1/8 of the preset's (mesh frequency 118 Hz, far below
 # the stage's first natural frequency), with solver steps scaled so that every step
 # still resolves the stage's fastest mode.
@@ -20,7 +22,7 @@ STEPS = 128 * 8
 
 
 def coefficients(n_planets, pin_error):
-    system = jg.paper_system(
+    system = paper_ring_system(
         n_planets=n_planets, input_speed=SPEED, pin_tangential_error=pin_error, mesh_error=0.0
     )
     system = jg.replace(system, sun_support_stiffness=0.0)  # a floating sun

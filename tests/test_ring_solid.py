@@ -71,6 +71,7 @@ def test_solid_model_is_periodic_in_the_bolt_angle(paper):
     assert 0 < abs(k[2] / k[0] - 1) < 5e-3
 
 
+@pytest.mark.slow  # ~15 s: a 256-harmonic compile
 def test_harmonic_truncation():
     # The default 96 harmonics against 256: the truncation error is under 2 % (stiffer, from above).
     system = jg.paper_system(sleeve_thickness=18e-3)
@@ -79,6 +80,7 @@ def test_harmonic_truncation():
     assert 0 < k96 / k256 - 1 < 0.02
 
 
+@pytest.mark.slow  # ~15 s: two more compiles (rigid rim, rigid sleeve)
 def test_rigid_parts_bound_the_stiffness(paper):
     mid = math.pi / paper.ring_structure.n_bolts
     k = float(jg.ring_structural_stiffness(paper, mid))
@@ -89,6 +91,18 @@ def test_rigid_parts_bound_the_stiffness(paper):
     # sum of the two one-part compliances).
     assert k < rim_only and k < sleeve_only
     assert 1 / k > 2 * (1 / rim_only + 1 / sleeve_only)
+
+
+def test_vmap_over_thicknesses_equals_loop(paper):
+    ts = np.array([3e-3, 7e-3, 18e-3])
+
+    def k(t):
+        return jg.ring_structural_stiffness(jg.replace(paper, sleeve_thickness=t), 0.1)
+
+    batched = np.asarray(jax.vmap(k)(ts))
+    loop = np.array([float(k(t)) for t in ts])
+    assert_close(batched, loop, rtol=1e-10, name="vmapped K_fr")
+    assert np.all(np.diff(batched) > 0)
 
 
 def test_ring_deflection_is_force_over_stiffness(paper):

@@ -7,7 +7,7 @@ import pytest
 
 import jaxgear as jg
 
-from helpers import rejects
+from helpers import paper_ring_system, rejects
 
 
 @pytest.mark.parametrize(
@@ -39,7 +39,7 @@ def test_sleeve_thickness_gradient(thickness):
 @pytest.mark.slow  # ~60 s: the reverse-mode compile of the periodic solve
 @pytest.mark.parametrize("thickness", [6e-3, 9e-3, 12e-3])
 def test_forward_and_reverse_agree(thickness):
-    s = jg.paper_system(sleeve_thickness=thickness)
+    s = paper_ring_system(sleeve_thickness=thickness)
     fwd = jg.sensitivity(s, ["sleeve_thickness"], mode="forward")
     rev = jg.sensitivity(s, ["sleeve_thickness"], mode="reverse")
     np.testing.assert_allclose(np.asarray(rev.derivative), np.asarray(fwd.derivative), rtol=1e-9)
@@ -47,7 +47,7 @@ def test_forward_and_reverse_agree(thickness):
 
 @pytest.mark.slow  # ~80 s: three-tangent compile + finite differences
 def test_several_parameters_and_elasticities():
-    s = jg.paper_system()
+    s = paper_ring_system()
     names = ["pin_tangential_error", "mesh_damping_ratio", "input_speed"]
     sens = jg.sensitivity(s, names, outputs=["internal", "mean_based_external"])
     assert sens.derivative.shape == (2, 3)

@@ -9,6 +9,8 @@ import pytest
 
 import jaxgear as jg
 
+from helpers import paper_ring_system
+
 M, ALPHA, B = 3.5e-3, math.radians(20.0), 88e-3
 
 # docs/validation.md C (Sainsot, Velex & Duverger 2004), typed again here from the table.
@@ -36,7 +38,7 @@ def test_hertz_closed_form(paper):
 
 def test_quadrature_converged(paper):
     # Doubling the Gauss-Legendre order changes the cycle mean by < 1e-6 (relative).
-    fine = jg.paper_system(quadrature_order=32)
+    fine = paper_ring_system(quadrature_order=32)
     for mesh in ("sun", "ring"):
         k16 = float(jg.mean_mesh_stiffness(paper, mesh, rigid_ring=True))
         k32 = float(jg.mean_mesh_stiffness(fine, mesh, rigid_ring=True))
@@ -47,8 +49,8 @@ def test_linear_in_face_width():
     # docs/validation.md E: every energy-method term scales as 1/B.
     phase = jnp.linspace(0.0, 0.99, 37)
     for mesh in ("sun", "ring"):
-        k1 = jg.mesh_stiffness_at(jg.paper_system(face_width=0.05), mesh, phase, rigid_ring=True)
-        k2 = jg.mesh_stiffness_at(jg.paper_system(face_width=0.15), mesh, phase, rigid_ring=True)
+        k1 = jg.mesh_stiffness_at(paper_ring_system(face_width=0.05), mesh, phase, rigid_ring=True)
+        k2 = jg.mesh_stiffness_at(paper_ring_system(face_width=0.15), mesh, phase, rigid_ring=True)
         np.testing.assert_allclose(np.asarray(k2), 3.0 * np.asarray(k1), rtol=1e-12)
 
 
@@ -149,7 +151,7 @@ def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
     x0 = {"module": 3.5e-3, "face_width": 88e-3, "pressure_angle": math.radians(20.0)}[name]
 
     def f(x):
-        return jg.mean_mesh_stiffness(jg.paper_system(**{name: x}), mesh, bolt_angle=0.05)
+        return jg.mean_mesh_stiffness(paper_ring_system(**{name: x}), mesh, bolt_angle=0.05)
 
     g = float(jax.grad(f)(jnp.asarray(x0)))
     # Step 1e-4: truncation ~1e-8; smaller steps meet round-off of the bolted-ring
@@ -162,7 +164,7 @@ def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
 def test_tooth_stiffness_is_size_invariant():
     # k/B depends on the tooth shape only: scaling the module (bores scale with
     # it in the preset) leaves the sun mesh unchanged, d ln k / d ln m = 0.
-    f = lambda m: jg.mean_mesh_stiffness(jg.paper_system(module=m), "sun")  # noqa: E731
+    f = lambda m: jg.mean_mesh_stiffness(paper_ring_system(module=m), "sun")  # noqa: E731
     m0 = 3.5e-3
     elasticity = float(jax.grad(f)(m0)) * m0 / float(f(m0))
     assert abs(elasticity) < 1e-9
@@ -170,7 +172,7 @@ def test_tooth_stiffness_is_size_invariant():
 
 def test_vmap_over_face_widths_equals_loop():
     widths = jnp.linspace(0.04, 0.12, 8)
-    f = jax.jit(lambda b: jg.mean_mesh_stiffness(jg.paper_system(face_width=b), "sun"))
+    f = jax.jit(lambda b: jg.mean_mesh_stiffness(paper_ring_system(face_width=b), "sun"))
     batched = jax.vmap(f)(widths)
     looped = jnp.stack([f(b) for b in widths])
     np.testing.assert_allclose(np.asarray(batched), np.asarray(looped), rtol=1e-13)

@@ -13,17 +13,19 @@ import pytest
 
 import jaxgear as jg
 
+from helpers import paper_ring_system
+
 THICKNESSES = np.linspace(3e-3, 18e-3, 32)
 SETTINGS = dict(steps_per_period=64, saves_per_period=8)  # lighter than the defaults; same for every path
 
 
 @pytest.fixture(scope="module")
 def table():
-    return jg.sweep(jg.paper_system(), sleeve_thickness=THICKNESSES, chunk_size=8, **SETTINGS)
+    return jg.sweep(paper_ring_system(), sleeve_thickness=THICKNESSES, chunk_size=8, **SETTINGS)
 
 
 def test_vmap_sweep_equals_loop(table):
-    s = jg.paper_system()
+    s = paper_ring_system()
     f = jax.jit(
         jg.coefficient_function(
             s, ["sleeve_thickness"], ["external", "internal"], method="periodic", **SETTINGS
@@ -43,7 +45,7 @@ import sys, jax
 jax.config.update("jax_enable_x64", True)
 import numpy as np, jaxgear as jg
 assert len(jax.local_devices()) == 4, jax.local_devices()
-t = jg.sweep(jg.paper_system(), sleeve_thickness=np.linspace(3e-3, 18e-3, 32), chunk_size=8,
+t = jg.sweep(jg.paper_system(ring_model="paper"), sleeve_thickness=np.linspace(3e-3, 18e-3, 32), chunk_size=8,
              steps_per_period=64, saves_per_period=8, progress=False)
 assert t.devices == 4
 t.to_npz(sys.argv[1])
@@ -67,7 +69,7 @@ def test_sharded_sweep_equals_single_device(table, tmp_path):
 
 def test_failed_and_invalid_designs_are_marked(tmp_path):
     values = np.array([6e-3, -1e-3, np.nan, 9e-3, 6e-3, 7e-3, 8e-3, 9e-3])
-    t = jg.sweep(jg.paper_system(), sleeve_thickness=values, chunk_size=8, **SETTINGS)
+    t = jg.sweep(paper_ring_system(), sleeve_thickness=values, chunk_size=8, **SETTINGS)
     assert list(t.status_codes) == [0, 4, 4, 0, 0, 0, 0, 0]
     assert "sleeve_thickness=-0.001 is invalid: it must be > 0" in t.messages[1]
     assert "must be finite" in t.messages[2]
@@ -83,8 +85,8 @@ def test_failed_and_invalid_designs_are_marked(tmp_path):
 
 def test_grid_of_two_parameters_and_errors():
     with pytest.raises(ValueError, match="name at least one parameter"):
-        jg.sweep(jg.paper_system())
+        jg.sweep(paper_ring_system())
     with pytest.raises(ValueError, match=r"chunk_size=0"):
-        jg.sweep(jg.paper_system(), sleeve_thickness=[6e-3], chunk_size=0)
+        jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], chunk_size=0)
     with pytest.raises(ValueError, match=r"outputs: 'worst'"):
-        jg.sweep(jg.paper_system(), sleeve_thickness=[6e-3], outputs=["worst"])
+        jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], outputs=["worst"])

@@ -14,6 +14,8 @@ from jaxgear._dynamics.periodic_maps import segment_maps
 from jaxgear._dynamics.runge_kutta import SecondOrderTsit5
 from jaxgear._dynamics.symmetry import cyclic_symmetric, planet_rotation, symmetry_blocks
 
+from helpers import paper_ring_system
+
 
 def _symmetric(system):
     return cyclic_symmetric(system.gears, system.ring_structure.n_bolts)
@@ -21,7 +23,7 @@ def _symmetric(system):
 
 @pytest.fixture(scope="module")
 def model():
-    return eqx.filter_jit(PlanetaryModel)(jg.paper_system())  # jitted: eager construction takes ~25 s
+    return eqx.filter_jit(PlanetaryModel)(paper_ring_system())  # jitted: eager construction takes ~25 s
 
 
 def _field_matrices(model, t):
@@ -36,7 +38,7 @@ def test_planet_rotation_is_a_symmetry_of_the_paper_stage(model):
     # z_s = 48, z_r = 162 (multiples of N = 3: planets in phase) and 24 bolts:
     # every planet sees the same stiffness, so S commutes with M^-1 K(t) and
     # M^-1 C (gyroscopic part included) at every instant, to rounding.
-    assert _symmetric(jg.paper_system())
+    assert _symmetric(paper_ring_system())
     s = planet_rotation(model.layout)
     assert np.allclose(s @ s.T, np.eye(17), atol=1e-14)
     assert np.allclose(np.linalg.matrix_power(s, 3), np.eye(17), atol=1e-14)
@@ -72,7 +74,7 @@ def test_other_planet_counts_and_broken_symmetry():
     assert [paired for _, paired in blocks] == [False, True, False]
     assert sum(q.shape[1] for q, _ in blocks) == layout.size
     # 8 bolts behind 3 planets: each planet sees its own bolt angle, no symmetry.
-    assert not _symmetric(jg.paper_system(n_bolts=8))
+    assert not _symmetric(paper_ring_system(n_bolts=8))
 
 
 @pytest.mark.slow  # ~40 s: compiles the segment maps twice

@@ -11,6 +11,7 @@ differentiable in both modes and vmappable.
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 
 def solve(a, b):
@@ -117,4 +118,65 @@ def spd_solve(a, b):
     factor = cholesky(jax.lax.stop_gradient(a))
     return jax.lax.custom_linear_solve(
         lambda x: a @ x, b, lambda _, r: cholesky_solve(factor, r), symmetric=True
+    )
+
+
+def banded_cholesky(a, bandwidth: int):
+    """Cholesky factor of SPD `a` (n, n) whose entries vanish beyond `bandwidth` = $p$ off the diagonal.
+
+    Column by column (`lax.fori_loop`) with a sliding $(2p + 1) \\times p$
+    window of the factor as the loop's state: $O(n p^2)$ work and $O(n p)$
+    memory. Returns the factor's band by rows, `rows[j] = L[j, j-p:j]`, and by
+    columns, `cols[j] = L[j:j+p+1, j]` (zero outside the matrix), for
+    `banded_cholesky_solve`.
+    """
+    n, p = a.shape[0], bandwidth
+    padded = jnp.pad(a, ((0, p), (0, 0)))
+    a_cols = padded[np.arange(n)[:, None] + np.arange(p + 1)[None, :], np.arange(n)[:, None]]  # A[j+r, j]
+
+    def column(j, state):
+        window, rows, cols = state  # window[k, q] = L[j - p + k, j - p + q]
+        row = window[p]
+        v = a_cols[j] - window[p:] @ row
+        d = jnp.sqrt(v[0])
+        col = jnp.concatenate([d[None], v[1:] / d])
+        new_col = jnp.concatenate([jnp.zeros(p - 1, a.dtype), col, jnp.zeros(1, a.dtype)])
+        shifted = jnp.concatenate([window[1:, 1:], jnp.zeros((1, p - 1), a.dtype)], axis=0)
+        window = jnp.concatenate([shifted, new_col[:, None]], axis=1)
+        return window, rows.at[j].set(row), cols.at[j].set(col)
+
+    state = (jnp.zeros((2 * p + 1, p), a.dtype), jnp.zeros((n, p), a.dtype), jnp.zeros((n, p + 1), a.dtype))
+    _, rows, cols = jax.lax.fori_loop(0, n, column, state)
+    return rows, cols
+
+
+def banded_cholesky_solve(factor, b):
+    """Solve $A x = b$ from `banded_cholesky(a, p)`; `b` is (n, k)."""
+    rows, cols = factor
+    n, p = rows.shape
+    k = b.shape[1]
+
+    def forward(j, y):  # y padded by p zeros in front
+        yj = (b[j] - rows[j] @ jax.lax.dynamic_slice(y, (j, 0), (p, k))) / cols[j, 0]
+        return y.at[j + p].set(yj)
+
+    y = jax.lax.fori_loop(0, n, forward, jnp.zeros((n + p, k), b.dtype))[p:]
+
+    def backward(i, x):  # x padded by p zeros behind
+        j = n - 1 - i
+        xj = (y[j] - cols[j, 1:] @ jax.lax.dynamic_slice(x, (j + 1, 0), (p, k))) / cols[j, 0]
+        return x.at[j].set(xj)
+
+    return jax.lax.fori_loop(0, n, backward, jnp.zeros((n + p, k), b.dtype))[:n]
+
+
+def banded_spd_solve(a, b, bandwidth: int):
+    """`spd_solve` for a banded `a` (entries zero beyond `bandwidth` off the diagonal); `b` is (n, k).
+
+    Differentiated implicitly, like `spd_solve`; the matrix product of the
+    implicit derivative is dense (cheap next to a dense factorisation).
+    """
+    factor = banded_cholesky(jax.lax.stop_gradient(a), bandwidth)
+    return jax.lax.custom_linear_solve(
+        lambda x: a @ x, b, lambda _, r: banded_cholesky_solve(factor, r), symmetric=True
     )

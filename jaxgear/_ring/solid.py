@@ -34,8 +34,8 @@ The section is meshed with biquadratic (9-node) quadrilaterals, one through
 the sleeve wall (quadratic across it, so its bending does not lock); per
 harmonic $K_n = w_n (K_0 + n K_1 + n^2 K_2)$ with $w_0 = 2\\pi$,
 $w_{n \\ge 1} = \\pi$, a dense solve of a few hundred unknowns, all harmonics
-batched (a blocked Cholesky in plain jnp: no LAPACK custom call, see
-`jaxgear/_core/linalg.py`).
+batched (a banded Cholesky in plain jnp, the nodes numbered for a narrow band:
+no LAPACK custom call, see `jaxgear/_core/linalg.py`).
 
 The bolts are a continuous strip of width `bolt_patch` on the flange's far
 face, held in all three directions: the discrete bolts' effect on the ring's
@@ -55,8 +55,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core.custom_types import Array
+from .._core.linalg import banded_spd_solve, spd_solve
 from .._core.linalg import solve as small_solve
-from .._core.linalg import spd_solve
 
 # Gauss–Legendre, 3 points on [-1, 1]: exact for the biquadratic element's stiffness on a rectangle
 # up to the 1/r factor, which is smooth across an element.
@@ -77,6 +77,7 @@ class SectionMesh(NamedTuple):
     - `strip`: the 3 nodes across the bolt strip on the far face (radii $r_b - p/2, r_b, r_b + p/2$).
     - `load_nodes`, `load_weights`: nodes on the root surface r = r_f and their consistent
       weights of a uniform traction along z (sum: 1, in units of B).
+    - `bandwidth`: the stiffness matrices' half-bandwidth (dofs; nodes numbered along r, then z).
     """
 
     r_counts: tuple[int, ...]
@@ -88,6 +89,7 @@ class SectionMesh(NamedTuple):
     strip: np.ndarray
     load_nodes: np.ndarray
     load_weights: np.ndarray
+    bandwidth: int
 
 
 def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionMesh:
@@ -117,27 +119,30 @@ def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionM
             region.append(kind)
     cells = np.array(cells)
     nzn = 2 * len(z_band) + 1
+    nrn = 2 * len(r_band) + 1
+    # Nodes numbered along r first, then z (the section is tall and narrow): a narrow band.
     grid_ids = np.array([[2 * i + a, 2 * j + b] for i, j in cells for a in range(3) for b in range(3)])
-    flat = grid_ids[:, 0] * nzn + grid_ids[:, 1]
+    flat = grid_ids[:, 1] * nrn + grid_ids[:, 0]
     used, compact = np.unique(flat, return_inverse=True)
     nodes = compact.reshape(len(cells), 9)
-    node_grid = np.stack([used // nzn, used % nzn], axis=1)
+    node_grid = np.stack([used % nrn, used // nrn], axis=1)
+    dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(cells), 27)
+    bandwidth = int(np.max(dofs.max(axis=1) - dofs.min(axis=1)))
     # The bolt strip: the far face's three nodes across radial interval 3 (at r_b - p/2, r_b, r_b + p/2).
     strip_lo = 2 * sum(r_counts[:3])
-    strip = np.array([int(np.searchsorted(used, (strip_lo + a) * nzn + nzn - 1)) for a in range(3)])
+    strip = np.array([int(np.searchsorted(used, (nzn - 1) * nrn + strip_lo + a)) for a in range(3)])
     # Root surface: radial node 0 over the rim's axial nodes; Simpson weights per element.
     load_nodes, load_weights = [], []
     for j in range(rim_axial):
         for b, w in zip(range(3), (1.0, 4.0, 1.0)):
-            gid = 0 * nzn + 2 * j + b
-            load_nodes.append(int(np.searchsorted(used, gid)))
+            load_nodes.append(int(np.searchsorted(used, (2 * j + b) * nrn)))
             load_weights.append(w / (6.0 * rim_axial))
     nodes_arr = np.array(load_nodes)
     weights = np.zeros(len(used))
     np.add.at(weights, nodes_arr, load_weights)
     keep = np.unique(nodes_arr)
     return SectionMesh(
-        r_counts, z_counts, cells, np.array(region), nodes, node_grid, strip, keep, weights[keep]
+        r_counts, z_counts, cells, np.array(region), nodes, node_grid, strip, keep, weights[keep], bandwidth
     )
 
 
@@ -403,7 +408,7 @@ def solve_harmonics(
         cut = hold[:, None] | hold[None, :]
         k = jnp.where(cut, 0.0, k) + jnp.diag(hold.astype(dtype))
         rhs = jnp.where(hold[:, None], 0.0, jnp.concatenate([rhs_load.T, unit_strip], axis=1))
-        return spd_solve(k, rhs)  # (dofs, 11)
+        return banded_spd_solve(k, rhs, mesh.bandwidth)  # (dofs, 11)
 
     x = jax.vmap(one)(n.astype(dtype), wn, loads, jnp.asarray(held))
     return Harmonics(loads, jnp.swapaxes(x[:, :, :2], 1, 2), x[:, :, 2:], rigid_modes(mesh, geom), strip_dofs)
