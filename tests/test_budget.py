@@ -39,6 +39,7 @@ def test_parts_are_their_sources(system):
     assert 0.5 < b.as_dict()["planet_bearing"] < 0.7
 
 
+@pytest.mark.slow  # ~24 s: reverse mode through the solid ring model
 def test_ring_share_gradient_matches_finite_differences(system):
     def share(t):
         return jg.compliance_budget(

@@ -27,9 +27,11 @@ def test_bad_input_is_reported(capsys):
 
 @pytest.mark.slow  # ~40 s: compiles a sweep
 def test_sweep_command_writes_tables(tmp_path, capsys):
-    # Same settings as tests/test_sweep.py (shares its compiled chunk).
+    # Same settings and ring model as tests/test_sweep.py (shares its compiled chunk).
     args = [
         "sweep",
+        "--ring-model",
+        "paper",
         "--out",
         str(tmp_path),
         "--points",

@@ -104,6 +104,7 @@ def test_flexible_ring_is_in_series(paper):
 
 @pytest.mark.slow  # ~60 s on 2 cores
 def test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness():
+    # Through the default solid ring model (jg.paper_system, not this file's fixture).
     def f(t):
         return jg.mean_mesh_stiffness(jg.paper_system(sleeve_thickness=t), "ring", bolt_angle=0.05)
 

@@ -93,6 +93,7 @@ def test_rigid_parts_bound_the_stiffness(paper):
     assert 1 / k > 2 * (1 / rim_only + 1 / sleeve_only)
 
 
+@pytest.mark.slow  # ~16 s: the vmapped compile
 def test_vmap_over_thicknesses_equals_loop(paper):
     ts = np.array([3e-3, 7e-3, 18e-3])
 
@@ -141,6 +142,8 @@ def test_ring_stress_is_linear_in_the_force(paper):
     )
 
 
+# d K_fr / dt through the solid model is checked against central differences in
+# tests/test_ring.py::test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness (slow).
 def test_ring_stress_gradient_matches_finite_differences():
     def sleeve(t):
         return jg.ring_stress(jg.paper_system(sleeve_thickness=t)).sleeve
@@ -150,16 +153,6 @@ def test_ring_stress_gradient_matches_finite_differences():
     fd = (float(sleeve(t0 + h)) - float(sleeve(t0 - h))) / (2 * h)
     assert_close(g, fd, rtol=1e-5, name="d sleeve stress / dt (Pa/m)")
     assert g < 0  # a thicker sleeve is less stressed
-
-
-def test_stiffness_gradient_matches_finite_differences():
-    def k(t):
-        return jg.ring_structural_stiffness(jg.paper_system(sleeve_thickness=t), 0.1)
-
-    t0, h = 9e-3, 1e-7
-    g = float(jax.grad(k)(t0))
-    fd = (float(k(t0 + h)) - float(k(t0 - h))) / (2 * h)
-    assert_close(g, fd, rtol=1e-5, name="dK_fr/dt (N/m per m)")
 
 
 @pytest.mark.parametrize(

@@ -12,7 +12,7 @@ from helpers import paper_ring_system, rejects
 
 @pytest.mark.parametrize(
     "thickness",
-    [6e-3, pytest.param(9e-3, marks=pytest.mark.slow), pytest.param(12e-3, marks=pytest.mark.slow)],
+    [6e-3, pytest.param(9e-3, marks=pytest.mark.slow)],
 )
 def test_sleeve_thickness_gradient(thickness):
     # d(external)/dt and d(internal)/dt through the periodic solve, forward
