@@ -49,6 +49,7 @@ def test_ring_share_gradient_matches_finite_differences(system):
     t0 = 6e-3
     g = float(eqx.filter_jit(jax.grad(share))(jnp.asarray(t0)))
     h = 1e-7
-    fd = (float(share(t0 + h)) - float(share(t0 - h))) / (2 * h)
+    jitted = eqx.filter_jit(share)
+    fd = (float(jitted(jnp.asarray(t0 + h))) - float(jitted(jnp.asarray(t0 - h)))) / (2 * h)
     assert g < 0  # a thicker sleeve is stiffer: a smaller share
     assert_close(g, fd, rtol=1e-6)

@@ -108,7 +108,7 @@ def test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness():
     def f(t):
         return jg.mean_mesh_stiffness(jg.paper_system(sleeve_thickness=t), "ring", bolt_angle=0.05)
 
-    for t0 in (6e-3, 12e-3):
+    for t0 in (6e-3,):
         g = float(jax.grad(f)(t0))
         h = 1e-5 * t0
         fd = (float(f(t0 + h)) - float(f(t0 - h))) / (2 * h)

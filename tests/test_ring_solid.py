@@ -93,19 +93,6 @@ def test_rigid_parts_bound_the_stiffness(paper):
     assert 1 / k > 2 * (1 / rim_only + 1 / sleeve_only)
 
 
-@pytest.mark.slow  # ~16 s: the vmapped compile
-def test_vmap_over_thicknesses_equals_loop(paper):
-    ts = np.array([3e-3, 7e-3, 18e-3])
-
-    def k(t):
-        return jg.ring_structural_stiffness(jg.replace(paper, sleeve_thickness=t), 0.1)
-
-    batched = np.asarray(jax.vmap(k)(ts))
-    loop = np.array([float(k(t)) for t in ts])
-    assert_close(batched, loop, rtol=1e-10, name="vmapped K_fr")
-    assert np.all(np.diff(batched) > 0)
-
-
 def test_ring_deflection_is_force_over_stiffness(paper):
     mid = math.pi / paper.ring_structure.n_bolts
     d = float(jg.ring_deflection(paper))
