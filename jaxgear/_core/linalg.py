@@ -4,14 +4,17 @@ XLA's CPU LAPACK custom calls, vmapped inside the same program as a long
 diffrax loop, were seen to deadlock in jaxlib's thread pool on this project's
 CI machine (a thread parked on a mutex in `jaxlib/cpu/_lapack.so`). The
 systems jaxgear solves are small (at most ~100 unknowns; the solid ring model's
-per-harmonic ones, a few hundred, use the blocked Cholesky below), so Gaussian
+per-harmonic and bolt systems, a few hundred, use the block-banded Cholesky below), so Gaussian
 elimination with partial pivoting, written with `lax.fori_loop`, is cheap,
 differentiable in both modes and vmappable.
 """
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
-import numpy as np
+
+from .custom_types import Array
 
 
 def solve(a, b):
@@ -41,9 +44,6 @@ def solve(a, b):
     return x[:, 0] if vector else x
 
 
-_BLOCK = 48  # Cholesky block size: 97 solves of 285 unknowns (the solid ring model) compile in 2.0 s and run in 0.25 s at 48; 32: 3.4 s, 0.24 s; 144: 0.9 s, 0.38 s (LAPACK: 0.21 s)
-
-
 def _unblocked_cholesky(a):
     """Lower Cholesky factor of a small SPD `a` (column by column, `lax.fori_loop`)."""
     n = a.shape[0]
@@ -68,115 +68,135 @@ def _lower_inverse(lower):
     return jax.lax.fori_loop(0, n, row, jnp.zeros_like(lower))
 
 
-def cholesky(a):
-    """Blocked lower Cholesky factor of SPD `a` (n, n) in plain jnp: `(lower, inverse diagonal blocks)`.
-
-    Right-looking, blocks of `_BLOCK`; the panel solves and trailing updates
-    are matrix products, the diagonal blocks are factorised and inverted by
-    short `fori_loop`s. No LAPACK custom call (see the module docstring).
-    """
-    n = a.shape[0]
-    lower = jnp.zeros_like(a)
-    inverses = []
-    for k0 in range(0, n, _BLOCK):
-        k1 = min(k0 + _BLOCK, n)
-        l11 = _unblocked_cholesky(a[k0:k1, k0:k1])
-        inv = _lower_inverse(l11)
-        inverses.append(inv)
-        lower = lower.at[k0:k1, k0:k1].set(l11)
-        if k1 < n:
-            l21 = a[k1:, k0:k1] @ inv.T
-            lower = lower.at[k1:, k0:k1].set(l21)
-            a = a.at[k1:, k1:].add(-(l21 @ l21.T))
-    return lower, tuple(inverses)
+_BAND_BLOCK = 16  # columns per step of the banded Cholesky: 97 solves of 285 unknowns, half-bandwidth 50 (the solid ring model), measured fastest at 16 (8: +20 %, 32: +30 %)
 
 
-def cholesky_solve(factor, b):
-    """Solve $A x = b$ from `cholesky(a)`; `b` is (n,) or (n, k)."""
-    lower, inverses = factor
-    n = lower.shape[0]
-    starts = list(range(0, n, _BLOCK))
-    y = jnp.zeros_like(b)
-    for i, k0 in enumerate(starts):
-        k1 = min(k0 + _BLOCK, n)
-        y = y.at[k0:k1].set(inverses[i] @ (b[k0:k1] - lower[k0:k1, :k0] @ y[:k0]))
-    x = jnp.zeros_like(b)
-    for i in reversed(range(len(starts))):
-        k0 = starts[i]
-        k1 = min(k0 + _BLOCK, n)
-        x = x.at[k0:k1].set(inverses[i].T @ (y[k0:k1] - lower[k1:, k0:k1].T @ x[k1:]))
-    return x
+def _index(shape, axis):
+    # Index grids as iota, not constants: the compiled programs stay small.
+    return jax.lax.broadcasted_iota(jnp.int32, shape, axis)
 
 
-def spd_solve(a, b):
-    """Solve $A x = b$ for symmetric positive definite `a` (n, n), `b` (n,) or (n, k).
-
-    Blocked Cholesky in plain jnp (`cholesky`), differentiated implicitly
-    (`jax.lax.custom_linear_solve`: the derivative of $x$ is another solve
-    with the same matrix, so reverse mode stores no factorisation steps).
-    """
-    factor = cholesky(jax.lax.stop_gradient(a))
-    return jax.lax.custom_linear_solve(
-        lambda x: a @ x, b, lambda _, r: cholesky_solve(factor, r), symmetric=True
-    )
+def band_of(a, bandwidth: int):
+    """Lower band of `a` (n, n) by columns: `band[j, r] = a[j + r, j]`, (n, p + 1), zero past the end."""
+    n, q = a.shape[0], bandwidth + 1
+    col = _index((n, q), 0)
+    rows = col + _index((n, q), 1)
+    return jnp.where(rows < n, a[jnp.minimum(rows, n - 1), col], 0.0)
 
 
-def banded_cholesky(a, bandwidth: int):
-    """Cholesky factor of SPD `a` (n, n) whose entries vanish beyond `bandwidth` = $p$ off the diagonal.
+def banded_matvec(band, x):
+    """$A x$ for symmetric $A$ given by its lower `band` (`band_of`); `x` is (n, k)."""
+    n, q = band.shape
+    rows = _index((n, q), 0) + _index((n, q), 1)  # row j + r of column j
+    inside = (rows < n)[..., None]
+    xr = jnp.where(inside, x[jnp.minimum(rows, n - 1)], 0.0)  # x[j + r]
+    upper = jnp.einsum("jr,jrk->jk", band[:, 1:], xr[:, 1:])  # row j: sum_r A[j, j + r] x[j + r]
+    spread = jnp.where(inside, band[..., None] * x[:, None, :], 0.0)  # A[j + r, j] x[j]
+    lower = jnp.zeros_like(x).at[rows.ravel()].add(spread.reshape(-1, x.shape[1]), mode="drop")
+    return lower + upper
 
-    Column by column (`lax.fori_loop`) with a sliding $(2p + 1) \\times p$
-    window of the factor as the loop's state: $O(n p^2)$ work and $O(n p)$
-    memory. Returns the factor's band by rows, `rows[j] = L[j, j-p:j]`, and by
-    columns, `cols[j] = L[j:j+p+1, j]` (zero outside the matrix), for
+
+def banded_cholesky(band, block: int = _BAND_BLOCK):
+    """Cholesky factor of SPD $A$ from its lower `band` (n, p + 1) (`band_of`).
+
+    Right-looking by blocks of `block` = $m$ columns (`lax.fori_loop`): the
+    state is the $(p + m)$-square window of the partly reduced matrix; each
+    step factorises and inverts its $m \\times m$ diagonal block (short
+    loops), computes the $p \\times m$ panel below it and the rank-$m$ update
+    as matrix products, then slides the window by $m$, reading the new rows
+    from the band. $O(n p^2)$ work, $O(n p)$ memory, $n/m$ steps. Returns the
+    inverse diagonal blocks (n_b, m, m) and the panels (n_b, p, m) for
     `banded_cholesky_solve`.
     """
-    n, p = a.shape[0], bandwidth
-    padded = jnp.pad(a, ((0, p), (0, 0)))
-    a_cols = padded[np.arange(n)[:, None] + np.arange(p + 1)[None, :], np.arange(n)[:, None]]  # A[j+r, j]
+    n, q1 = band.shape
+    p, m = q1 - 1, block
+    nb = -(-n // m)
+    q = p + m
+    # Past the end: identity (so the last blocks factorise), no coupling.
+    extra = nb * m + q - n
+    pad = jnp.zeros((extra, q1), band.dtype).at[:, 0].set(1.0)
+    padded = jnp.concatenate([band, pad])
+    a_, b_ = _index((q, q), 0), _index((q, q), 1)
+    lo, diff = jnp.minimum(a_, b_), jnp.abs(a_ - b_)
 
-    def column(j, state):
-        window, rows, cols = state  # window[k, q] = L[j - p + k, j - p + q]
-        row = window[p]
-        v = a_cols[j] - window[p:] @ row
-        d = jnp.sqrt(v[0])
-        col = jnp.concatenate([d[None], v[1:] / d])
-        new_col = jnp.concatenate([jnp.zeros(p - 1, a.dtype), col, jnp.zeros(1, a.dtype)])
-        shifted = jnp.concatenate([window[1:, 1:], jnp.zeros((1, p - 1), a.dtype)], axis=0)
-        window = jnp.concatenate([shifted, new_col[:, None]], axis=1)
-        return window, rows.at[j].set(row), cols.at[j].set(col)
+    def window(j):  # A[j:j+q, j:j+q] from the band
+        rows = jax.lax.dynamic_slice_in_dim(padded, j, q)
+        return jnp.where(diff <= p, rows[lo, jnp.minimum(diff, p)], 0.0)
 
-    state = (jnp.zeros((2 * p + 1, p), a.dtype), jnp.zeros((n, p), a.dtype), jnp.zeros((n, p + 1), a.dtype))
-    _, rows, cols = jax.lax.fori_loop(0, n, column, state)
-    return rows, cols
+    def step(i, state):
+        w, inverses, panels = state
+        inv = _lower_inverse(_unblocked_cholesky(w[:m, :m]))
+        panel = w[m:, :m] @ inv.T
+        reduced = w[m:, m:] - panel @ panel.T
+        w = window((i + 1) * m).at[:p, :p].set(reduced)
+        return w, inverses.at[i].set(inv), panels.at[i].set(panel)
+
+    state = (window(0), jnp.zeros((nb, m, m), band.dtype), jnp.zeros((nb, p, m), band.dtype))
+    _, inverses, panels = jax.lax.fori_loop(0, nb, step, state)
+    return inverses, panels
 
 
 def banded_cholesky_solve(factor, b):
-    """Solve $A x = b$ from `banded_cholesky(a, p)`; `b` is (n, k)."""
-    rows, cols = factor
-    n, p = rows.shape
-    k = b.shape[1]
+    """Solve $A x = b$ from `banded_cholesky`; `b` is (n, k)."""
+    inverses, panels = factor
+    nb, m, _ = inverses.shape
+    p = panels.shape[1]
+    n, k = b.shape
+    r = jnp.zeros((nb * m + p, k), b.dtype).at[:n].set(b)
 
-    def forward(j, y):  # y padded by p zeros in front
-        yj = (b[j] - rows[j] @ jax.lax.dynamic_slice(y, (j, 0), (p, k))) / cols[j, 0]
-        return y.at[j + p].set(yj)
+    def forward(i, r):
+        j = i * m
+        y = inverses[i] @ jax.lax.dynamic_slice_in_dim(r, j, m)
+        below = jax.lax.dynamic_slice_in_dim(r, j + m, p) - panels[i] @ y
+        return jax.lax.dynamic_update_slice_in_dim(
+            jax.lax.dynamic_update_slice_in_dim(r, y, j, 0), below, j + m, 0
+        )
 
-    y = jax.lax.fori_loop(0, n, forward, jnp.zeros((n + p, k), b.dtype))[p:]
+    y = jax.lax.fori_loop(0, nb, forward, r).at[nb * m :].set(0.0)
 
-    def backward(i, x):  # x padded by p zeros behind
-        j = n - 1 - i
-        xj = (y[j] - cols[j, 1:] @ jax.lax.dynamic_slice(x, (j + 1, 0), (p, k))) / cols[j, 0]
-        return x.at[j].set(xj)
+    def backward(t, x):
+        j = (nb - 1 - t) * m
+        below = jax.lax.dynamic_slice_in_dim(x, j + m, p)
+        rhs = jax.lax.dynamic_slice_in_dim(x, j, m) - panels[nb - 1 - t].T @ below
+        return jax.lax.dynamic_update_slice_in_dim(x, inverses[nb - 1 - t].T @ rhs, j, 0)
 
-    return jax.lax.fori_loop(0, n, backward, jnp.zeros((n + p, k), b.dtype))[:n]
+    return jax.lax.fori_loop(0, nb, backward, y)[:n]
 
 
-def banded_spd_solve(a, b, bandwidth: int):
-    """`spd_solve` for a banded `a` (entries zero beyond `bandwidth` off the diagonal); `b` is (n, k).
+class SPDFactor(NamedTuple):
+    """A symmetric positive definite matrix's lower band and its Cholesky factor (`spd_factor`)."""
 
-    Differentiated implicitly, like `spd_solve`; the matrix product of the
-    implicit derivative is dense (cheap next to a dense factorisation).
+    band: Array
+    inverses: Array
+    panels: Array
+
+
+def spd_factor(band) -> SPDFactor:
+    """Factorise SPD $A$ given by its lower `band` (`band_of`; a dense matrix: `band_of(a, n - 1)`).
+
+    The factor is computed from `stop_gradient(band)`: `factored_solve`
+    differentiates implicitly, so one factor serves any number of solves
+    (and of vmapped right-hand sides) and their derivatives.
     """
-    factor = banded_cholesky(jax.lax.stop_gradient(a), bandwidth)
+    inverses, panels = banded_cholesky(jax.lax.stop_gradient(band))
+    return SPDFactor(band, inverses, panels)
+
+
+def factored_solve(factor: SPDFactor, b):
+    """Solve $A x = b$ (`b` (n, k)) with `spd_factor(band)`.
+
+    `jax.lax.custom_linear_solve`: the derivative of $x$ is another solve with
+    the same factor (reverse mode stores no factorisation steps); the
+    tangent's matrix product is banded.
+    """
     return jax.lax.custom_linear_solve(
-        lambda x: a @ x, b, lambda _, r: banded_cholesky_solve(factor, r), symmetric=True
+        lambda x: banded_matvec(factor.band, x),
+        b,
+        lambda _, r: banded_cholesky_solve((factor.inverses, factor.panels), r),
+        symmetric=True,
     )
+
+
+def banded_spd_solve(band, b):
+    """Solve $A x = b$ for SPD $A$ given by its lower `band` (n, p + 1); `b` is (n, k)."""
+    return factored_solve(spd_factor(band), b)

@@ -33,14 +33,17 @@ the antisymmetric set ($\\sin$, $-\\cos$, $\\sin$) has the same stiffness.
 The section is meshed with biquadratic (9-node) quadrilaterals, one through
 the sleeve wall (quadratic across it, so its bending does not lock); per
 harmonic $K_n = w_n (K_0 + n K_1 + n^2 K_2)$ with $w_0 = 2\\pi$,
-$w_{n \\ge 1} = \\pi$, a dense solve of a few hundred unknowns, all harmonics
-batched (a banded Cholesky in plain jnp, the nodes numbered for a narrow band:
-no LAPACK custom call, see `jaxgear/_core/linalg.py`).
+$w_{n \\ge 1} = \\pi$, a solve of a few hundred unknowns, all harmonics
+batched (a block-banded Cholesky in plain jnp, the nodes in reverse
+Cuthill-McKee order for a narrow band: no LAPACK custom call, see
+`jaxgear/_core/linalg.py`).
 
-The bolts are a continuous strip of width `bolt_patch` on the flange's far
-face, held in all three directions: the discrete bolts' effect on the ring's
-stiffness is 0.2–0.3 % in the 3-D reference (`docs/validation.md`, anchor G),
-so the model has no bolt-angle dependence. The mesh force is a traction on
+The bolts are discrete: each holds the patch mean of the flange's bolt
+strip (width `bolt_patch`) at zero over its own arc, with the bolt forces as
+Lagrange multipliers and the six rigid-body modes (harmonics 0 and 1) as
+unknowns closed by equilibrium (`bolted`); the bolt flexibility matrix
+depends on the bolts' angle differences only, so one factor of it serves
+every mesh-point angle. The mesh force is a traction on
 the root surface over one tooth pitch and the face width, with the force's
 resultant and its moment about the root point (radial pressure linear across
 the patch), as in the 3-D reference; the line-of-action compliance is the
@@ -53,9 +56,11 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .._core.custom_types import Array
-from .._core.linalg import banded_spd_solve, spd_solve
+from .._core.linalg import SPDFactor, band_of, banded_spd_solve, factored_solve, spd_factor
 from .._core.linalg import solve as small_solve
 
 # Gauss–Legendre, 3 points on [-1, 1]: exact for the biquadratic element's stiffness on a rectangle
@@ -77,7 +82,7 @@ class SectionMesh(NamedTuple):
     - `strip`: the 3 nodes across the bolt strip on the far face (radii $r_b - p/2, r_b, r_b + p/2$).
     - `load_nodes`, `load_weights`: nodes on the root surface r = r_f and their consistent
       weights of a uniform traction along z (sum: 1, in units of B).
-    - `bandwidth`: the stiffness matrices' half-bandwidth (dofs; nodes numbered along r, then z).
+    - `bandwidth`: the stiffness matrices' half-bandwidth (dofs; nodes in reverse Cuthill-McKee order).
     """
 
     r_counts: tuple[int, ...]
@@ -120,14 +125,11 @@ def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionM
     cells = np.array(cells)
     nzn = 2 * len(z_band) + 1
     nrn = 2 * len(r_band) + 1
-    # Nodes numbered along r first, then z (the section is tall and narrow): a narrow band.
     grid_ids = np.array([[2 * i + a, 2 * j + b] for i, j in cells for a in range(3) for b in range(3)])
     flat = grid_ids[:, 1] * nrn + grid_ids[:, 0]
     used, compact = np.unique(flat, return_inverse=True)
     nodes = compact.reshape(len(cells), 9)
     node_grid = np.stack([used % nrn, used // nrn], axis=1)
-    dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(cells), 27)
-    bandwidth = int(np.max(dofs.max(axis=1) - dofs.min(axis=1)))
     # The bolt strip: the far face's three nodes across radial interval 3 (at r_b - p/2, r_b, r_b + p/2).
     strip_lo = 2 * sum(r_counts[:3])
     strip = np.array([int(np.searchsorted(used, (nzn - 1) * nrn + strip_lo + a)) for a in range(3)])
@@ -141,9 +143,34 @@ def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionM
     weights = np.zeros(len(used))
     np.add.at(weights, nodes_arr, load_weights)
     keep = np.unique(nodes_arr)
+    # Renumber by reverse Cuthill-McKee: half-bandwidth 50 dofs for the default mesh
+    # (62 numbered along r, then z), which the banded Cholesky's cost goes with squared.
+    order = _band_order(nodes, len(used))
+    new_id = np.empty_like(order)
+    new_id[order] = np.arange(len(order))
+    nodes = new_id[nodes]
+    dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(cells), 27)
+    bandwidth = int(np.max(dofs.max(axis=1) - dofs.min(axis=1)))
     return SectionMesh(
-        r_counts, z_counts, cells, np.array(region), nodes, node_grid, strip, keep, weights[keep], bandwidth
+        r_counts,
+        z_counts,
+        cells,
+        np.array(region),
+        nodes,
+        node_grid[order],
+        new_id[strip],
+        new_id[keep],
+        weights[keep],
+        bandwidth,
     )
+
+
+def _band_order(nodes: np.ndarray, n_nodes: int) -> np.ndarray:
+    """Node order of small bandwidth: reverse Cuthill-McKee on the elements' node graph (SciPy)."""
+    rows = np.repeat(nodes, nodes.shape[1], axis=1).ravel()
+    cols = np.tile(nodes, (1, nodes.shape[1])).ravel()
+    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n_nodes, n_nodes)).tocsr()
+    return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True))
 
 
 def _graded(breaks: Array, counts: tuple[int, ...]) -> Array:
@@ -403,12 +430,17 @@ def solve_harmonics(
     held[1, [mid, mid + 2]] = True
     unit_strip = jnp.zeros((size, 9), dtype).at[strip_dofs, jnp.arange(9)].set(1.0)
 
+    # The band by columns (band[j, r] = K[j + r, j]): per harmonic O(dofs x bandwidth), not dofs^2.
+    b0, b1, b2 = (band_of(k, mesh.bandwidth) for k in (k0, k1, k2))
+    band_rows = jnp.minimum(jnp.arange(size)[:, None] + jnp.arange(mesh.bandwidth + 1)[None, :], size - 1)
+    diagonal = jnp.arange(mesh.bandwidth + 1) == 0
+
     def one(nn, w, rhs_load, hold):
-        k = w * (k0 + nn * k1 + nn**2 * k2)
-        cut = hold[:, None] | hold[None, :]
-        k = jnp.where(cut, 0.0, k) + jnp.diag(hold.astype(dtype))
+        band = w * (b0 + nn * b1 + nn**2 * b2)
+        cut = hold[:, None] | hold[band_rows]
+        band = jnp.where(cut, 0.0, band) + (hold[:, None] & diagonal).astype(dtype)
         rhs = jnp.where(hold[:, None], 0.0, jnp.concatenate([rhs_load.T, unit_strip], axis=1))
-        return banded_spd_solve(k, rhs, mesh.bandwidth)  # (dofs, 11)
+        return banded_spd_solve(band, rhs)  # (dofs, 11)
 
     x = jax.vmap(one)(n.astype(dtype), wn, loads, jnp.asarray(held))
     return Harmonics(loads, jnp.swapaxes(x[:, :, :2], 1, 2), x[:, :, 2:], rigid_modes(mesh, geom), strip_dofs)
@@ -449,18 +481,19 @@ class Bolted(NamedTuple):
     rigid: Array
 
 
-def bolt_flexibility(h: Harmonics, n_bolts: int, bolt_half_angle) -> Array:
-    """$H$: the patch-mean strip displacement at each bolt per unit force at each bolt, (9 n_b, 9 n_b).
+def bolt_flexibility(h: Harmonics, n_bolts: int, bolt_half_angle) -> SPDFactor:
+    """$H$, factorised: the patch-mean strip displacement at each bolt per unit force at each bolt, (9 n_b)^2.
 
-    It depends on the bolts' angle differences only, so it serves every mesh-point angle.
+    It depends on the bolts' angle differences only, so one factor serves every mesh-point angle.
     """
     n_harmonics = h.load.shape[0] - 1
     ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts, bolt_half_angle)
     g = h.u_strip[:, h.strip_dofs, :]  # (N+1, 9, 9)
-    return jnp.einsum("nsja,nab,nsib->jaib", ops, g, ops).reshape(9 * n_bolts, 9 * n_bolts)
+    matrix = jnp.einsum("nsja,nab,nsib->jaib", ops, g, ops).reshape(9 * n_bolts, 9 * n_bolts)
+    return spd_factor(band_of(matrix, 9 * n_bolts - 1))
 
 
-def bolted(h: Harmonics, flexibility: Array, angle, n_bolts: int, bolt_half_angle) -> Bolted:
+def bolted(h: Harmonics, flexibility: SPDFactor, angle, n_bolts: int, bolt_half_angle) -> Bolted:
     """Hold each bolt patch's mean strip displacement at zero, the bolts at $2\\pi j/n_b$ - `angle`.
 
     `flexibility` is `bolt_flexibility(h, n_bolts, bolt_half_angle)`. The bolt
@@ -479,7 +512,7 @@ def bolted(h: Harmonics, flexibility: Array, angle, n_bolts: int, bolt_half_angl
     )  # (9 n_b, 6)
     r_load = jnp.einsum("kd,kd->k", h.load[MODE_HARMONIC, MODE_SET], h.modes)
     # H is SPD: eliminate rho, then the 6 x 6 Schur complement gives alpha.
-    x = spd_solve(flexibility, jnp.concatenate([u_bar.reshape(-1, 1), phi], axis=1))
+    x = factored_solve(flexibility, jnp.concatenate([u_bar.reshape(-1, 1), phi], axis=1))
     h_u, h_phi = x[:, 0], x[:, 1:]
     alpha = small_solve(phi.T @ h_phi, r_load - phi.T @ h_u)
     rho = (-(h_u + h_phi @ alpha)).reshape(n_bolts, 9)

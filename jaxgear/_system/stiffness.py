@@ -46,6 +46,17 @@ def ring_structural_stiffness(
     return 1.0 / c
 
 
+def _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve):
+    """$K_{fr}$ at `bolt_angle`, or None where the mesh has no ring compliance."""
+    if mesh == "sun" or rigid_ring or (rigid_rim and rigid_sleeve):
+        return None
+    return ring_structural_stiffness(system, bolt_angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
+
+
+def _in_series(k, k_fr):
+    return k if k_fr is None else 1.0 / (1.0 / k + 1.0 / k_fr)
+
+
 def mesh_stiffness_at(
     system: PlanetarySystem,
     mesh: MeshName,
@@ -72,11 +83,8 @@ def mesh_stiffness_at(
     """
     check_mesh_name(mesh)
     k = rigid_mesh_stiffness_at(system.gears, system.material, mesh, phase, system.quadrature_order)
-    if mesh == "sun" or rigid_ring or (rigid_rim and rigid_sleeve):
-        return k
     # K_fr depends on the bolt angle only: evaluate it once per angle, not per phase.
-    k_fr = ring_structural_stiffness(system, bolt_angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
-    return 1.0 / (1.0 / k + 1.0 / k_fr)
+    return _in_series(k, _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve))
 
 
 def mean_mesh_stiffness(
@@ -95,19 +103,19 @@ def mean_mesh_stiffness(
     each smooth piece is integrated by Gauss–Legendre (`order` points,
     default `system.quadrature_order`).
     """
+    check_mesh_name(mesh)
+    k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve)
+    return _cycle_mean_in_series(system, mesh, k_fr, order)
+
+
+def _cycle_mean_in_series(system, mesh, k_fr, order=None):
+    # One ring solve (k_fr) for both pieces of the cycle, not one per piece.
+    gears, material, q = system.gears, system.material, system.quadrature_order
     return cycle_mean(
-        system.gears,
+        gears,
         mesh,
-        lambda ph: mesh_stiffness_at(
-            system,
-            mesh,
-            ph,
-            bolt_angle,
-            rigid_ring=rigid_ring,
-            rigid_rim=rigid_rim,
-            rigid_sleeve=rigid_sleeve,
-        ),
-        system.quadrature_order if order is None else order,
+        lambda ph: _in_series(rigid_mesh_stiffness_at(gears, material, mesh, ph, q), k_fr),
+        q if order is None else order,
     )
 
 
@@ -162,7 +170,10 @@ def mesh_stiffness(
 def _mesh_stiffness(system, mesh, n, bolt_angle, rigid_ring) -> MeshStiffness:
 
     phase = jnp.arange(n) / n
-    k = mesh_stiffness_at(system, mesh, phase, bolt_angle, rigid_ring=rigid_ring)
+    k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, False, False)
+    k = _in_series(
+        rigid_mesh_stiffness_at(system.gears, system.material, mesh, phase, system.quadrature_order), k_fr
+    )
     geo = mesh_geometry(system.gears, mesh)
     return MeshStiffness(
         phase=phase,
@@ -170,7 +181,7 @@ def _mesh_stiffness(system, mesh, n, bolt_angle, rigid_ring) -> MeshStiffness:
         pairs_in_contact=jnp.sum(pair_positions(system.gears, mesh, phase)[1], axis=-1),
         contact_ratio=geo.contact_ratio,
         jump_phases=jnp.stack([jnp.zeros_like(geo.length), geo.double_contact_fraction]),
-        mean=mean_mesh_stiffness(system, mesh, bolt_angle, rigid_ring=rigid_ring),
+        mean=_cycle_mean_in_series(system, mesh, k_fr),
         bolt_angle=jnp.asarray(bolt_angle, dtype=k.dtype),
         mesh=mesh,
         rigid_ring=rigid_ring,
@@ -236,11 +247,9 @@ def sleeve_study(
 
 @eqx.filter_jit
 def _sleeve_row(system, phase, bolt_angle):
-    return (
-        mesh_stiffness_at(system, "ring", phase, bolt_angle),
-        mean_mesh_stiffness(system, "ring", bolt_angle),
-        ring_structural_stiffness(system, bolt_angle),
-    )
+    k_fr = ring_structural_stiffness(system, bolt_angle)  # one ring solve for the row
+    rigid = rigid_mesh_stiffness_at(system.gears, system.material, "ring", phase, system.quadrature_order)
+    return _in_series(rigid, k_fr), _cycle_mean_in_series(system, "ring", k_fr), k_fr
 
 
 @eqx.filter_jit
