@@ -20,7 +20,6 @@ from .._ring.structure import ring_structural_compliance
 from .system import PlanetarySystem
 
 
-@eqx.filter_jit  # one compiled program, also for eager callers (the bolt scan is not cached eagerly)
 def ring_structural_stiffness(
     system: PlanetarySystem, angle, *, rigid_rim: bool = False, rigid_sleeve: bool = False
 ):
@@ -32,9 +31,17 @@ def ring_structural_stiffness(
     - `angle` of the mesh point from a bolt (rad; periodic with $2\\pi/n_b$; any shape).
     - `rigid_rim`, `rigid_sleeve`: make that part rigid (both: infinite).
 
-    Paper §III.B: $K_{fr} = F/(\\delta_r + \\delta_t)$.
+    Paper §III.B: $K_{fr} = F/(\\delta_r + \\delta_t)$. One compiled program per
+    angle shape and flags, shared by every caller (the stiffness tables, the
+    sleeve study, the budget): the angle is always an array, never a static float.
     """
-    angle = jnp.asarray(angle, dtype=jnp.result_type(float))
+    return _ring_structural_stiffness(
+        system, jnp.asarray(angle, dtype=jnp.result_type(float)), rigid_rim, rigid_sleeve
+    )
+
+
+@eqx.filter_jit
+def _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve):
     c = ring_structural_compliance(
         system.gears.ring,
         system.material,
@@ -163,14 +170,15 @@ def mesh_stiffness(
     **Returns:** a `MeshStiffness` (compiled once per mesh, `n` and flag).
     """
     check_mesh_name(mesh)
-    return _mesh_stiffness(system, mesh, n, jnp.asarray(bolt_angle, dtype=jnp.result_type(float)), rigid_ring)
+    bolt_angle = jnp.asarray(bolt_angle, dtype=jnp.result_type(float))
+    # The ring solve is its own compiled program, shared with every other caller.
+    k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, False, False)
+    return _mesh_stiffness(system, mesh, n, bolt_angle, k_fr, rigid_ring)
 
 
 @eqx.filter_jit
-def _mesh_stiffness(system, mesh, n, bolt_angle, rigid_ring) -> MeshStiffness:
-
+def _mesh_stiffness(system, mesh, n, bolt_angle, k_fr, rigid_ring) -> MeshStiffness:
     phase = jnp.arange(n) / n
-    k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, False, False)
     k = _in_series(
         rigid_mesh_stiffness_at(system.gears, system.material, mesh, phase, system.quadrature_order), k_fr
     )
@@ -228,11 +236,15 @@ def sleeve_study(
     phase = jnp.arange(n) / n
 
     bolt_angle = jnp.asarray(bolt_angle, dtype=thicknesses.dtype)
-    # One compiled evaluation per thickness (t is a float leaf: no recompiles);
-    # cheaper to compile than a vmap of the bolted-ring solve.
-    rows = [_sleeve_row(_with_sleeve_thickness(system, t), phase, bolt_angle) for t in thicknesses]
-    k, mean, kfr = (jnp.stack(v) for v in zip(*rows))
-    rigid_mean, rim_only_mean = _sleeve_limits(system, bolt_angle)
+    # One compiled evaluation per thickness (t is a float leaf: no recompiles), the
+    # ring solve (shared with every other caller) apart from the tooth-pair part.
+    systems = [_with_sleeve_thickness(system, t) for t in thicknesses]
+    kfr = jnp.stack([ring_structural_stiffness(st, bolt_angle) for st in systems])
+    rows = [_sleeve_row(st, phase, k) for st, k in zip(systems, kfr)]
+    k, mean = (jnp.stack(v) for v in zip(*rows))
+    rigid_mean, rim_only_mean = _sleeve_limits(
+        system, ring_structural_stiffness(system, bolt_angle, rigid_sleeve=True)
+    )
     return SleeveStudy(
         thickness=thicknesses,
         phase=phase,
@@ -246,16 +258,15 @@ def sleeve_study(
 
 
 @eqx.filter_jit
-def _sleeve_row(system, phase, bolt_angle):
-    k_fr = ring_structural_stiffness(system, bolt_angle)  # one ring solve for the row
+def _sleeve_row(system, phase, k_fr):
     rigid = rigid_mesh_stiffness_at(system.gears, system.material, "ring", phase, system.quadrature_order)
-    return _in_series(rigid, k_fr), _cycle_mean_in_series(system, "ring", k_fr), k_fr
+    return _in_series(rigid, k_fr), _cycle_mean_in_series(system, "ring", k_fr)
 
 
 @eqx.filter_jit
-def _sleeve_limits(system, bolt_angle):
+def _sleeve_limits(system, k_fr_rigid_sleeve):
     # Cycle means of the ring mesh with a rigid ring and with a rigid sleeve.
     return (
-        mean_mesh_stiffness(system, "ring", rigid_ring=True),
-        mean_mesh_stiffness(system, "ring", bolt_angle, rigid_sleeve=True),
+        _cycle_mean_in_series(system, "ring", None),
+        _cycle_mean_in_series(system, "ring", k_fr_rigid_sleeve),
     )
