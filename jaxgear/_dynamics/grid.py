@@ -13,6 +13,7 @@ import fractions
 import math
 
 import jax.numpy as jnp
+import numpy as np
 
 from .._core.checks import concrete_values
 from .._core.custom_types import Array
@@ -26,14 +27,22 @@ def fundamental_period(system: PlanetarySystem) -> int:
     """Fundamental period of the excitation in mesh periods (an integer).
 
     Least common multiple of the mesh period (1), the bolt-passing period
-    $z_r/n_b$ and, when the sun has run-out, the sun's turn relative to the
-    carrier ($z_s$ mesh periods). Computed from integers only.
+    $z_r/n_b$ and, for each member with run-out, its turn relative to the
+    carrier ($z_s$, $z_p$, $z_r$ mesh periods for sun, planets, ring; the
+    carrier's run-out is static in its own frame). Computed from integers only.
     """
     g = system.gears
     periods = [fractions.Fraction(1), fractions.Fraction(g.ring.n_teeth, system.ring_structure.n_bolts)]
-    ecc = concrete_values(system.errors.sun_eccentricity)
-    if ecc is None or float(ecc) != 0.0:
-        periods.append(fractions.Fraction(g.sun.n_teeth))
+    err = system.errors
+    # A run-out repeats once per turn of its member relative to the carrier (traced: assume present).
+    for ecc, teeth in (
+        (err.sun_eccentricity, g.sun.n_teeth),
+        (err.planet_eccentricity, g.planet.n_teeth),
+        (err.ring_eccentricity, g.ring.n_teeth),
+    ):
+        value = concrete_values(ecc)
+        if value is None or np.any(value != 0.0):
+            periods.append(fractions.Fraction(teeth))
     num = 1
     den = 0
     for p in periods:

@@ -28,6 +28,7 @@ from .._core.linalg import solve
 from .._gears.mesh import MAX_PAIRS, cycle_mean, pair_stiffness
 from .._gears.phasing import mesh_phases
 from .._gears.planetary import mesh_geometry
+from .._system.errors import mesh_error_table, per_planet
 from .._system.lumped_stage import LumpedStage
 from .._system.members import StageDynamics
 from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
@@ -142,6 +143,7 @@ class PlanetaryModel(eqx.Module):
     bolt_rate: Array
     planet_angles: Array
     sun_mesh_angles: Array
+    pressure_angle: Array
     sun_error: Array
     ring_error: Array
     sun_error_phase: Array
@@ -149,6 +151,13 @@ class PlanetaryModel(eqx.Module):
     ecc: Array
     ecc_phase: Array
     ecc_rate: Array
+    static_sun: Array
+    static_ring: Array
+    planet_ecc: Array
+    planet_ecc_phase: Array
+    planet_rate: Array
+    ring_ecc: Array
+    ring_ecc_phase: Array
     tooth_separation: bool = eqx.field(static=True)
 
     def __init__(self, system: PlanetarySystem, *, rigid_ring: bool = False, tooth_separation: bool = False):
@@ -206,7 +215,11 @@ class PlanetaryModel(eqx.Module):
         t_out = t_in * (1.0 + g.ring.n_teeth / g.sun.n_teeth)
         f = f.at[layout.index("u_s")].add(t_in / g.sun.base_radius)
         f = f.at[layout.index("u_c")].add(-t_out / g.center_distance)
-        f = f + kp * (bz.T @ err.pin_radial + be.T @ err.pin_tangential)
+        # The carrier's run-out is fixed in the carrier frame: a pin error common to every pin.
+        ecc_c, phase_c = err.carrier_eccentricity, err.carrier_eccentricity_phase
+        pin_r = err.pin_radial + ecc_c * jnp.cos(phase_c - psi)
+        pin_t = err.pin_tangential + ecc_c * jnp.sin(phase_c - psi)
+        f = f + kp * (bz.T @ pin_r + be.T @ pin_t)
 
         gs, gr = mesh_phases(g)
         self.layout = layout
@@ -226,15 +239,26 @@ class PlanetaryModel(eqx.Module):
         self.bolt_rate = jnp.asarray(2 * jnp.pi / g.ring.n_teeth)  # rad of carrier turn per mesh period
         self.planet_angles = psi
         self.sun_mesh_angles = psi - alpha  # psi_sn
-        self.sun_error = err.sun_mesh_error / d_st
-        self.ring_error = err.ring_mesh_error / d_st
-        self.sun_error_phase = err.sun_mesh_error_phase
-        self.ring_error_phase = err.ring_mesh_error_phase
+        self.pressure_angle = jnp.asarray(alpha)
+        # Mesh errors as (planets, harmonics) tables.
+        sun_amp, self.sun_error_phase = mesh_error_table(err.sun_mesh_error, err.sun_mesh_error_phase, n_p)
+        ring_amp, self.ring_error_phase = mesh_error_table(
+            err.ring_mesh_error, err.ring_mesh_error_phase, n_p
+        )
+        self.sun_error, self.ring_error = sun_amp / d_st, ring_amp / d_st
         self.ecc = err.sun_eccentricity / d_st
         self.ecc_phase = err.sun_eccentricity_phase
-        self.ecc_rate = jnp.asarray(
-            2 * jnp.pi / g.sun.n_teeth
-        )  # sun turn relative to carrier per mesh period
+        # Turn rates relative to the carrier, rad per mesh period: sun +, planets -, ring - (carrier frame).
+        self.ecc_rate = jnp.asarray(2 * jnp.pi / g.sun.n_teeth)
+        self.planet_rate = jnp.asarray(2 * jnp.pi / g.planet.n_teeth)
+        # A thicker planet tooth closes both meshes earlier by (ds/2) cos(alpha).
+        thick = per_planet(err.tooth_thickness_error, n_p)
+        self.static_sun = 0.5 * thick * jnp.cos(g.sun.pressure_angle) / d_st
+        self.static_ring = 0.5 * thick * jnp.cos(g.ring.pressure_angle) / d_st
+        self.planet_ecc = per_planet(err.planet_eccentricity, n_p) / d_st
+        self.planet_ecc_phase = per_planet(err.planet_eccentricity_phase, n_p)
+        self.ring_ecc = err.ring_eccentricity / d_st
+        self.ring_ecc_phase = err.ring_eccentricity_phase
         self.tooth_separation = tooth_separation
 
     # --- pieces of the vector field ------------------------------------
@@ -268,24 +292,47 @@ class PlanetaryModel(eqx.Module):
         """Mesh errors $(e_s, \\dot e_s, e_r, \\dot e_r)$ per planet, nondimensional, at time `t`.
 
         `offsets` as in `stiffness`: the mesh-frequency errors are evaluated
-        once, the sun's run-out per offset.
+        once, the run-outs per offset. Each error is a displacement $d$ of a
+        member's teeth, seen by a mesh as $b \\cdot d$ with the mesh's row $b$
+        (`jaxgear/_dynamics/matrices.py`): the sun's and the ring's translation,
+        $\\delta \\mathrel{+}= E\\sin(\\phi - \\psi_{sn})$ resp. $E\\sin(\\phi - \\psi_{rn})$;
+        a planet's, in its $(\\zeta, \\eta)$ frame, $-E\\sin(\\phi + \\alpha_s)$ on the
+        sun mesh and $-E\\sin(\\phi - \\alpha_r)$ on the ring mesh, with $\\phi$ the
+        run-out's angle at time $t$ in the carrier frame.
         """
         t = jnp.asarray(t)[..., None]
         w = 2 * jnp.pi
-        arg_s = w * (t + self.gamma_sun) + self.sun_error_phase
-        arg_r = w * (t + self.gamma_ring) + self.ring_error_phase
-        e_s = self.sun_error * jnp.sin(arg_s)
-        de_s = self.sun_error * w * jnp.cos(arg_s)
-        e_r = self.ring_error * jnp.sin(arg_r)
-        de_r = self.ring_error * w * jnp.cos(arg_r)
+
+        def mesh_error(amp, phase, gamma):  # sum over harmonics h of E sin(2 pi h (t + gamma) + beta)
+            h = jnp.arange(1, amp.shape[-1] + 1, dtype=amp.dtype)
+            arg = w * h * (t + gamma)[..., None] + phase
+            return jnp.sum(amp * jnp.sin(arg), -1), jnp.sum(amp * w * h * jnp.cos(arg), -1)
+
+        e_s, de_s = mesh_error(self.sun_error, self.sun_error_phase, self.gamma_sun)
+        e_r, de_r = mesh_error(self.ring_error, self.ring_error_phase, self.gamma_ring)
+        e_s, e_r = e_s + self.static_sun, e_r + self.static_ring
         if offsets is not None:
             t = t + offsets[:, None]
             shape = offsets.shape + e_s.shape[-1:]
             e_r, de_r = jnp.broadcast_to(e_r, shape), jnp.broadcast_to(de_r, shape)
-        # Sun run-out rotating with the sun: delta_sn += E sin(phi_e - psi_sn).
-        arg_e = self.ecc_phase + self.ecc_rate * t - self.sun_mesh_angles
-        e_s = e_s + self.ecc * jnp.sin(arg_e)
-        de_s = de_s + self.ecc * self.ecc_rate * jnp.cos(arg_e)
+
+        def run_out(amp, phase, rate, direction):  # E sin(phase + rate t - direction) and its rate
+            arg = phase + rate * t - direction
+            return amp * jnp.sin(arg), amp * rate * jnp.cos(arg)
+
+        alpha_s = alpha_r = self.pressure_angle
+        parts_s = [
+            run_out(self.ecc, self.ecc_phase, self.ecc_rate, self.sun_mesh_angles),
+            run_out(-self.planet_ecc, self.planet_ecc_phase, -self.planet_rate, -alpha_s),
+        ]
+        parts_r = [
+            run_out(self.ring_ecc, self.ring_ecc_phase, -self.bolt_rate, self.planet_angles + alpha_r),
+            run_out(-self.planet_ecc, self.planet_ecc_phase, -self.planet_rate, alpha_r),
+        ]
+        for e, de in parts_s:
+            e_s, de_s = e_s + e, de_s + de
+        for e, de in parts_r:
+            e_r, de_r = e_r + e, de_r + de
         return e_s, de_s, e_r, de_r
 
     def forces_and_deflections(self, t, x, v):

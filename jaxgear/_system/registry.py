@@ -41,12 +41,19 @@ def _leaf(name: str, unit: str, path: Callable, description: str, rule: Rule) ->
     return Parameter(name, unit, path, lambda s, v: eqx.tree_at(path, s, v), description, rule)
 
 
-def _planet_one(name: str, unit: str, get_array: Callable, description: str) -> Parameter:
-    # Planet 1's entry of a per-planet array.
-    def set_(s, v):
-        return eqx.tree_at(get_array, s, get_array(s).at[0].set(v))
+def _planet_one(name: str, unit: str, get_array: Callable, description: str, rule: Rule = "any") -> Parameter:
+    # Planet 1's entry (its first harmonic, for a mesh-error table) of a per-planet field;
+    # a scalar field (the same for every planet) is the value itself. The other planets keep theirs.
+    def get(s):
+        value = jnp.asarray(get_array(s))
+        return value[(0,) * value.ndim]
 
-    return Parameter(name, unit, lambda s: get_array(s)[0], set_, description, "any")
+    def set_(s, v):
+        value = jnp.asarray(get_array(s))
+        new = v if value.ndim == 0 else value.at[(0,) * value.ndim].set(v)
+        return eqx.tree_at(get_array, s, new)
+
+    return Parameter(name, unit, get, set_, description, rule)
 
 
 def _face_width() -> Parameter:
@@ -128,18 +135,18 @@ _ENTRIES = (
         "carrier radial support stiffness",
         "nonnegative",
     ),
-    _leaf(
+    _planet_one(
         "sun_mesh_error",
         "m",
         lambda s: s.errors.sun_mesh_error,
-        "sun-planet comprehensive mesh error amplitude",
+        "sun-planet comprehensive mesh error amplitude (planet 1's first harmonic where per planet)",
         "nonnegative",
     ),
-    _leaf(
+    _planet_one(
         "ring_mesh_error",
         "m",
         lambda s: s.errors.ring_mesh_error,
-        "ring-planet comprehensive mesh error amplitude",
+        "ring-planet comprehensive mesh error amplitude (planet 1's first harmonic where per planet)",
         "nonnegative",
     ),
     _planet_one(
@@ -152,6 +159,27 @@ _ENTRIES = (
         "pin_radial_error", "m", lambda s: s.errors.pin_radial, "planet 1's radial pin-hole position error"
     ),
     _leaf("sun_eccentricity", "m", lambda s: s.errors.sun_eccentricity, "sun run-out", "nonnegative"),
+    _planet_one(
+        "planet_eccentricity",
+        "m",
+        lambda s: s.errors.planet_eccentricity,
+        "planet run-out (planet 1's where per planet)",
+        "nonnegative",
+    ),
+    _leaf("ring_eccentricity", "m", lambda s: s.errors.ring_eccentricity, "ring run-out", "nonnegative"),
+    _leaf(
+        "carrier_eccentricity",
+        "m",
+        lambda s: s.errors.carrier_eccentricity,
+        "offset of the pin circle from the carrier axis",
+        "nonnegative",
+    ),
+    _planet_one(
+        "tooth_thickness_error",
+        "m",
+        lambda s: s.errors.tooth_thickness_error,
+        "planet tooth-thickness deviation (planet 1's where per planet)",
+    ),
 )
 
 #: Every named parameter, by name.

@@ -1,0 +1,170 @@
+"""The error model per planet and per mesh (harmonics, run-outs, tooth thickness, carrier run-out).
+
+Anchors: the Lin & Parker (1999) mesh deflections (`jaxgear/_dynamics/model.py`,
+`docs/validation.md` H for the pin errors); the equivalences below are exact
+consequences of the model's kinematics, each computed along a different path.
+"""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+
+from helpers import assert_close, paper_ring_system, rejects
+
+E_MESH = 2e-6  # the preset's mesh-error amplitude (m)
+P = 3
+
+
+def errors(**kw):
+    """An ErrorModel in the general shapes: (planets, 2 harmonics) mesh errors, per-planet arrays."""
+    base = dict(
+        sun_mesh_error=np.zeros((P, 2)),
+        ring_mesh_error=np.zeros((P, 2)),
+        sun_mesh_error_phase=np.zeros((P, 2)),
+        ring_mesh_error_phase=np.zeros((P, 2)),
+        pin_radial=np.zeros(P),
+        pin_tangential=np.zeros(P),
+        tooth_thickness_error=np.zeros(P),
+        carrier_eccentricity=0.0,
+        carrier_eccentricity_phase=0.0,
+    )
+    base.update({k: np.asarray(v, dtype=float) for k, v in kw.items()})
+    return jg.ErrorModel(**base)
+
+
+def sharing(err):
+    r = jg.load_sharing(paper_ring_system(errors=err))
+    assert r.status == jg.STATUS.successful, r.message
+    assert not bool(r.contact_lost)
+    return r
+
+
+COEFFS = ("external", "internal", "mean_based_external", "mean_based_internal")
+
+
+def test_general_shapes_reproduce_the_scalar_error_model():
+    # The preset's scalar mesh errors (first harmonic, all planets) and its pin error,
+    # given as per-planet two-harmonic tables with the second harmonic zero.
+    scalar = jg.load_sharing(paper_ring_system())
+    pin = np.asarray(paper_ring_system().errors.pin_tangential)
+    table = np.array([[E_MESH, 0.0]] * P)
+    general = sharing(errors(sun_mesh_error=table, ring_mesh_error=table, pin_tangential=pin))
+    for name in COEFFS + ("per_planet_internal",):
+        assert_close(getattr(general, name), getattr(scalar, name), atol=1e-13, name=name)
+
+
+def test_relabelling_the_planets_permutes_their_coefficients():
+    # Planets in phase (z_s + z_r = 210 divides by 3) and 24 bolts: turning every
+    # per-planet error over to the next planet is a rotation of the stage by 120 deg.
+    rng = np.random.default_rng(7)
+    kw = dict(
+        ring_mesh_error=rng.uniform(0, 4e-6, (P, 2)),
+        ring_mesh_error_phase=rng.uniform(0, 2 * np.pi, (P, 2)),
+        sun_mesh_error=rng.uniform(0, 4e-6, (P, 2)),
+        pin_tangential=rng.uniform(-30e-6, 30e-6, P),
+        pin_radial=rng.uniform(-30e-6, 30e-6, P),
+        tooth_thickness_error=rng.uniform(-10e-6, 10e-6, P),
+    )
+    a = sharing(errors(**kw))
+    b = sharing(errors(**{k: np.roll(v, 1, axis=0) for k, v in kw.items()}))
+    for name in ("per_planet_external", "per_planet_internal"):
+        assert_close(getattr(b, name), np.roll(getattr(a, name), 1), atol=1e-10, name=name)
+    for name in COEFFS:
+        assert_close(getattr(b, name), getattr(a, name), atol=1e-10, name=name)
+    assert float(a.internal) > 1.01  # the errors matter
+
+
+def test_static_errors_act_linearly_on_mean_based_sharing():
+    # With contact kept the model is linear: halving every error halves (LSC - 1) of the
+    # mean-based coefficients (mesh errors have zero mean and do not enter them).
+    kw = dict(
+        pin_tangential=[40e-6, -10e-6, 0.0],
+        pin_radial=[0.0, 15e-6, 0.0],
+        tooth_thickness_error=[0.0, 0.0, 20e-6],
+        carrier_eccentricity=25e-6,
+        carrier_eccentricity_phase=0.4,
+        ring_mesh_error=np.full((P, 2), 1e-6),
+    )
+    full = sharing(errors(**kw))
+    half = sharing(errors(**{k: v if k.endswith("phase") else 0.5 * np.asarray(v) for k, v in kw.items()}))
+    for name in ("mean_based_external", "mean_based_internal"):
+        ratio = (float(getattr(half, name)) - 1) / (float(getattr(full, name)) - 1)
+        assert ratio == pytest.approx(0.5, rel=1e-6), name
+
+
+def test_tooth_thickness_is_a_tangential_teeth_offset():
+    # A tooth thicker by ds closes both meshes by (ds/2) cos(alpha): the same as the
+    # planet's teeth moved back along the carrier's rotation by ds/2, which is a
+    # tangential pin error of -ds/2 except for one term: the pin error moves the
+    # planet's body, on which the carrier frame's centripetal term -omega_c^2 m_p acts,
+    # and the tooth thickness does not. So (LSC - 1) agree to the order of
+    # omega_c^2 m_p / k_p (2.5e-4 here), by the same factor for every coefficient.
+    ds = 30e-6
+    s = paper_ring_system()
+    omega_c = float(s.operating.input_speed) * 48 / (48 + 162)
+    order = omega_c**2 * float(s.dynamics.planet.mass) / float(s.dynamics.planet.bearing_stiffness)
+    thick = sharing(errors(tooth_thickness_error=[ds, 0.0, 0.0]))
+    pin = sharing(errors(pin_tangential=[-ds / 2, 0.0, 0.0]))
+    ratios = [(float(getattr(thick, n)) - 1) / (float(getattr(pin, n)) - 1) for n in COEFFS]
+    assert abs(ratios[0] - 1) < 2 * order, ratios
+    assert_close(ratios, [ratios[0]] * len(ratios), atol=1e-9, name="(LSC - 1) ratios")
+    assert float(thick.mean_based_external) > 1.001
+
+
+def test_carrier_run_out_is_a_common_pin_error():
+    e, beta = 40e-6, 0.7
+    psi = np.asarray(paper_ring_system().gears.planet_angles)
+    carrier = sharing(errors(carrier_eccentricity=e, carrier_eccentricity_phase=beta))
+    pins = sharing(errors(pin_radial=e * np.cos(beta - psi), pin_tangential=e * np.sin(beta - psi)))
+    for name in COEFFS + ("per_planet_internal",):
+        assert_close(getattr(carrier, name), getattr(pins, name), atol=1e-10, name=name)
+
+
+def test_run_outs_set_the_fundamental_period():
+    # Once per member turn relative to the carrier: z_s = 48, z_p = 57, z_r = 162 mesh
+    # periods, with the bolt passing every 162/24 = 6.75 (alone: 27).
+    s = paper_ring_system(errors=False)
+    assert jg.fundamental_period(s) == 27
+    for field, period in (
+        ("sun_eccentricity", 432),
+        ("planet_eccentricity", 513),
+        ("ring_eccentricity", 162),
+        ("carrier_eccentricity", 27),
+    ):
+        err = jg.ErrorModel.none(P)
+        err = jg.ErrorModel(**{**{f: getattr(err, f) for f in err.__dataclass_fields__}, field: 1e-6})
+        assert jg.fundamental_period(paper_ring_system(errors=err)) == period, field
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(sun_mesh_error=np.zeros((2, 3))), r"sun_mesh_error has shape \(2, 3\).*1 or n_planets = 3"),
+        (dict(ring_mesh_error=np.zeros((3, 2, 1))), r"ring_mesh_error has shape \(3, 2, 1\).*harmonics"),
+        (
+            dict(ring_mesh_error=np.zeros((3, 2)), ring_mesh_error_phase=np.zeros((3, 3))),
+            r"ring_mesh_error_phase \(shape \(3, 3\)\).*broadcast against ring_mesh_error",
+        ),
+        (dict(sun_mesh_error=-1e-6), r"sun_mesh_error=-1e-06 is invalid: it must be >= 0"),
+        (dict(planet_eccentricity=[1e-6, -1e-6, 0.0]), r"planet_eccentricity=.*it must be >= 0"),
+        (dict(tooth_thickness_error=np.zeros(4)), r"tooth_thickness_error has shape \(4,\).*\(3,\)"),
+        (dict(ring_eccentricity=np.zeros(3)), r"ring_eccentricity has shape \(3,\).*must be a scalar"),
+        (dict(carrier_eccentricity_phase=float("nan")), r"carrier_eccentricity_phase=nan.*finite"),
+    ],
+)
+def test_bad_error_models_are_rejected(kw, match):
+    base = {f: getattr(jg.ErrorModel.none(P), f) for f in jg.ErrorModel.__dataclass_fields__}
+    with pytest.raises(ValueError, match=match):
+        paper_ring_system(errors=jg.ErrorModel(**{**base, **kw}))
+
+
+def test_per_planet_registry_entries_keep_the_other_planets():
+    # A named parameter of a per-planet field sets planet 1's value; the rest stay.
+    s = paper_ring_system(errors=errors(tooth_thickness_error=[1e-6, 2e-6, 3e-6]))
+    t = jg.replace(s, tooth_thickness_error=5e-6)
+    np.testing.assert_array_equal(np.asarray(t.errors.tooth_thickness_error), [5e-6, 2e-6, 3e-6])
+    with rejects(r"ring_eccentricity=-1e-06", "ring_eccentricity", -1e-06):
+        jg.replace(s, ring_eccentricity=-1e-6)
+    assert float(jnp.asarray(jg.get_parameter(s, "sun_mesh_error"))) == 0.0
