@@ -20,11 +20,10 @@ from jaxtyping import Array, Float
 
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
-from .._system.registry import PARAMETERS, get_parameter
+from .._system.registry import PARAMETERS, get_parameter, replace_value
 from .._system.system import PlanetarySystem
+from .coefficients import load_sharing
 from .evaluate import check_names, evaluate
-
-_evaluate_jit = eqx.filter_jit(evaluate)
 
 
 def _named(params, outputs):
@@ -161,10 +160,11 @@ def finite_difference(
     """
     _named((param,), (output,))
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs = tuple(sorted(load_sharing_kwargs.items()))
-    f = _evaluate_jit
     p0 = float(get_parameter(system, param))
     h = rel_step * (abs(p0) if p0 != 0 else 1.0)
-    hi = float(f(system, jnp.array([p0 + h]), (param,), (output,), kwargs)[0][0])
-    lo = float(f(system, jnp.array([p0 - h]), (param,), (output,), kwargs)[0][0])
-    return float(np.float64(hi - lo) / (2 * h))
+
+    def at(value):  # the eager load_sharing: one compiled solve for every parameter and output
+        result = load_sharing(replace_value(system, param, value), **load_sharing_kwargs)
+        return float(getattr(result, output))
+
+    return float(np.float64(at(p0 + h) - at(p0 - h)) / (2 * h))
