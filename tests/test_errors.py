@@ -5,6 +5,7 @@ Anchors: the Lin & Parker (1999) mesh deflections (`jaxgear/_dynamics/model.py`,
 consequences of the model's kinematics, each computed along a different path.
 """
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -168,3 +169,55 @@ def test_per_planet_registry_entries_keep_the_other_planets():
     with rejects(r"ring_eccentricity=-1e-06", "ring_eccentricity", -1e-06):
         jg.replace(s, ring_eccentricity=-1e-6)
     assert float(jnp.asarray(jg.get_parameter(s, "sun_mesh_error"))) == 0.0
+
+
+def test_run_outs_are_member_displacements_seen_through_the_mesh_rows():
+    # Each run-out is its member's teeth displaced by E(cos phi, sin phi) with phi turning
+    # at the member's rate relative to the carrier; a mesh sees b . d with its row b of the
+    # Lin & Parker mesh vectors. Built here from the rows, against the model's excitation,
+    # at several times and through the periodic solve's offsets path.
+    from jaxgear._dynamics.model import PlanetaryModel
+
+    err = jg.ErrorModel.none(P)
+    fields = {f: getattr(err, f) for f in jg.ErrorModel.__dataclass_fields__}
+    fields.update(
+        sun_eccentricity=3e-6,
+        sun_eccentricity_phase=0.3,
+        planet_eccentricity=np.array([5e-6, 0.0, 2e-6]),
+        planet_eccentricity_phase=np.array([1.1, 0.0, -0.4]),
+        ring_eccentricity=7e-6,
+        ring_eccentricity_phase=-0.8,
+    )
+    s = paper_ring_system(errors=jg.ErrorModel(**fields))
+    m = eqx.filter_jit(PlanetaryModel)(s)
+    excitation = eqx.filter_jit(lambda t, offsets=None: m.excitation(t, offsets))
+    lay, d = m.layout, float(m.displacement_scale)
+    z_s, z_p, z_r = 48, 57, 162
+    b_s, b_r = np.asarray(m.b_sun), np.asarray(m.b_ring)
+
+    def displacement(t):  # every member's teeth displacement (m), in layout order
+        x = np.zeros(lay.size)
+        for name, e, phase, rate in (
+            ("s", 3e-6, 0.3, 2 * np.pi / z_s),
+            ("r", 7e-6, -0.8, -2 * np.pi / z_r),
+        ):
+            x[lay.index(f"x_{name}")] = e * np.cos(phase + rate * t)
+            x[lay.index(f"y_{name}")] = e * np.sin(phase + rate * t)
+        for n, (e, phase) in enumerate(zip([5e-6, 0.0, 2e-6], [1.1, 0.0, -0.4])):
+            i = lay.planet(n)[0]
+            x[i], x[i + 1] = e * np.cos(phase - 2 * np.pi * t / z_p), e * np.sin(phase - 2 * np.pi * t / z_p)
+        return x
+
+    for t in (0.0, 0.37, 5.2, 40.9):
+        e_s, de_s, e_r, de_r = (np.asarray(v) * d for v in excitation(jnp.asarray(t)))
+        assert_close(e_s, b_s @ displacement(t), atol=1e-18, name="sun mesh")
+        assert_close(e_r, b_r @ displacement(t), atol=1e-18, name="ring mesh")
+        h = 1e-4  # time derivative (per mesh period) against a central difference
+        for v, b in ((de_s, b_s), (de_r, b_r)):
+            fd = b @ (displacement(t + h) - displacement(t - h)) / (2 * h)
+            assert_close(v, fd, atol=1e-15, name="rate")
+    offsets = jnp.arange(4.0) * 27
+    with_offsets = excitation(jnp.asarray(0.37), offsets)
+    for k in range(4):
+        for u, w in zip(with_offsets, excitation(jnp.asarray(0.37 + 27 * k))):
+            assert_close(np.asarray(u[k]), np.asarray(w), atol=1e-15, name="offsets path")
