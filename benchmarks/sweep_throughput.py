@@ -15,6 +15,9 @@ import json
 import os
 import pathlib
 import platform
+import subprocess
+import sys
+import tempfile
 import time
 
 import jax
@@ -78,10 +81,27 @@ def main() -> None:
     parser.add_argument("--dtype", choices=["float64", "float32", "both"], default="both")
     args = parser.parse_args()
     rows = []
-    for dtype in ("float64", "float32") if args.dtype == "both" else (args.dtype,):
-        jax.config.update("jax_enable_x64", dtype == "float64")
-        jax.clear_caches()
-        rows += run(dtype, args.sizes, args.repeats)
+    if args.dtype == "both":
+        # One process per precision: JAX's x64 flag is not meant to change inside a process
+        # (constants traced under one setting meet indices of the other).
+        for dtype in ("float64", "float32"):
+            with tempfile.TemporaryDirectory() as tmp:
+                out = pathlib.Path(tmp) / "rows.json"
+                cmd = [
+                    sys.executable,
+                    __file__,
+                    "--dtype",
+                    dtype,
+                    "--json",
+                    str(out),
+                    "--repeats",
+                    str(args.repeats),
+                ]
+                subprocess.run([*cmd, "--sizes", *map(str, args.sizes)], check=True)
+                rows += json.loads(out.read_text())["rows"]
+    else:
+        jax.config.update("jax_enable_x64", args.dtype == "float64")
+        rows = run(args.dtype, args.sizes, args.repeats)
     result = {"machine": platform.platform(), "cpus": os.cpu_count(), "rows": rows}
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
