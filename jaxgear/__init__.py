@@ -36,6 +36,11 @@ from ._analysis.sensitivity import finite_difference as finite_difference
 from ._analysis.sensitivity import sensitivity as sensitivity
 from ._analysis.sweep import SweepTable as SweepTable
 from ._analysis.sweep import sweep as sweep
+from ._analysis.tolerance import Tolerance as Tolerance
+from ._analysis.tolerance import ToleranceStudy as ToleranceStudy
+from ._analysis.tolerance import harrell_davis as harrell_davis
+from ._analysis.tolerance import robust_coefficient as robust_coefficient
+from ._analysis.tolerance import tolerance_study as tolerance_study
 from ._core.cache import enable_compilation_cache as enable_compilation_cache
 from ._core.status import STATUS as STATUS
 from ._dynamics.grid import fundamental_period as fundamental_period

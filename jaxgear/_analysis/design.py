@@ -78,6 +78,11 @@ def ring_mesh_stiffness(system: PlanetarySystem, param: str = "sleeve_thickness"
     """Cycle-mean ring–planet mesh stiffness mid-way between bolts (N/m), optionally with `param` = `value`."""
     if value is not None:
         system = replace_value(system, param, value)
+    return _ring_mesh_mean(system)
+
+
+@eqx.filter_jit  # one compiled program for every value (eager: ~0.2 s a call op by op)
+def _ring_mesh_mean(system):
     return mean_mesh_stiffness(system, "ring", jnp.pi / system.ring_structure.n_bolts)
 
 

@@ -1,0 +1,343 @@
+"""Tolerance studies: load sharing over manufacturing tolerances by Monte Carlo, and a robust objective.
+
+Each `Tolerance` is the distribution of one `ErrorModel` field's deviation
+from the system's value: uniform on $[-a, a]$ or normal with standard
+deviation $\\sigma$ (e.g. from an ISO 1328 accuracy grade or a carrier
+position tolerance given by the user), drawn independently for every planet
+and harmonic of a per-planet field. Amplitudes (mesh errors, run-outs) are
+taken as $|{\\rm nominal} + {\\rm deviation}|$, so every sample is a valid
+error model; phases and signed errors are nominal + deviation.
+
+`tolerance_study` evaluates `n_samples` draws in vmapped, jitted chunks of
+`chunk_size` (memory-bounded) and summarises each coefficient: mean,
+standard deviation, 95th and 99th percentiles, maximum and the Monte Carlo
+standard error of the mean, $s/\\sqrt{n}$. The same key gives the same
+numbers. A failed sample keeps its status and NaN coefficients; the
+summaries are over the successful ones.
+
+`robust_coefficient` is the same study as a pure function of the system, for
+`jax.grad` / `jax.jacfwd` (e.g. with respect to the sleeve thickness, with
+common random numbers): its quantile is the Harrell–Davis estimator (F. E.
+Harrell and C. E. Davis, "A new distribution-free quantile estimator",
+Biometrika 69(3), 1982), a Beta-weighted sum of all order statistics, which
+is continuous where samples change order.
+"""
+
+import sys
+import time
+from collections.abc import Sequence
+from typing import Literal
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
+from .._dynamics.grid import fundamental_period
+from .._system.errors import ErrorModel
+from .._system.system import PlanetarySystem
+from .coefficients import load_sharing
+from .evaluate import check_names
+
+#: ErrorModel fields that are amplitudes (sampled as |nominal + deviation|).
+AMPLITUDES = (
+    "sun_mesh_error",
+    "ring_mesh_error",
+    "sun_eccentricity",
+    "planet_eccentricity",
+    "ring_eccentricity",
+    "carrier_eccentricity",
+)
+#: Per-planet fields drawn as (n_planets,); mesh errors as (n_planets, harmonics).
+_PER_PLANET = (
+    "pin_radial",
+    "pin_tangential",
+    "planet_eccentricity",
+    "planet_eccentricity_phase",
+    "tooth_thickness_error",
+)
+_TABLES = ("sun_mesh_error", "sun_mesh_error_phase", "ring_mesh_error", "ring_mesh_error_phase")
+
+
+class Tolerance(eqx.Module):
+    """The distribution of one `ErrorModel` field's deviation.
+
+    **Arguments:** `field`, an `ErrorModel` field name (e.g. `"pin_tangential"`,
+    `"ring_mesh_error"`); `distribution`, `"uniform"` (on $[-w, w]$) or
+    `"normal"` (standard deviation $w$); `width` $w$ (m or rad, > 0).
+    """
+
+    field: str = eqx.field(static=True)
+    distribution: Literal["uniform", "normal"] = eqx.field(static=True)
+    width: float = eqx.field(static=True)
+
+    def __check_init__(self):
+        if self.field not in ErrorModel.__dataclass_fields__:
+            raise ValueError(
+                f"field={self.field!r} is invalid: it must be an ErrorModel field, one of "
+                f"{sorted(ErrorModel.__dataclass_fields__)}."
+            )
+        if self.distribution not in ("uniform", "normal"):
+            raise ValueError(
+                f"distribution={self.distribution!r} is invalid: it must be 'uniform' or 'normal'."
+            )
+        if not (np.isfinite(self.width) and self.width >= 0):
+            raise ValueError(f"width={self.width!r} is invalid: it must be finite and >= 0.")
+
+    @staticmethod
+    def uniform(field: str, half_width: float) -> "Tolerance":
+        """Deviation of `field` uniform on [-half_width, half_width]."""
+        return Tolerance(field, "uniform", float(half_width))
+
+    @staticmethod
+    def normal(field: str, std: float) -> "Tolerance":
+        """Deviation of `field` normal with standard deviation `std`."""
+        return Tolerance(field, "normal", float(std))
+
+
+def _field_shape(system: PlanetarySystem, field: str) -> tuple[int, ...]:
+    value = jnp.shape(getattr(system.errors, field))
+    n_p = system.n_planets
+    if field in _TABLES:
+        table = {0: (1, 1), 1: (*value, 1)}.get(len(value), value)
+        return (n_p, table[1])
+    if field in _PER_PLANET:
+        return (n_p,)
+    return ()
+
+
+def _check_tolerances(system, tolerances) -> tuple[Tolerance, ...]:
+    tolerances = tuple(tolerances)
+    if not all(isinstance(t, Tolerance) for t in tolerances):
+        raise ValueError(f"tolerances={tolerances!r} is invalid: it must be a sequence of jaxgear.Tolerance.")
+    fields = [t.field for t in tolerances]
+    if len(set(fields)) != len(fields):
+        raise ValueError(f"tolerances name the fields {fields}, which is invalid: each field at most once.")
+    return tolerances
+
+
+def draw(
+    system: PlanetarySystem, tolerances: Sequence[Tolerance], n_samples: int, key
+) -> dict[str, jax.Array]:
+    """The sampled values of every toleranced field: `{field: (n_samples, *shape)}` (SI)."""
+    out = {}
+    for i, tol in enumerate(_check_tolerances(system, tolerances)):
+        shape = (int(n_samples), *_field_shape(system, tol.field))
+        k = jax.random.fold_in(key, i)
+        unit = (
+            jax.random.uniform(k, shape, minval=-1.0, maxval=1.0, dtype=jnp.result_type(float))
+            if tol.distribution == "uniform"
+            else jax.random.normal(k, shape, dtype=jnp.result_type(float))
+        )
+        nominal = jnp.broadcast_to(
+            jnp.reshape(getattr(system.errors, tol.field), _nominal_shape(system, tol.field)), shape[1:]
+        )
+        value = nominal + tol.width * unit
+        out[tol.field] = jnp.abs(value) if tol.field in AMPLITUDES else value
+    return out
+
+
+def _nominal_shape(system, field):
+    value = jnp.shape(getattr(system.errors, field))
+    if field in _TABLES and len(value) < 2:
+        return {0: (1, 1), 1: (*value, 1)}[len(value)]
+    return value
+
+
+def with_errors(system: PlanetarySystem, values: dict) -> PlanetarySystem:
+    """`system` with the `ErrorModel` fields in `values` replaced (may be traced)."""
+    names = tuple(values)
+    return eqx.tree_at(lambda s: tuple(getattr(s.errors, n) for n in names), system, tuple(values.values()))
+
+
+def _settings(system, tolerances, kwargs):
+    # The fundamental period with every toleranced run-out present.
+    probe = with_errors(
+        system,
+        {
+            t.field: jnp.abs(getattr(system.errors, t.field)) + t.width
+            for t in tolerances
+            if "eccentricity" in t.field
+        },
+    )
+    kwargs = dict(kwargs)
+    kwargs.setdefault("fundamental", fundamental_period(probe))
+    return tuple(sorted(kwargs.items()))
+
+
+def _one(system, values, outputs, kwargs):
+    ls = load_sharing(with_errors(system, values), **dict(kwargs))
+    c = jnp.stack([getattr(ls, o) for o in outputs])
+    ok = ls.status == STATUS.successful
+    status = STATUS.where(jnp.all(jnp.isfinite(c)) | ~ok, ls.status, STATUS.nonfinite)
+    return jnp.where(ok & jnp.isfinite(c), c, jnp.nan), status_code_array(status)
+
+
+@eqx.filter_jit
+def _chunk(system, values, outputs, kwargs):
+    return jax.vmap(lambda v: _one(system, v, outputs, kwargs))(values)
+
+
+class ToleranceStudy(eqx.Module):
+    """Result of `tolerance_study`.
+
+    **Fields:** `outputs` (names); `samples` (n, outputs), the coefficients
+    of every draw (NaN where it failed); `status` (n,), a `jaxgear.STATUS`;
+    `drawn`, `{field: (n, *shape)}`, the sampled errors (SI); `mean`, `std`,
+    `p95`, `p99`, `max`, `standard_error` (outputs,), over the successful
+    samples; `n_ok`; `elapsed` (s).
+    """
+
+    outputs: tuple[str, ...] = eqx.field(static=True)
+    samples: np.ndarray
+    status: STATUS
+    drawn: dict
+    mean: np.ndarray
+    std: np.ndarray
+    p95: np.ndarray
+    p99: np.ndarray
+    max: np.ndarray
+    standard_error: np.ndarray
+    n_ok: int = eqx.field(static=True)
+    elapsed: float = eqx.field(static=True)
+
+    def summary(self) -> str:
+        """A table of the summaries, one row per coefficient."""
+        head = f"{'coefficient':<22}{'mean':>10}{'std':>10}{'p95':>10}{'p99':>10}{'max':>10}{'s.e.':>10}"
+        rows = [head]
+        for i, o in enumerate(self.outputs):
+            rows.append(
+                f"{o:<22}{self.mean[i]:10.5f}{self.std[i]:10.5f}{self.p95[i]:10.5f}"
+                f"{self.p99[i]:10.5f}{self.max[i]:10.5f}{self.standard_error[i]:10.2e}"
+            )
+        rows.append(f"({self.n_ok} of {self.samples.shape[0]} samples successful)")
+        return "\n".join(rows)
+
+
+def tolerance_study(
+    system: PlanetarySystem,
+    tolerances: Sequence[Tolerance],
+    n_samples: int,
+    key,
+    *,
+    outputs: str | Sequence[str] = ("external", "internal"),
+    chunk_size: int = 64,
+    progress: bool | None = None,
+    **load_sharing_kwargs,
+) -> ToleranceStudy:
+    """Monte Carlo load sharing over manufacturing tolerances.
+
+    **Arguments:**
+
+    - `system`: the nominal `PlanetarySystem` (its errors are the nominal values).
+    - `tolerances`: `Tolerance`s (`Tolerance.uniform`, `Tolerance.normal`), each field at most once.
+    - `n_samples`: number of draws (>= 1).
+    - `key`: a `jax.random` key; the same key gives the same numbers.
+    - `outputs`: `LoadSharing` coefficient names.
+    - `chunk_size`: samples per vmapped call (memory bound); the last chunk is padded.
+    - `progress`: a line per chunk on stderr (default: more than 4 chunks).
+    - other keywords go to `load_sharing` (e.g. `steps_per_period`).
+
+    **Returns:** a `ToleranceStudy`.
+    """
+    start = time.perf_counter()
+    tolerances = _check_tolerances(system, tolerances)
+    _, outputs = check_names((), outputs)
+    n = int(n_samples)
+    if n < 1:
+        raise ValueError(f"n_samples={n_samples!r} is invalid: it must be >= 1.")
+    if int(chunk_size) < 1:
+        raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
+    chunk = min(int(chunk_size), n)
+    kwargs = _settings(system, tolerances, load_sharing_kwargs)
+    drawn = draw(system, tolerances, n, key)
+    n_chunks = -(-n // chunk)
+    progress = n_chunks > 4 if progress is None else progress
+    coef = np.full((n, len(outputs)), np.nan)
+    codes = np.zeros(n, dtype=np.int32)
+    for c in range(n_chunks):
+        lo, hi = c * chunk, min((c + 1) * chunk, n)
+        idx = np.minimum(np.arange(lo, lo + chunk), n - 1)  # pad with the last sample
+        values = {k: v[idx] for k, v in drawn.items()}
+        part, status = _chunk(system, values, outputs, kwargs)
+        coef[lo:hi] = np.asarray(part)[: hi - lo]
+        codes[lo:hi] = np.asarray(status)[: hi - lo]
+        if progress:
+            el = time.perf_counter() - start
+            print(f"tolerance_study: {hi}/{n} samples, {el:.1f} s", file=sys.stderr, flush=True)
+    ok = codes == status_codes(STATUS.successful)
+    good = coef[ok]
+    if good.shape[0]:
+        mean, std = (
+            good.mean(axis=0),
+            good.std(axis=0, ddof=1) if good.shape[0] > 1 else np.zeros(len(outputs)),
+        )
+        p95, p99 = np.quantile(good, 0.95, axis=0), np.quantile(good, 0.99, axis=0)
+        top = good.max(axis=0)
+    else:
+        mean = std = p95 = p99 = top = np.full(len(outputs), np.nan)
+    se = std / np.sqrt(max(good.shape[0], 1))
+    return ToleranceStudy(
+        outputs,
+        coef,
+        status_from_codes(codes),
+        {k: np.asarray(v) for k, v in drawn.items()},
+        mean,
+        std,
+        p95,
+        p99,
+        top,
+        se,
+        int(ok.sum()),
+        time.perf_counter() - start,
+    )
+
+
+def harrell_davis(x, q: float):
+    """The Harrell–Davis estimate of the `q` quantile of the samples `x` (n,): smooth in `x`."""
+    n = x.shape[0]
+    a, b = q * (n + 1), (1 - q) * (n + 1)
+    edges = jnp.arange(n + 1, dtype=x.dtype) / n
+    w = jnp.diff(jax.scipy.special.betainc(a, b, edges))
+    return jnp.sum(w * jnp.sort(x))
+
+
+def robust_coefficient(
+    system: PlanetarySystem,
+    tolerances: Sequence[Tolerance],
+    n_samples: int,
+    key,
+    *,
+    q: float = 0.95,
+    output: str = "internal",
+    chunk_size: int = 64,
+    fundamental: int | None = None,
+    **load_sharing_kwargs,
+):
+    """The `q` quantile of `output` over the tolerance distribution: a pure, differentiable function of `system`.
+
+    The draws depend on `key` and the tolerances only (common random numbers:
+    a derivative with respect to a design parameter moves every sample with
+    it). Harrell–Davis quantile (module docstring); samples evaluated by
+    `jax.lax.map` in vmapped chunks of `chunk_size`. Give `fundamental` when
+    `system` is traced (as for `load_sharing`); forward mode
+    (`adjoint="forward"` with `jax.jacfwd`) is the cheap derivative for one
+    design parameter.
+    """
+    tolerances = _check_tolerances(system, tolerances)
+    _, (output,) = check_names((), (output,))
+    if not 0.0 < float(q) < 1.0:
+        raise ValueError(f"q={q!r} is invalid: it must be in (0, 1).")
+    kw = dict(load_sharing_kwargs)
+    if fundamental is not None:
+        kw["fundamental"] = int(fundamental)
+    kwargs = _settings(system, tolerances, kw)
+    drawn = draw(system, tolerances, int(n_samples), key)
+
+    def one(values):
+        ls = load_sharing(with_errors(system, values), **dict(kwargs))
+        return getattr(ls, output)
+
+    samples = jax.lax.map(one, drawn, batch_size=min(int(chunk_size), int(n_samples)))
+    return harrell_davis(samples, float(q))

@@ -1,0 +1,124 @@
+"""Tolerance studies: Monte Carlo load sharing and the robust (quantile) objective."""
+
+import jax
+import numpy as np
+import pytest
+
+import jaxgear as jg
+
+from helpers import assert_close, paper_ring_system, rejects
+
+# Lighter than the defaults (same for every path here): the study's statistics, not the orbit's
+# last digits, are under test.
+SETTINGS = dict(steps_per_period=64, saves_per_period=8)
+TOLERANCES = (
+    jg.Tolerance.uniform("pin_tangential", 20e-6),
+    jg.Tolerance.uniform("ring_mesh_error", 2e-6),
+    jg.Tolerance.normal("tooth_thickness_error", 5e-6),
+)
+
+
+@pytest.fixture(scope="module")
+def system():
+    return paper_ring_system()
+
+
+def test_zero_tolerances_give_the_deterministic_coefficients(system):
+    key = jax.random.key(0)
+    zero = [jg.Tolerance.uniform(t.field, 0.0) for t in TOLERANCES]
+    study = jg.tolerance_study(system, zero, 8, key, chunk_size=8, **SETTINGS)
+    ref = jg.load_sharing(system, **SETTINGS)
+    assert study.n_ok == 8
+    for i, name in enumerate(study.outputs):
+        assert_close(study.samples[:, i], np.full(8, float(getattr(ref, name))), atol=1e-12, name=name)
+        assert study.std[i] < 1e-12
+
+
+def test_same_key_same_numbers(system):
+    a = jg.tolerance_study(system, TOLERANCES, 8, jax.random.key(3), chunk_size=8, **SETTINGS)
+    b = jg.tolerance_study(system, TOLERANCES, 8, jax.random.key(3), chunk_size=8, **SETTINGS)
+    c = jg.tolerance_study(system, TOLERANCES, 8, jax.random.key(4), chunk_size=8, **SETTINGS)
+    np.testing.assert_array_equal(a.samples, b.samples)
+    assert not np.allclose(a.samples, c.samples)
+    # Every draw within its distribution's support (uniform) and every amplitude >= 0.
+    assert np.all(np.abs(a.drawn["pin_tangential"] - np.asarray(system.errors.pin_tangential)) <= 20e-6)
+    assert np.all(a.drawn["ring_mesh_error"] >= 0) and a.drawn["ring_mesh_error"].shape == (8, 3, 1)
+    assert np.all(a.samples >= 1.0) and a.n_ok == 8
+    assert "p95" in a.summary().splitlines()[0]
+
+
+@pytest.mark.parametrize(
+    "make, match, name, value",
+    [
+        (
+            lambda: jg.Tolerance.uniform("pin_error", 1e-6),
+            r"field='pin_error' is invalid: it must be an ErrorModel field",
+            "field",
+            "pin_error",
+        ),
+        (
+            lambda: jg.Tolerance.normal("pin_radial", -1e-6),
+            r"width=-1e-06 is invalid: it must be finite and >= 0",
+            "width",
+            -1e-6,
+        ),
+        (
+            lambda: jg.Tolerance("pin_radial", "triangular", 1e-6),
+            r"distribution='triangular' is invalid",
+            "distribution",
+            "triangular",
+        ),
+    ],
+)
+def test_bad_tolerances_are_rejected(make, match, name, value):
+    with rejects(match, name, value):
+        make()
+
+
+def test_bad_study_input_is_rejected(system):
+    key = jax.random.key(0)
+    with rejects(r"n_samples=0 is invalid: it must be >= 1", "n_samples", 0):
+        jg.tolerance_study(system, TOLERANCES, 0, key)
+    with pytest.raises(ValueError, match=r"each field at most once"):
+        jg.tolerance_study(system, TOLERANCES + TOLERANCES[:1], 4, key)
+    with pytest.raises(ValueError, match=r"q=1.5 is invalid: it must be in \(0, 1\)"):
+        jg.robust_coefficient(system, TOLERANCES, 4, key, q=1.5)
+
+
+@pytest.mark.slow  # ~40 s: 1024 periodic solves in chunks of 64
+def test_standard_error_falls_as_one_over_root_n(system):
+    # The first 64, 256 and 1024 draws of one study (nested samples).
+    study = jg.tolerance_study(system, TOLERANCES, 1024, jax.random.key(10), chunk_size=64, **SETTINGS)
+    assert study.n_ok == 1024
+    assert_close(study.standard_error, study.samples.std(axis=0, ddof=1) / 32.0, rtol=1e-12, name="s.e.")
+    se = np.array([study.samples[:n].std(axis=0, ddof=1) / np.sqrt(n) for n in (64, 256, 1024)])
+    for ratio in (se[0] / se[1], se[1] / se[2]):
+        assert np.all(np.abs(ratio / 2.0 - 1) < 0.3), ratio
+
+
+@pytest.mark.slow  # ~40 s: forward mode through 64 vmapped periodic solves
+def test_robust_quantile_gradient_matches_finite_differences(system):
+    # d p95(internal)/dt with common random numbers (the same key at every t); the
+    # differences from tolerance_study's samples (its compiled chunk is the test above's).
+    key, n = jax.random.key(5), 64
+
+    def p95(t):
+        s = jg.replace(system, sleeve_thickness=t)
+        return jg.robust_coefficient(s, TOLERANCES, n, key, chunk_size=64, adjoint="forward", **SETTINGS)
+
+    def p95_from_study(t):
+        study = jg.tolerance_study(
+            jg.replace(system, sleeve_thickness=t),
+            TOLERANCES,
+            n,
+            key,
+            chunk_size=64,
+            outputs="internal",
+            **SETTINGS,
+        )
+        return float(jg.harrell_davis(jax.numpy.asarray(study.samples[:, 0]), 0.95))
+
+    t0, h = 6e-3, 6e-7
+    grad = float(jax.jacfwd(p95)(t0))
+    fd = (p95_from_study(t0 + h) - p95_from_study(t0 - h)) / (2 * h)
+    assert grad == pytest.approx(fd, rel=1e-4)
