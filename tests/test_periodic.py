@@ -142,7 +142,8 @@ def test_periodic_with_other_solvers():
             return 5
 
     s = paper_ring_system()
-    kw = dict(method="periodic")  # base: the default suite's compiled solve (test_periodic_equals_long_transient)
+    # base: the default suite's compiled solve (test_periodic_equals_long_transient).
+    kw = dict(method="periodic")
     base = jg.load_sharing(s, **kw)
     tsit5 = jg.load_sharing(s, solver=diffrax.Tsit5(), **kw)
     whole = jg.load_sharing(s, steps_per_period=130, **kw)
