@@ -38,6 +38,7 @@ from ._analysis.sweep import SweepTable as SweepTable
 from ._analysis.sweep import sweep as sweep
 from ._analysis.tolerance import Tolerance as Tolerance
 from ._analysis.tolerance import ToleranceStudy as ToleranceStudy
+from ._analysis.tolerance import draw_tolerances as draw_tolerances
 from ._analysis.tolerance import harrell_davis as harrell_davis
 from ._analysis.tolerance import robust_coefficient as robust_coefficient
 from ._analysis.tolerance import tolerance_study as tolerance_study

@@ -23,28 +23,46 @@ def system():
     return paper_ring_system()
 
 
+@pytest.mark.slow  # shares its compiled chunk (64 samples) with the tests below
 def test_zero_tolerances_give_the_deterministic_coefficients(system):
     key = jax.random.key(0)
     zero = [jg.Tolerance.uniform(t.field, 0.0) for t in TOLERANCES]
-    study = jg.tolerance_study(system, zero, 8, key, chunk_size=8, **SETTINGS)
+    study = jg.tolerance_study(system, zero, 64, key, chunk_size=64, **SETTINGS)
     ref = jg.load_sharing(system, **SETTINGS)
-    assert study.n_ok == 8
+    assert study.n_ok == 64
     for i, name in enumerate(study.outputs):
-        assert_close(study.samples[:, i], np.full(8, float(getattr(ref, name))), atol=1e-12, name=name)
+        assert_close(study.samples[:, i], np.full(64, float(getattr(ref, name))), atol=1e-12, name=name)
         assert study.std[i] < 1e-12
 
 
+@pytest.fixture(scope="module")
+def study(system):
+    return jg.tolerance_study(system, TOLERANCES, 1024, jax.random.key(10), chunk_size=64, **SETTINGS)
+
+
+@pytest.mark.slow
 def test_same_key_same_numbers(system):
-    a = jg.tolerance_study(system, TOLERANCES, 8, jax.random.key(3), chunk_size=8, **SETTINGS)
-    b = jg.tolerance_study(system, TOLERANCES, 8, jax.random.key(3), chunk_size=8, **SETTINGS)
-    c = jg.tolerance_study(system, TOLERANCES, 8, jax.random.key(4), chunk_size=8, **SETTINGS)
+    # The same key twice: the same numbers; another key: others.
+    a = jg.tolerance_study(system, TOLERANCES, 64, jax.random.key(10), chunk_size=64, **SETTINGS)
+    b = jg.tolerance_study(system, TOLERANCES, 64, jax.random.key(10), chunk_size=64, **SETTINGS)
     np.testing.assert_array_equal(a.samples, b.samples)
-    assert not np.allclose(a.samples, c.samples)
+    c = jg.tolerance_study(system, TOLERANCES, 64, jax.random.key(11), chunk_size=64, **SETTINGS)
+    assert not np.allclose(a.samples, c.samples)  # another key, other numbers
     # Every draw within its distribution's support (uniform) and every amplitude >= 0.
     assert np.all(np.abs(a.drawn["pin_tangential"] - np.asarray(system.errors.pin_tangential)) <= 20e-6)
-    assert np.all(a.drawn["ring_mesh_error"] >= 0) and a.drawn["ring_mesh_error"].shape == (8, 3, 1)
-    assert np.all(a.samples >= 1.0) and a.n_ok == 8
+    assert np.all(a.drawn["ring_mesh_error"] >= 0) and a.drawn["ring_mesh_error"].shape == (64, 3, 1)
+    assert np.all(a.samples >= 1.0) and a.n_ok == 64
     assert "p95" in a.summary().splitlines()[0]
+
+
+def test_draws_follow_their_distributions(system):
+    # No solve: the sampled fields themselves (10 000 draws).
+    tol = (jg.Tolerance.uniform("pin_radial", 10e-6), jg.Tolerance.normal("tooth_thickness_error", 4e-6))
+    drawn = jg.draw_tolerances(system, tol, 10_000, jax.random.key(1))
+    pin, thick = np.asarray(drawn["pin_radial"]), np.asarray(drawn["tooth_thickness_error"])
+    assert pin.shape == thick.shape == (10_000, 3)
+    assert np.all(np.abs(pin) <= 10e-6) and abs(pin.std() / (10e-6 / np.sqrt(3)) - 1) < 0.02
+    assert abs(thick.std() / 4e-6 - 1) < 0.02 and abs(thick.mean()) < 4e-6 * 0.02
 
 
 @pytest.mark.parametrize(
@@ -85,10 +103,9 @@ def test_bad_study_input_is_rejected(system):
         jg.robust_coefficient(system, TOLERANCES, 4, key, q=1.5)
 
 
-@pytest.mark.slow  # ~40 s: 1024 periodic solves in chunks of 64
-def test_standard_error_falls_as_one_over_root_n(system):
+@pytest.mark.slow  # ~35 s: 1024 periodic solves in chunks of 64
+def test_standard_error_falls_as_one_over_root_n(study):
     # The first 64, 256 and 1024 draws of one study (nested samples).
-    study = jg.tolerance_study(system, TOLERANCES, 1024, jax.random.key(10), chunk_size=64, **SETTINGS)
     assert study.n_ok == 1024
     assert_close(study.standard_error, study.samples.std(axis=0, ddof=1) / 32.0, rtol=1e-12, name="s.e.")
     se = np.array([study.samples[:n].std(axis=0, ddof=1) / np.sqrt(n) for n in (64, 256, 1024)])

@@ -117,7 +117,7 @@ def _check_tolerances(system, tolerances) -> tuple[Tolerance, ...]:
     return tolerances
 
 
-def draw(
+def draw_tolerances(
     system: PlanetarySystem, tolerances: Sequence[Tolerance], n_samples: int, key
 ) -> dict[str, jax.Array]:
     """The sampled values of every toleranced field: `{field: (n_samples, *shape)}` (SI)."""
@@ -251,7 +251,7 @@ def tolerance_study(
         raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
     chunk = min(int(chunk_size), n)
     kwargs = _settings(system, tolerances, load_sharing_kwargs)
-    drawn = draw(system, tolerances, n, key)
+    drawn = draw_tolerances(system, tolerances, n, key)
     n_chunks = -(-n // chunk)
     progress = n_chunks > 4 if progress is None else progress
     coef = np.full((n, len(outputs)), np.nan)
@@ -333,7 +333,7 @@ def robust_coefficient(
     if fundamental is not None:
         kw["fundamental"] = int(fundamental)
     kwargs = _settings(system, tolerances, kw)
-    drawn = draw(system, tolerances, int(n_samples), key)
+    drawn = draw_tolerances(system, tolerances, int(n_samples), key)
 
     def one(values):
         ls = load_sharing(with_errors(system, values), **dict(kwargs))
