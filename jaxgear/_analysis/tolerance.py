@@ -35,20 +35,11 @@ import numpy as np
 
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
-from .._system.errors import ErrorModel
+from .._system.errors import AMPLITUDES, MESH_ERRORS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
 from .evaluate import check_names
 
-#: ErrorModel fields that are amplitudes (sampled as |nominal + deviation|).
-AMPLITUDES = (
-    "sun_mesh_error",
-    "ring_mesh_error",
-    "sun_eccentricity",
-    "planet_eccentricity",
-    "ring_eccentricity",
-    "carrier_eccentricity",
-)
 #: Per-planet fields drawn as (n_planets,); mesh errors as (n_planets, harmonics).
 _PER_PLANET = (
     "pin_radial",
@@ -57,7 +48,6 @@ _PER_PLANET = (
     "planet_eccentricity_phase",
     "tooth_thickness_error",
 )
-_TABLES = ("sun_mesh_error", "sun_mesh_error_phase", "ring_mesh_error", "ring_mesh_error_phase")
 
 
 class Tolerance(eqx.Module):
@@ -97,13 +87,10 @@ class Tolerance(eqx.Module):
 
 
 def _field_shape(system: PlanetarySystem, field: str) -> tuple[int, ...]:
-    value = jnp.shape(getattr(system.errors, field))
-    n_p = system.n_planets
-    if field in _TABLES:
-        table = {0: (1, 1), 1: (*value, 1)}.get(len(value), value)
-        return (n_p, table[1])
+    if field in MESH_ERRORS:
+        return (system.n_planets, table_shape(getattr(system.errors, field))[1])
     if field in _PER_PLANET:
-        return (n_p,)
+        return (system.n_planets,)
     return ()
 
 
@@ -139,10 +126,8 @@ def draw_tolerances(
 
 
 def _nominal_shape(system, field):
-    value = jnp.shape(getattr(system.errors, field))
-    if field in _TABLES and len(value) < 2:
-        return {0: (1, 1), 1: (*value, 1)}[len(value)]
-    return value
+    value = getattr(system.errors, field)
+    return table_shape(value) if field in MESH_ERRORS else jnp.shape(value)
 
 
 def with_errors(system: PlanetarySystem, values: dict) -> PlanetarySystem:

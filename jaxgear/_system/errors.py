@@ -11,6 +11,15 @@ from .._core.custom_types import Array
 PER_PLANET = ("planet_eccentricity", "planet_eccentricity_phase", "tooth_thickness_error")
 #: Mesh-error fields: scalar, (n_planets,) or (n_planets, harmonics).
 MESH_ERRORS = ("sun_mesh_error", "sun_mesh_error_phase", "ring_mesh_error", "ring_mesh_error_phase")
+#: Amplitudes (nonnegative; a tolerance study samples them as |nominal + deviation|).
+AMPLITUDES = (
+    "sun_mesh_error",
+    "ring_mesh_error",
+    "sun_eccentricity",
+    "planet_eccentricity",
+    "ring_eccentricity",
+    "carrier_eccentricity",
+)
 
 
 class ErrorModel(eqx.Module):
@@ -74,14 +83,7 @@ class ErrorModel(eqx.Module):
     tooth_thickness_error: Array = eqx.field(converter=as_float, default=0.0)
 
     def __check_init__(self):
-        for name in (
-            "sun_mesh_error",
-            "ring_mesh_error",
-            "sun_eccentricity",
-            "planet_eccentricity",
-            "ring_eccentricity",
-            "carrier_eccentricity",
-        ):
+        for name in AMPLITUDES:
             require_nonnegative(name, getattr(self, name))
         for name in (
             "sun_mesh_error_phase",
@@ -127,9 +129,7 @@ class ErrorModel(eqx.Module):
                         "scalar, (n_planets,) or (n_planets, harmonics)."
                     )
             try:
-                np.broadcast_shapes(
-                    _as_table_shape(getattr(self, amp)), _as_table_shape(getattr(self, phase))
-                )
+                np.broadcast_shapes(table_shape(getattr(self, amp)), table_shape(getattr(self, phase)))
             except ValueError:
                 raise ValueError(
                     f"{phase} (shape {jnp.shape(getattr(self, phase))}) is invalid: it must broadcast against "
@@ -143,18 +143,18 @@ class ErrorModel(eqx.Module):
         return ErrorModel(0.0, 0.0, 0.0, 0.0, z, z)
 
 
-def _as_table_shape(value) -> tuple[int, ...]:
-    # A mesh-error field as (planets, harmonics): scalar (1, 1), (P,) -> (P, 1).
+def table_shape(value) -> tuple[int, ...]:
+    """A mesh-error field's shape as (planets, harmonics): scalar (1, 1), (P,) -> (P, 1)."""
     shape = jnp.shape(value)
     return {0: (1, 1), 1: (*shape, 1)}.get(len(shape), shape)
 
 
 def mesh_error_table(amplitude, phase, n_planets: int) -> tuple[Array, Array]:
     """A mesh error's amplitudes and phases as `(n_planets, harmonics)` arrays (m, rad)."""
-    shape = np.broadcast_shapes(_as_table_shape(amplitude), _as_table_shape(phase))
+    shape = np.broadcast_shapes(table_shape(amplitude), table_shape(phase))
     shape = (n_planets, shape[1])
-    a = jnp.broadcast_to(jnp.reshape(amplitude, _as_table_shape(amplitude)), shape)
-    b = jnp.broadcast_to(jnp.reshape(phase, _as_table_shape(phase)), shape)
+    a = jnp.broadcast_to(jnp.reshape(amplitude, table_shape(amplitude)), shape)
+    b = jnp.broadcast_to(jnp.reshape(phase, table_shape(phase)), shape)
     return a, b
 
 
@@ -177,7 +177,7 @@ def check_errors_fit(errors: ErrorModel, n_planets: int) -> None:
                 f"{name} has shape {shape}, which is invalid: it must be a scalar or (n_planets,) = ({n_planets},)."
             )
     for name in MESH_ERRORS:
-        rows = _as_table_shape(getattr(errors, name))[0]
+        rows = table_shape(getattr(errors, name))[0]
         if rows not in (1, n_planets):
             raise ValueError(
                 f"{name} has shape {jnp.shape(getattr(errors, name))}, which is invalid: its first axis "
