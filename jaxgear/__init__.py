@@ -34,6 +34,9 @@ from ._analysis.sensitivity import Sensitivity as Sensitivity
 from ._analysis.sensitivity import coefficient_function as coefficient_function
 from ._analysis.sensitivity import finite_difference as finite_difference
 from ._analysis.sensitivity import sensitivity as sensitivity
+from ._analysis.speed import SPEED_OUTPUTS as SPEED_OUTPUTS
+from ._analysis.speed import SpeedSweep as SpeedSweep
+from ._analysis.speed import speed_sweep as speed_sweep
 from ._analysis.sweep import SweepTable as SweepTable
 from ._analysis.sweep import sweep as sweep
 from ._analysis.tolerance import Tolerance as Tolerance
@@ -44,6 +47,10 @@ from ._analysis.tolerance import robust_coefficient as robust_coefficient
 from ._analysis.tolerance import tolerance_study as tolerance_study
 from ._core.cache import enable_compilation_cache as enable_compilation_cache
 from ._core.status import STATUS as STATUS
+from ._dynamics.campbell import Campbell as Campbell
+from ._dynamics.campbell import Crossing as Crossing
+from ._dynamics.campbell import campbell as campbell
+from ._dynamics.campbell import phasing_excites as phasing_excites
 from ._dynamics.grid import fundamental_period as fundamental_period
 from ._dynamics.grid import jump_phases as jump_phases
 from ._dynamics.grid import time_grid as time_grid

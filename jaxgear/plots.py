@@ -54,6 +54,82 @@ def plot_sleeve_study(study, ax=None):
     return ax
 
 
+def plot_campbell(diagram, ax=None, lines=("mesh", "bolt")):
+    """Campbell diagram: tracked natural frequencies (Hz) against input speed (rpm), with the mesh
+    harmonics and the bolt passing; excitable crossings (Parker 2000's phasing rule) circled."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 4.5))
+    rpm = np.asarray(diagram.speeds) * 30.0 / np.pi
+    styles = {"rotational": "-", "translational": "--", "planet": ":", "mixed": "-."}
+    seen = set()
+    for j, kind in enumerate(diagram.kinds):
+        f = np.asarray(diagram.frequencies[:, j])
+        if np.all(f <= 0):
+            continue
+        label = f"{kind} modes" if kind not in seen else None
+        seen.add(kind)
+        ax.plot(
+            rpm, f, styles.get(kind, "-"), color="C0" if kind == "rotational" else "C7", lw=1, label=label
+        )
+    for name in lines:
+        for h in range(1, diagram.harmonics + 1) if name == "mesh" else (1,):
+            lab = f"{h}× mesh frequency" if name == "mesh" else "bolt passing"
+            ax.plot(
+                rpm,
+                diagram.line(name, h),
+                color="C3" if name == "mesh" else "C2",
+                lw=0.8,
+                alpha=0.8,
+                label=lab,
+            )
+    for c in diagram.crossings(tuple(lines)):
+        if c.excitable:
+            ax.plot(c.speed_rpm, c.frequency, "o", mfc="none", color="k", ms=6)
+    ax.set_xlim(rpm[0], rpm[-1])
+    ax.set_ylim(0, 1.1 * float(np.max(diagram.frequencies[:, -1])))
+    ax.set_xlabel("input speed (rpm)")
+    ax.set_ylabel("natural frequency (Hz)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    return ax
+
+
+def plot_speed_sweep(result, ax=None):
+    """Dynamic factors and max-based coefficients of both meshes against input speed (rpm);
+    the resonances the sweep flags as vertical lines."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 4))
+    rpm = result.speeds_rpm
+    for name, style in (("external", "C0"), ("internal", "C1")):
+        ax.plot(
+            rpm,
+            result.column(f"dynamic_factor_{name}"),
+            "-o",
+            ms=3,
+            color=style,
+            label=f"dynamic factor, {name}",
+        )
+        ax.plot(rpm, result.column(name), "--", color=style, label=f"load-sharing coefficient, {name}")
+    for r in result.resonances:
+        ax.axvline(r.speed_rpm, color="grey", lw=0.8, ls=":")
+        ax.annotate(
+            f"{r.line}×{r.harmonic}, {r.frequency:.0f} Hz",
+            (r.speed_rpm, 0.02),
+            rotation=90,
+            fontsize=6,
+            va="bottom",
+            xycoords=("data", "axes fraction"),
+            ha="right",
+        )
+    ax.set_xlabel("input speed (rpm)")
+    ax.set_ylabel("factor")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return ax
+
+
 def save(ax, path):
     fig = ax.figure
     fig.tight_layout()

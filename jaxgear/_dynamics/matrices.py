@@ -122,14 +122,22 @@ def stage_layout(stage: LumpedStage) -> Layout:
     return Layout(stage.n_planets, stage.dynamics.ring_rotation_held)
 
 
+def stage_mesh_rows(stage: LumpedStage) -> tuple[Array, Array, Array, Array]:
+    """Mesh rows $b_{sn}$, $b_{rn}$ (planets, ndof) and stiffnesses $k_s$, $k_r$ (planets,) of a `LumpedStage`."""
+    lay = stage_layout(stage)
+    psi = 2 * jnp.pi * jnp.arange(stage.n_planets) / stage.n_planets
+    bs, br = mesh_vectors(lay, psi, stage.sun_pressure_angle, stage.ring_pressure_angle)
+    ks = jnp.broadcast_to(stage.sun_mesh_stiffness, (stage.n_planets,))
+    kr = jnp.broadcast_to(stage.ring_mesh_stiffness, (stage.n_planets,))
+    return bs, br, ks, kr
+
+
 def stage_matrices(stage: LumpedStage) -> tuple[Array, Array]:
     """Mass diagonal (ndof,) and stiffness $K_b + K_m - \\Omega_c^2 K_\\Omega$ (ndof, ndof) of a `LumpedStage`."""
     lay = stage_layout(stage)
     psi = 2 * jnp.pi * jnp.arange(stage.n_planets) / stage.n_planets
-    bs, br = mesh_vectors(lay, psi, stage.sun_pressure_angle, stage.ring_pressure_angle)
+    bs, br, ks, kr = stage_mesh_rows(stage)
     bz, be = bearing_vectors(lay, psi)
-    ks = jnp.broadcast_to(stage.sun_mesh_stiffness, (stage.n_planets,))
-    kr = jnp.broadcast_to(stage.ring_mesh_stiffness, (stage.n_planets,))
     kp = stage.dynamics.planet.bearing_stiffness
     k = jnp.diag(support_stiffness_vector(lay, stage.dynamics))
     k = k + (bs.T * ks) @ bs + (br.T * kr) @ br + kp * (bz.T @ bz + be.T @ be)

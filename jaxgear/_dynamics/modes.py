@@ -67,7 +67,8 @@ def lumped_modes(stage: LumpedStage) -> Modes:
     return Modes(frequencies=frequencies, shapes=shapes, kinds=classify(shapes, m, names), names=names)
 
 
-_lumped_stage = eqx.filter_jit(lumped_stage)  # one compiled program, not hundreds of eager operations
+#: `lumped_stage` as one compiled program (not hundreds of eager operations).
+mean_stage = eqx.filter_jit(lumped_stage)
 
 
 @eqx.filter_jit
@@ -88,4 +89,4 @@ def modes(system: PlanetarySystem | LumpedStage) -> Modes:
     """
     if isinstance(system, LumpedStage):
         return lumped_modes(system)
-    return lumped_modes(_lumped_stage(system))
+    return lumped_modes(mean_stage(system))
