@@ -57,7 +57,7 @@ def test_transient_has_died(nominal):
         nominal.simulation.floquet_multipliers()
 
 
-@pytest.mark.slow  # ~40 s: a 256-step compile
+@pytest.mark.extended  # ~40 s: a 256-step compile
 def test_grid_converged():
     # Doubling the steps per mesh period moves the coefficients by < 1e-8
     # (on the periodic orbit, so no transient enters the comparison).
@@ -68,7 +68,7 @@ def test_grid_converged():
     assert_close(a.internal, b.internal, atol=1e-8)
 
 
-@pytest.mark.slow  # ~80 s: scipy DOP853 restarted at ~100 jumps
+@pytest.mark.extended  # ~80 s: scipy DOP853 restarted at ~100 jumps
 def test_matches_scipy_dop853():
     # Same vector field, same y0, 27 mesh periods from rest; scipy restarts at
     # every stiffness jump (the RHS is discontinuous there).
@@ -126,7 +126,7 @@ def test_pin_error_makes_planet_one_lag(nominal):
     assert float(ls.mean_based_external) > 1.0 and float(ls.dynamic_factor_external) > 1.0
 
 
-@pytest.mark.slow  # ~120 s: reverse- and forward-mode compiles of the transient march
+@pytest.mark.extended  # ~150 s: reverse- and forward-mode compiles of the transient march
 def test_gradient_with_respect_to_sleeve_thickness():
     def f(t):
         return jg.load_sharing(

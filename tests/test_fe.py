@@ -113,7 +113,7 @@ def test_invalid_input_names_the_parameter(system):
         fe.convergence(system, refinements=(1.0, 1.5, 2.0))
 
 
-@pytest.mark.slow
+@pytest.mark.extended  # ~80 s: meshes of 20k-140k unknowns
 def test_mesh_convergence(system):
     """Three meshes refined by 1.5: K_fr changes under 3 % at the last step, at about second order.
 

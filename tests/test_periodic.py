@@ -65,7 +65,7 @@ def test_spectral_radius_estimate():
     assert float(jg.spectral_radius(rot)) == pytest.approx(1.2, rel=1e-3)  # error log(sqrt 2)/4096
 
 
-@pytest.mark.slow  # ~40 s: its own periodic compile
+@pytest.mark.slow  # the default suite's compiled periodic solve (damping is a leaf, not a shape)
 def test_unstable_orbit_is_flagged():
     # Negative mesh damping (set past the construction checks): a multiplier
     # leaves the unit circle; the periodic "orbit" exists algebraically but is
@@ -73,7 +73,7 @@ def test_unstable_orbit_is_flagged():
     import equinox as eqx
 
     s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, paper_ring_system(), jnp.asarray(-0.05))
-    sim = jg.simulate(s, method="periodic", saves_per_period=8)
+    sim = jg.simulate(s, method="periodic")
     assert float(sim.floquet_radius) > 1.0
     assert bool(sim.status == jg.STATUS.unstable) and "Floquet" in sim.message
     assert abs(sim.floquet_multipliers()[0]) == pytest.approx(float(sim.floquet_radius), rel=1e-3)
@@ -86,7 +86,7 @@ def test_method_is_checked():
         jg.simulate(paper_ring_system(), adjoint="sideways")
 
 
-@pytest.mark.slow  # ~60 s: Newton shooting compile + a 500-period transient
+@pytest.mark.extended  # ~170 s on 2 cores: Newton shooting compile + a 500-period transient
 def test_newton_shooting_with_tooth_separation():
     # Light load (100 N m) with the 2 um mesh errors: the ring meshes open
     # periodically. Newton shooting on the nonlinear map equals a 500-period
@@ -108,7 +108,7 @@ def test_newton_shooting_with_tooth_separation():
         assert_close(getattr(p, name), getattr(t, name), atol=1e-7, name=name)
 
 
-@pytest.mark.slow  # ~60 s: an 81-period window, compiled for both methods
+@pytest.mark.extended  # ~80 s: an 81-period window, compiled for both methods
 def test_periodic_without_planet_symmetry_equals_transient():
     # 8 bolts behind 3 planets: each planet meets the bolts at its own angle,
     # so the planet symmetry is broken and the periodic solve integrates the
@@ -124,7 +124,7 @@ def test_periodic_without_planet_symmetry_equals_transient():
         assert_close(getattr(periodic, name), getattr(transient, name), atol=1e-7, name=name)
 
 
-@pytest.mark.slow  # ~100 s: four periodic compiles
+@pytest.mark.extended  # ~100 s: four periodic compiles
 def test_periodic_with_other_solvers():
     # The mesh inputs are tabulated for a Tsit5 solver and evaluated for any
     # other; the orbit's march runs on quarter segments when the steps divide

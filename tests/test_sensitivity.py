@@ -12,16 +12,16 @@ from helpers import paper_ring_system, rejects
 
 @pytest.mark.parametrize(
     "thickness",
-    [6e-3, pytest.param(9e-3, marks=pytest.mark.slow)],
+    [6e-3, pytest.param(9e-3, marks=pytest.mark.extended)],
 )
 def test_sleeve_thickness_gradient(thickness):
     # d(external)/dt and d(internal)/dt through the periodic solve, forward
     # mode (jacfwd, diffrax.ForwardMode), equal a central difference (step
     # 1e-4 t, truncation ~1e-8 relative) to 1e-5; reverse mode (jacrev,
-    # checkpointed adjoint) agrees with forward to 1e-9 (slow suite: one
-    # reverse-mode compile of the periodic solve is ~40 s on CI; the default
-    # suite checks forward against reverse on the transient path,
-    # tests/test_dynamics.py).
+    # checkpointed adjoint) agrees with forward to 1e-9 (the extended tier:
+    # one reverse-mode compile of the periodic solve is ~80-200 s on CI's two
+    # cores; `tests/test_budget.py` checks reverse mode through the solid ring
+    # in the slow suite).
     s = jg.paper_system(sleeve_thickness=thickness)
     fwd = jg.sensitivity(s, ["sleeve_thickness"], mode="forward")
     f = jax.jit(jg.coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], method="periodic"))
@@ -36,7 +36,7 @@ def test_sleeve_thickness_gradient(thickness):
     assert bool(fwd.status == jg.STATUS.successful)
 
 
-@pytest.mark.slow  # ~60 s: the reverse-mode compile of the periodic solve
+@pytest.mark.extended  # ~200 s on 2 cores: the reverse-mode compile of the periodic solve
 @pytest.mark.parametrize("thickness", [6e-3, 9e-3, 12e-3])
 def test_forward_and_reverse_agree(thickness):
     s = paper_ring_system(sleeve_thickness=thickness)

@@ -36,6 +36,7 @@ def test_hertz_closed_form(paper):
     )
 
 
+@pytest.mark.slow  # ~20 s: the energy integrals at three quadrature orders
 def test_quadrature_converged(paper):
     # Doubling the Gauss-Legendre order changes the cycle mean by < 1e-6 (relative).
     fine = paper_ring_system(quadrature_order=32)
@@ -141,7 +142,7 @@ def test_root_below_base_circle_includes_radial_flank():
     # The ring mesh for the module: with the bores scaled, the teeth alone are
     # size-invariant (see the next test); the ring's rim and sleeve are not.
     [
-        pytest.param("module", "ring", marks=pytest.mark.slow),
+        pytest.param("module", "ring", marks=pytest.mark.extended),
         ("face_width", "sun"),
         ("pressure_angle", "sun"),
         pytest.param("pressure_angle", "ring", marks=pytest.mark.slow),

@@ -119,6 +119,7 @@ def test_second_order_tsit5_is_tsit5():
     assert float(jnp.max(jnp.abs(a[:, 1] - v["a"]))) < 1e-14
 
 
+@pytest.mark.slow  # ~20 s: the segment inputs evaluated both ways
 def test_tabulated_segment_inputs_equal_direct_evaluation(model):
     # With a Tsit5 solver the periodic solve looks the mesh inputs up in a
     # table made at every stage time of its grid; another solver evaluates

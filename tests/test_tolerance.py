@@ -130,10 +130,10 @@ def test_robust_quantile_gradient_matches_finite_differences(system):
             n,
             key,
             chunk_size=64,
-            outputs="internal",
             **SETTINGS,
-        )
-        return float(jg.harrell_davis(jax.numpy.asarray(study.samples[:, 0]), 0.95))
+        )  # the default outputs: the same compiled chunk as the tests above
+        internal = study.samples[:, study.outputs.index("internal")]
+        return float(jg.harrell_davis(jax.numpy.asarray(internal), 0.95))
 
     t0, h = 6e-3, 6e-7
     grad = float(jax.jacfwd(p95)(t0))
