@@ -25,6 +25,7 @@ from ._analysis.design import calibrate as calibrate
 from ._analysis.design import optimise as optimise
 from ._analysis.design import ring_mesh_stiffness as ring_mesh_stiffness
 from ._analysis.evaluate import OUTPUTS as OUTPUTS
+from ._analysis.paper_table import HYPOTHESES as HYPOTHESES
 from ._analysis.paper_table import PAPER_TABLE_II as PAPER_TABLE_II
 from ._analysis.paper_table import TableII as TableII
 from ._analysis.paper_table import paper_table as paper_table

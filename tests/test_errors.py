@@ -221,3 +221,28 @@ def test_run_outs_are_member_displacements_seen_through_the_mesh_rows():
     for k in range(4):
         for u, w in zip(with_offsets, excitation(jnp.asarray(0.37 + 27 * k))):
             assert_close(np.asarray(u[k]), np.asarray(w), atol=1e-15, name="offsets path")
+
+
+def test_table_ii_hypotheses_set_the_stated_errors():
+    # jaxgear.paper_table's error hypotheses (issue 14 item 4): each is the stated error
+    # pattern times the one fitted amplitude, nothing else.
+    from jaxgear._analysis.paper_table import hypothesis_system
+
+    base = jg.paper_system()
+    pin = hypothesis_system(base, "pin", 50e-6).errors
+    assert_close(np.asarray(pin.pin_tangential), np.array([50e-6, 0.0, 0.0]), atol=0.0, name="pin")
+    assert_close(np.asarray(pin.ring_mesh_error), np.asarray(base.errors.ring_mesh_error), name="preset mesh")
+    ring = hypothesis_system(base, "ring_mesh", 5e-6).errors
+    assert_close(np.asarray(ring.ring_mesh_error), np.array([5e-6, 0.0, 0.0]), name="ring-mesh error")
+    for field in ("sun_mesh_error", "pin_tangential", "pin_radial", "tooth_thickness_error"):
+        assert not np.any(np.asarray(getattr(ring, field))), field
+    a, b = (hypothesis_system(base, "tolerance", x).errors for x in (10e-6, 20e-6))
+    for field in ("pin_tangential", "pin_radial", "sun_mesh_error", "ring_mesh_error"):
+        assert_close(np.asarray(getattr(b, field)), 2 * np.asarray(getattr(a, field)), rtol=1e-15, name=field)
+        assert np.all(np.abs(np.asarray(getattr(a, field))) <= 10e-6)
+    assert np.max(np.asarray(a.ring_mesh_error)) <= 0.25 * 10e-6
+    assert_close(np.asarray(b.ring_mesh_error_phase), np.asarray(a.ring_mesh_error_phase), name="phases")
+    with pytest.raises(ValueError, match=r"hypothesis='gear' is invalid"):
+        hypothesis_system(base, "gear", 1e-6)
+    with pytest.raises(ValueError, match=r"hypothesis='gear' is invalid"):
+        jg.paper_table(hypothesis="gear")
