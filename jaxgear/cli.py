@@ -163,19 +163,74 @@ def _sweep_report(system, out: pathlib.Path, points: int, steps: int, saves: int
     )
 
 
+def _campbell_report(system, out: pathlib.Path, rpm_range: tuple[float, float], points: int) -> None:
+    import numpy as np
+
+    import jaxgear as jg
+    from jaxgear import plots
+
+    rpm = np.linspace(0.0, rpm_range[1], max(points, 2))
+    diagram = jg.campbell(system, rpm * np.pi / 30.0)
+    print(f"Natural frequencies (Hz) against input speed, carrier frame, 0-{rpm_range[1]:g} rpm")
+    print(f"{'mode':>5} {'kind':>14} {'at rest':>9} {'at max':>9} {'sun mesh':>9} {'ring mesh':>10}")
+    for j, kind in enumerate(diagram.kinds):
+        f, e_s, e_r = diagram.frequencies[:, j], diagram.sun_mesh_energy[0, j], diagram.ring_mesh_energy[0, j]
+        print(f"{j:5d} {kind:>14} {f[0]:9.1f} {f[-1]:9.1f} {e_s:9.1%} {e_r:10.1%}")
+    for c in diagram.crossings():
+        if c.excitable and c.mesh_energy >= 0.1:
+            print(
+                f"crossing: {c.line} x{c.harmonic} meets mode {c.mode} ({c.kind}, {c.frequency:.1f} Hz, "
+                f"{c.mesh_energy:.0%} mesh energy) at {c.speed_rpm:.1f} rpm"
+            )
+    with open(out / "campbell.csv", "w") as fh:
+        fh.write("rpm," + ",".join(f"mode_{j}_{k}_Hz" for j, k in enumerate(diagram.kinds)) + ",mesh_Hz\n")
+        for i in range(rpm.size):
+            row = [repr(float(rpm[i])), *(repr(float(v)) for v in diagram.frequencies[i])]
+            fh.write(",".join([*row, repr(float(diagram.mesh_frequency[i]))]) + "\n")
+    print(f"saved {plots.save(plots.plot_campbell(diagram), out / 'campbell.png')}, {out / 'campbell.csv'}")
+
+
+def _speed_report(system, out: pathlib.Path, rpm_range: tuple[float, float], points: int) -> None:
+    import numpy as np
+
+    import jaxgear as jg
+    from jaxgear import plots
+
+    rpm = np.linspace(rpm_range[0], rpm_range[1], points)
+    result = jg.speed_sweep(system, rpm * np.pi / 30.0)
+    print("Load-sharing coefficients and dynamic factors (periodic steady state) against input speed")
+    print(result.format())
+    result.table.to_csv(out / "speed_sweep.csv")
+    print(
+        f"saved {plots.save(plots.plot_speed_sweep(result), out / 'speed_sweep.png')}, {out / 'speed_sweep.csv'}"
+    )
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="jaxgear", description=(__doc__ or "jaxgear").splitlines()[0])
     parser.add_argument(
         "command",
         nargs="?",
         default="paper",
-        choices=["paper", "stiffness", "ring", "sensitivity", "sweep"],
+        choices=["paper", "stiffness", "ring", "sensitivity", "sweep", "campbell", "speed"],
         help="paper: the paper's case, stiffness, Fig. 7 and Table II (default); "
         "stiffness: TVMS of both meshes; ring: ring mesh vs sleeve thickness (Fig. 7); "
         "sensitivity: d(coefficients)/d(parameters); sweep: coefficients over "
-        "t = 3-18 mm, saved as CSV and NPZ",
+        "t = 3-18 mm, saved as CSV and NPZ; campbell: natural frequencies (Hz) against input "
+        "speed (rpm) with the mesh and bolt-passing lines; speed: coefficients and dynamic factors "
+        "against input speed, resonances flagged",
     )
-    parser.add_argument("--points", type=int, default=16, help="designs in the sweep command")
+    parser.add_argument(
+        "--rpm",
+        type=float,
+        nargs=2,
+        default=(300.0, 3000.0),
+        metavar=("MIN", "MAX"),
+        help="input-speed range in rpm (speed, campbell: from 0 to MAX)",
+    )
+    parser.add_argument(
+        "--points", type=int, default=16, help="designs or speeds in the sweep, speed and campbell commands"
+    )
     parser.add_argument(
         "--steps-per-period", type=int, default=128, help="solver steps per mesh period (sweep)"
     )
@@ -224,6 +279,18 @@ def main(argv=None) -> int:
         _sensitivity_report(system)
     if args.command == "sweep":
         _sweep_report(system, out, args.points, args.steps_per_period, args.saves_per_period)
+    if args.command in ("campbell", "speed"):
+        lo, hi = args.rpm
+        if not (0.0 < lo < hi) or args.points < 2:
+            print(
+                f"error: --rpm {lo:g} {hi:g} --points {args.points}: need 0 < MIN < MAX and >= 2 points",
+                file=sys.stderr,
+            )
+            return 2
+        if args.command == "campbell":
+            _campbell_report(system, out, (lo, hi), args.points)
+        else:
+            _speed_report(system, out, (lo, hi), args.points)
     return 0
 
 

@@ -48,3 +48,56 @@ def test_sweep_command_writes_tables(tmp_path, capsys):
     internal = [float(r[2]) for r in rows]
     assert all(1.0 < v < 1.1 for v in internal)
     assert (tmp_path / "sweep.csv").read_text().count("\n") == 9 and (tmp_path / "sweep.npz").exists()
+
+
+def test_campbell_command(tmp_path, capsys):
+    # 0-3000 rpm on the paper's ring model: the tracked modes at rest are `modes`' frequencies,
+    # the sun-mesh rotational mode's third-harmonic crossing is listed (docs/validation.md J).
+    import numpy as np
+
+    import jaxgear as jg
+
+    args = [
+        "campbell",
+        "--ring-model",
+        "paper",
+        "--out",
+        str(tmp_path),
+        "--points",
+        "31",
+        "--rpm",
+        "300",
+        "3000",
+    ]
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    rest = [float(m.group(1)) for m in re.finditer(r"^\s+\d+\s+\w+\s+([\d.]+)\s", out, flags=re.M)]
+    expected = np.asarray(jg.modes(jg.paper_system(ring_model="paper")).frequencies)
+    np.testing.assert_allclose(rest, expected, atol=0.06)  # printed to 0.1 Hz
+    assert re.search(r"crossing: mesh x3 meets mode \d+ \(rotational, 519\d\.\d Hz, 99% mesh energy\)", out)
+    assert (tmp_path / "campbell.png").stat().st_size > 1000
+    assert len((tmp_path / "campbell.csv").read_text().splitlines()) == 32
+    assert cli.main(["campbell", "--rpm", "3000", "300"]) == 2
+    assert "need 0 < MIN < MAX" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # the speed sweep's compiled chunk is tests/test_operating_range.py's
+def test_speed_command(tmp_path, capsys):
+    args = [
+        "speed",
+        "--ring-model",
+        "paper",
+        "--out",
+        str(tmp_path),
+        "--points",
+        "8",
+        "--rpm",
+        "2600",
+        "3000",
+    ]
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    assert "resonance: mesh x3 meets mode" in out and "near resonance" in out
+    rows = (tmp_path / "speed_sweep.csv").read_text().splitlines()
+    assert len(rows) == 9 and rows[0].startswith("input_speed,external,internal")
+    assert (tmp_path / "speed_sweep.png").stat().st_size > 1000
