@@ -101,7 +101,7 @@ def test_arc_tends_to_euler_bernoulli():
     assert errs[0] / errs[1] == pytest.approx(4.0, rel=0.1)
 
 
-@pytest.mark.slow  # ~20 s: a second check of the invariants of docs/validation.md E
+@pytest.mark.extended  # ~20 s: a second check of the invariants of docs/validation.md E
 def test_bolted_ring_symmetries():
     sec = jg.RingSection(0.3, 0.02, 0.088, MAT)
     nb = 12

@@ -171,7 +171,12 @@ def test_invalid_systems(make, match):
 def test_failed_solve_is_reported_not_silent():
     # An unstable system (negative damping, set past the checks) blows up:
     # the result says so instead of handing back NaNs as numbers.
-    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, paper_ring_system(), jnp.asarray(-40.0))
-    sim = jg.simulate(s, method=jg.Transient(periods=0))
+    s = paper_ring_system()
+    # full_like keeps the leaf's dtype and (not weak) type: the same compiled program.
+    s = eqx.tree_at(
+        lambda x: x.dynamics.mesh_damping_ratio, s, jnp.full_like(s.dynamics.mesh_damping_ratio, -40.0)
+    )
+    # The default transient: the compiled march of tests/test_periodic.py (damping is a leaf).
+    sim = jg.simulate(s, method="transient")
     assert bool(sim.status == jg.STATUS.nonfinite) and sim.message == "non-finite state"
     assert bool(jg.coefficients(sim).status == jg.STATUS.nonfinite)

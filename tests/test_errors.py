@@ -246,3 +246,26 @@ def test_table_ii_hypotheses_set_the_stated_errors():
         hypothesis_system(base, "gear", 1e-6)
     with pytest.raises(ValueError, match=r"hypothesis='gear' is invalid"):
         jg.paper_table(hypothesis="gear")
+
+
+@pytest.mark.slow  # its own periodic compile (a 162-period window)
+def test_ring_run_out_excites_once_per_carrier_turn_in_each_planet_in_turn():
+    # The fixed ring's run-out turns at -Omega_c in the carrier frame: once per z_r = 162
+    # mesh periods. With contact kept the model is linear, so the run-out's own response is
+    # the difference from the same window without it (same compiled solve): below half the
+    # mesh frequency its largest line is at once per carrier turn (the bolt passing's lines,
+    # 24 and 48 per turn, are in both and cancel; what is left of them is the run-out's
+    # sidebands at 24 +- 1 and 48 +- 1, ~1/117 of it), and the planets see it in turn
+    # (phases 120 deg apart, the way the run-out passes them).
+    s = paper_ring_system(errors=errors(ring_eccentricity=5e-6))
+    s0 = paper_ring_system(errors=errors())
+    assert jg.fundamental_period(s) == 162 and jg.fundamental_period(s0) == 27
+    sims = [jg.simulate(x, periods=162, saves_per_period=8, fundamental=162) for x in (s, s0)]
+    assert all(bool(x.status == jg.STATUS.successful) for x in sims)
+    f = np.asarray(sims[0].mesh_forces_ring) - np.asarray(sims[1].mesh_forces_ring)
+    spectrum = np.fft.rfft(f - f.mean(axis=0), axis=0)[1:81]  # 1 to 80 cycles per carrier turn
+    amp = np.abs(spectrum)
+    assert np.all(np.argmax(amp, axis=0) == 0)
+    assert np.all(amp[0] > 50 * amp[1:].max(axis=0))
+    turn = np.angle(spectrum[0, 1:] / spectrum[0, :-1])  # from planet n to planet n + 1
+    assert_close(np.abs(turn), np.full(P - 1, 2 * np.pi / 3), atol=1e-3, name="phase steps")

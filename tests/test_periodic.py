@@ -31,7 +31,7 @@ def test_periodic_equals_long_transient(periodic):
     assert periodic.simulation.transient_decay() == 0.0 and transient.simulation.transient_decay() < 2e-6
 
 
-@pytest.mark.slow  # ~30 s: a 54-period compile
+@pytest.mark.extended  # ~40 s: a 54-period compile (the default suite checks the orbit against a long transient)
 def test_orbit_is_periodic():
     # Shooting over two fundamental periods (54 mesh periods) finds the same
     # orbit: its second period repeats its first.
@@ -72,7 +72,11 @@ def test_unstable_orbit_is_flagged():
     # unstable, so the solve reports status 3 instead of numbers that look fine.
     import equinox as eqx
 
-    s = eqx.tree_at(lambda x: x.dynamics.mesh_damping_ratio, paper_ring_system(), jnp.asarray(-0.05))
+    s = paper_ring_system()
+    # full_like keeps the leaf's dtype and (not weak) type: the same compiled program.
+    s = eqx.tree_at(
+        lambda x: x.dynamics.mesh_damping_ratio, s, jnp.full_like(s.dynamics.mesh_damping_ratio, -0.05)
+    )
     sim = jg.simulate(s, method="periodic")
     assert float(sim.floquet_radius) > 1.0
     assert bool(sim.status == jg.STATUS.unstable) and "Floquet" in sim.message

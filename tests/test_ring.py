@@ -78,7 +78,7 @@ def test_k_fr_periodic_in_bolt_angle(paper):
     assert (k.max() - k.min()) / k.mean() > 0.05
 
 
-@pytest.mark.slow  # ~30 s: the solid ring at mirrored angles
+@pytest.mark.extended  # ~30 s: the solid ring at mirrored angles
 def test_ring_compliance_mirror_symmetry(paper):
     rim, sleeve = jg.ring_sections(paper.gears.ring, paper.material, paper.ring_structure)
     nb = paper.ring_structure.n_bolts

@@ -1,7 +1,5 @@
 """Gradients of the load-sharing coefficients (issue 5): AD against finite differences, float64."""
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -24,10 +22,10 @@ def test_sleeve_thickness_gradient(thickness):
     # in the slow suite).
     s = jg.paper_system(sleeve_thickness=thickness)
     fwd = jg.sensitivity(s, ["sleeve_thickness"], mode="forward")
-    f = jax.jit(jg.coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], method="periodic"))
-    h = 1e-4 * thickness
-    fd = (np.asarray(f(jnp.array([thickness + h]))[0]) - np.asarray(f(jnp.array([thickness - h]))[0])) / (
-        2 * h
+    # The differences through the eager load_sharing: the compiled solve of the nominal
+    # solid-ring tests (tests/test_dynamics.py), no program of their own.
+    fd = np.array(
+        [jg.finite_difference(s, "sleeve_thickness", out, rel_step=1e-4) for out in ("external", "internal")]
     )
     ad = np.asarray(fwd.derivative[:, 0])
     np.testing.assert_allclose(ad, fd, rtol=1e-5)

@@ -145,7 +145,7 @@ def test_root_below_base_circle_includes_radial_flank():
         pytest.param("module", "ring", marks=pytest.mark.extended),
         ("face_width", "sun"),
         ("pressure_angle", "sun"),
-        pytest.param("pressure_angle", "ring", marks=pytest.mark.slow),
+        pytest.param("pressure_angle", "ring", marks=pytest.mark.extended),
     ],  # ring variants ~50 s each
 )
 def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):

@@ -77,7 +77,7 @@ def test_other_planet_counts_and_broken_symmetry():
     assert not _symmetric(paper_ring_system(n_bolts=8))
 
 
-@pytest.mark.slow  # ~40 s: compiles the segment maps twice
+@pytest.mark.extended  # ~30 s: compiles the segment maps twice (end to end: periodic = transient)
 def test_block_reduced_maps_equal_the_full_ones(model):
     # The segment maps from the reduced blocks (23 columns, half of the pair
     # rebuilt by J) equal those of the whole space (35 columns).
