@@ -9,6 +9,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import jaxgear as jg
 
@@ -75,6 +77,41 @@ def test_relabelling_the_planets_permutes_their_coefficients():
     for name in COEFFS:
         assert_close(getattr(b, name), getattr(a, name), atol=1e-10, name=name)
     assert float(a.internal) > 1.01  # the errors matter
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.integers(0, 2**32 - 1),
+    st.floats(0.0, 4e-6),
+    st.floats(0.0, 40e-6),
+    st.floats(0.0, 15e-6),
+    st.integers(1, 2),
+)
+def test_relabelling_property_and_each_planets_torque_balance(seed, mesh, pin, thick, shift):
+    # The property form of the test above: random per-planet errors of random sizes, turned
+    # over by one or two planets, permute the per-planet coefficients (1e-10) and leave the
+    # coefficients as they are; in every draw each planet's mean sun- and ring-mesh loads are
+    # equal (its torque balance, exact means over the window: 1e-9 of the nominal load).
+    rng = np.random.default_rng(seed)
+    kw = dict(
+        ring_mesh_error=rng.uniform(0, mesh, (P, 2)),
+        ring_mesh_error_phase=rng.uniform(0, 2 * np.pi, (P, 2)),
+        sun_mesh_error=rng.uniform(0, mesh, (P, 2)),
+        sun_mesh_error_phase=rng.uniform(0, 2 * np.pi, (P, 2)),
+        pin_tangential=rng.uniform(-pin, pin, P),
+        pin_radial=rng.uniform(-pin, pin, P),
+        tooth_thickness_error=rng.uniform(-thick, thick, P),
+    )
+    a = sharing(errors(**kw))
+    b = sharing(errors(**{k: np.roll(v, shift, axis=0) for k, v in kw.items()}))
+    for name in ("per_planet_external", "per_planet_internal"):
+        assert_close(getattr(b, name), np.roll(getattr(a, name), shift), atol=1e-10, name=name)
+    for name in COEFFS:
+        assert_close(getattr(b, name), getattr(a, name), atol=1e-10, name=name)
+    f_ref = 3000.0 / (P * float(paper_ring_system().gears.sun.base_radius))
+    for r in (a, b):
+        f_s, f_r = np.asarray(r.simulation.mean_force_sun), np.asarray(r.simulation.mean_force_ring)
+        assert np.max(np.abs(f_s - f_r)) < 1e-9 * f_ref
 
 
 def test_static_errors_act_linearly_on_mean_based_sharing():

@@ -161,6 +161,23 @@ def test_a_speed_sweep_point_equals_load_sharing(stage, speed_range):
         assert_close(speed_range.column(name)[i], float(getattr(ls, name)), rtol=1e-10, name=name)
 
 
+@pytest.mark.slow  # the speed_range chunk again, twice
+def test_failed_speeds_do_not_change_the_rest_of_the_sweep(stage, speed_range):
+    # The two lowest speeds replaced by 5 and 50 rpm: there the fixed grid of steps per mesh
+    # period is far too coarse for the stiffest modes and the orbit's state overflows. Those
+    # two rows carry STATUS.nonfinite and NaN; the other six equal the clean sweep bit for bit.
+    speeds = speed_range.speeds.copy()
+    speeds[:2] = [5.0 * RPM, 50.0 * RPM]
+    got = jg.speed_sweep(stage, speeds)
+    clean = speed_range.table
+    np.testing.assert_array_equal(got.table.coefficients[2:], clean.coefficients[2:])
+    np.testing.assert_array_equal(got.table.status_codes[2:], clean.status_codes[2:])
+    assert list(got.table.status_codes[:2]) == [2, 2] and not got.ok[:2].any()
+    assert got.table.messages[:2] == ("non-finite state",) * 2
+    assert np.all(np.isnan(got.table.coefficients[:2]))
+    np.testing.assert_array_equal(got.speeds, speeds)  # the user's speeds kept
+
+
 @pytest.mark.slow
 def test_a_flagged_resonance_is_a_peak(speed_range):
     # The one resonance flagged in the range; the external (sun-mesh) coefficient peaks at the

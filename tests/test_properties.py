@@ -9,7 +9,10 @@ same compiled programs and the file stays within the default suite's budget.
 
 import math
 
+import diffrax
 import equinox as eqx
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -17,6 +20,8 @@ from hypothesis import strategies as st
 
 import jaxgear as jg
 from jaxgear._dynamics.matrices import stage_matrices
+from jaxgear._dynamics.model import PlanetaryModel
+from jaxgear._dynamics.runge_kutta import StagedTsit5
 
 # This suite's runtime type checker (beartype) samples container items with `random`, which
 # hypothesis reports as a strategy using the random module: not ours, and harmless here.
@@ -116,3 +121,73 @@ def test_every_mode_has_a_lin_parker_kind(system):
     assert "mixed" not in modes.kinds
     assert modes.kinds.count("rotational") == 5  # six central-member rotations, the ring's held
     assert modes.kinds.count("planet") == 3 * (system.n_planets - 3)
+
+
+class _Constant(eqx.Module):
+    # A mesh stiffness that does not vary over the cycle (nondimensional).
+    k: jax.Array
+
+    def __call__(self, phase):
+        return jnp.broadcast_to(self.k, jnp.shape(phase))
+
+
+@eqx.filter_jit
+def _energy_check(system, x0, v0, omega_h):
+    # The stage's own vector field, undamped, unforced and with constant mesh stiffness (each
+    # mesh frozen at one phase, the ring rigid, every error and the load removed): its energy
+    # E = v'Mv/2 + x'Kx/2 (K with the carrier-frame centripetal term; the gyroscopic term is
+    # skew and does no work). Returns (dE/dt / its two terms' size at (x0, v0), the relative
+    # drift of E over 400 steps of StagedTsit5 at omega_max * h = omega_h, omega_max).
+    m = PlanetaryModel(system, rigid_ring=True)
+    k_s, k_r = m.sun_table(jnp.asarray(0.3)), m.ring_table(jnp.asarray(0.7))
+    removed = (m.f_const, m.sun_error, m.ring_error, m.static_sun, m.static_ring, m.ecc, m.planet_ecc)
+    m = eqx.tree_at(
+        lambda m: (
+            (m.sun_table, m.ring_table, m.f_const, m.sun_error, m.ring_error)
+            + (m.static_sun, m.static_ring, m.ecc, m.planet_ecc, m.ring_ecc)
+        ),
+        m,
+        (_Constant(k_s), _Constant(k_r), *(jnp.zeros_like(a) for a in removed), jnp.zeros_like(m.ring_ecc)),
+    )
+    n = m.layout.size
+    k = m.k_lin + k_s * m.b_sun.T @ m.b_sun + k_r * m.b_ring.T @ m.b_ring
+    omega = jnp.sqrt(jnp.max(jnp.linalg.eigvalsh(k / jnp.sqrt(jnp.outer(m.mass, m.mass)))))
+
+    def energy(y):
+        return 0.5 * y[n:] @ (m.mass * y[n:]) + 0.5 * y[:n] @ k @ y[:n]
+
+    y0 = jnp.concatenate([x0, v0])
+    acc = m.vector_field(0.0, y0)[n:]
+    inertia, spring = v0 @ (m.mass * acc), v0 @ k @ x0
+    ts = jnp.arange(401) * (omega_h / omega)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(m.vector_field),
+        StagedTsit5(),
+        ts[0],
+        ts[-1],
+        None,
+        y0,
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=diffrax.StepTo(ts),
+        max_steps=400,
+    )
+    e = jax.vmap(energy)(sol.ys)
+    return (inertia + spring) / (jnp.abs(inertia) + jnp.abs(spring)), jnp.max(jnp.abs(e - e[0])) / e[0], omega
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(designs(), st.integers(0, 2**32 - 1))
+def test_undamped_unforced_constant_stiffness_energy_is_conserved(system, seed):
+    # From a random state: the field conserves energy exactly (dE/dt = 0 to rounding), and the
+    # solver conserves it to its order: over 400 steps at omega_max h = 0.1 the relative
+    # drift is below 1e-7 (measured 1.3e-8 to 2.2e-8 on three stages), and doubling h raises
+    # it by at least 2^4 (Tsit5 is 5th order; measured 55-57x).
+    system = jg.replace(system, mesh_damping_ratio=0.0, support_damping_ratio=0.0)
+    rng = np.random.default_rng(seed)
+    n = 3 * (system.n_planets + 3) - 1  # the ring's rotation is held
+    x0, v0 = jnp.asarray(rng.normal(size=n)), jnp.asarray(rng.normal(size=n))
+    rate, fine, omega = _energy_check(system, x0, v0, jnp.asarray(0.1))
+    _, coarse, _ = _energy_check(system, x0, v0, jnp.asarray(0.2))
+    assert abs(float(rate)) < 1e-12
+    assert float(fine) < 1e-7, (float(fine), float(omega))
+    assert float(coarse) > 16 * float(fine)

@@ -8,6 +8,7 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import cli
+from jaxgear._analysis.tolerance import _settings, draw_tolerances, evaluate_draws
 
 from helpers import assert_close, paper_ring_system, rejects
 
@@ -104,6 +105,28 @@ def test_bad_study_input_is_rejected(system):
         jg.tolerance_study(system, TOLERANCES + TOLERANCES[:1], 4, key)
     with pytest.raises(ValueError, match=r"q=1.5 is invalid: it must be in \(0, 1\)"):
         jg.robust_coefficient(system, TOLERANCES, 4, key, q=1.5)
+
+
+@pytest.mark.slow  # this file's 64-sample chunk, twice
+def test_failed_samples_do_not_change_the_rest_of_the_study(system):
+    # 64 draws, then the same draws with three made non-finite (a NaN pin error, an infinite
+    # ring-mesh error, a NaN tooth thickness) at three places in the chunk: those three
+    # samples carry STATUS.nonfinite and NaN, the other 61 equal the clean ones bit for bit.
+    draws = draw_tolerances(system, TOLERANCES, 64, jax.random.key(10))
+    kwargs = _settings(system, TOLERANCES, SETTINGS)
+    outputs = ("external", "internal")
+    clean, clean_codes = evaluate_draws(system, draws, outputs, kwargs, 64)
+    bad = {k: np.array(v) for k, v in draws.items()}
+    bad["pin_tangential"][3, 1] = np.nan
+    bad["ring_mesh_error"][30, 2, 0] = np.inf
+    bad["tooth_thickness_error"][63, 0] = np.nan
+    got, codes = evaluate_draws(system, bad, outputs, kwargs, 64)
+    hit = [3, 30, 63]
+    rest = np.setdiff1d(np.arange(64), hit)
+    assert np.all(clean_codes == 0)
+    np.testing.assert_array_equal(got[rest], clean[rest])
+    np.testing.assert_array_equal(codes[rest], clean_codes[rest])
+    assert list(codes[hit]) == [2, 2, 2] and np.all(np.isnan(got[hit]))
 
 
 @pytest.mark.slow  # ~35 s: 1024 periodic solves in chunks of 64

@@ -1,4 +1,4 @@
-"""Batch sweeps over designs: vmap in memory-bounded chunks, sharded over local devices.
+"""Batch sweeps over designs: vmap in memory-bounded chunks, sharded over local devices and processes.
 
 `sweep(system, sleeve_thickness=[...], input_speed=[...])` evaluates the
 load-sharing coefficients on the Cartesian grid of the given values. Each
@@ -8,7 +8,9 @@ split across them with `jax.sharding` (a 1-D mesh over the design axis).
 Every value is checked first (`ValueError` rules of `PARAMETERS`): an
 invalid design is kept in the table with `STATUS.invalid_input` and its
 reason, and a design whose solve fails keeps its status and NaN
-coefficients; neither stops the sweep.
+coefficients; neither stops the sweep. Under `jax.distributed` the chunks
+are shared out over the processes and the rows gathered on every process
+(`processes.py`): the same call, the same table bit for bit.
 """
 
 import csv
@@ -28,6 +30,7 @@ from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, check_value, get_parameter
 from .._system.system import PlanetarySystem
 from .evaluate import check_names, evaluate
+from .processes import gather_rows, owned_chunks, process_layout
 
 
 class SweepTable(eqx.Module):
@@ -39,7 +42,9 @@ class SweepTable(eqx.Module):
     `table.status == jg.STATUS.successful`; `status_codes` gives the integers);
     `messages` (static tuple), the reason for every row that is not ok
     (the validation error for `STATUS.invalid_input`, the status's message
-    otherwise; empty for ok rows); `elapsed` (s), `devices` (number used).
+    otherwise; empty for ok rows); `elapsed` (s), `devices` (local devices
+    used by each process), `processes` (the `jax.distributed` processes that
+    shared the chunks; 1 without it).
     """
 
     params: tuple[str, ...] = eqx.field(static=True)
@@ -50,6 +55,7 @@ class SweepTable(eqx.Module):
     messages: tuple[str, ...] = eqx.field(static=True)
     elapsed: float = eqx.field(static=True)
     devices: int = eqx.field(static=True)
+    processes: int = eqx.field(static=True, default=1)
 
     def column(self, name: str) -> np.ndarray:
         """A parameter's values or an output's coefficients, by name."""
@@ -127,7 +133,9 @@ def sweep(
     - `outputs`: `LoadSharing` coefficient names (default max-based both meshes).
     - `chunk_size`: designs per vmapped call (memory bound; rounded up to a
       multiple of the device count).
-    - `devices`: devices to shard each chunk over (default all local devices).
+    - `devices`: local devices to shard each chunk over (default all local
+      devices). Under `jax.distributed` each process takes every P-th chunk
+      and every process returns the whole table.
     - `progress`: print a line per chunk to stderr; default on when there are
       more than 4 chunks.
     - other keywords (not parameter names) go to `load_sharing` (e.g.
@@ -184,7 +192,10 @@ def sweep(
     coef = np.full((n_designs, len(outputs)), np.nan)
     status = np.zeros(n_designs, dtype=np.int64)
     start = time.perf_counter()
-    for k in range(n_chunks):
+    index, count = process_layout()
+    who = f" (process {index + 1} of {count})" if count > 1 else ""
+    done, mine = 0, int(np.sum((np.arange(n_designs) // chunk) % count == index))
+    for k in owned_chunks(n_chunks):
         lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
         block = compute[lo:hi]
         if block.shape[0] < chunk:  # pad the last chunk: one compiled shape
@@ -195,13 +206,15 @@ def sweep(
         c, st = _chunk(system, block, params, outputs, kwargs)
         coef[lo:hi] = np.asarray(c)[: hi - lo]
         status[lo:hi] = np.asarray(st)[: hi - lo]
+        done += hi - lo
         if progress:
             el = time.perf_counter() - start
             print(
-                f"sweep: {hi}/{n_designs} designs, {el:.1f} s, ~{el / hi * (n_designs - hi):.0f} s left",
+                f"sweep{who}: {done}/{mine} designs, {el:.1f} s, ~{el / done * (mine - done):.0f} s left",
                 file=sys.stderr,
                 flush=True,
             )
+    coef, status = gather_rows((coef, status), chunk)
     for i, m in enumerate(messages):
         if m:
             status[i] = status_codes(STATUS.invalid_input)
@@ -209,4 +222,5 @@ def sweep(
     item = status_from_codes(status)
     words = {int(c): str(STATUS[status_from_codes(int(c))]) for c in set(status.tolist())}
     messages = [m if m else ("" if code == 0 else words[int(code)]) for m, code in zip(messages, status)]
-    return SweepTable(params, outputs, grid, coef, item, tuple(messages), time.perf_counter() - start, n_dev)
+    elapsed = time.perf_counter() - start
+    return SweepTable(params, outputs, grid, coef, item, tuple(messages), elapsed, n_dev, count)

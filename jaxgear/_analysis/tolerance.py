@@ -13,7 +13,8 @@ error model; phases and signed errors are nominal + deviation.
 standard deviation, 95th and 99th percentiles, maximum and the Monte Carlo
 standard error of the mean, $s/\\sqrt{n}$. The same key gives the same
 numbers. A failed sample keeps its status and NaN coefficients; the
-summaries are over the successful ones.
+summaries are over the successful ones. Under `jax.distributed` the chunks
+are shared out over the processes (`processes.py`), with the same result.
 
 `robust_coefficient` is the same study as a pure function of the system, for
 `jax.grad` / `jax.jacfwd` (e.g. with respect to the sleeve thickness, with
@@ -39,6 +40,7 @@ from .._system.errors import AMPLITUDES, MESH_ERRORS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
 from .evaluate import check_names
+from .processes import gather_rows, owned_chunks, process_layout
 
 #: Per-planet fields drawn as (n_planets,); mesh errors as (n_planets, harmonics).
 _PER_PLANET = (
@@ -237,20 +239,8 @@ def tolerance_study(
     chunk = min(int(chunk_size), n)
     kwargs = _settings(system, tolerances, load_sharing_kwargs)
     drawn = draw_tolerances(system, tolerances, n, key)
-    n_chunks = -(-n // chunk)
-    progress = n_chunks > 4 if progress is None else progress
-    coef = np.full((n, len(outputs)), np.nan)
-    codes = np.zeros(n, dtype=np.int32)
-    for c in range(n_chunks):
-        lo, hi = c * chunk, min((c + 1) * chunk, n)
-        idx = np.minimum(np.arange(lo, lo + chunk), n - 1)  # pad with the last sample
-        values = {k: v[idx] for k, v in drawn.items()}
-        part, status = _chunk(system, values, outputs, kwargs)
-        coef[lo:hi] = np.asarray(part)[: hi - lo]
-        codes[lo:hi] = np.asarray(status)[: hi - lo]
-        if progress:
-            el = time.perf_counter() - start
-            print(f"tolerance_study: {hi}/{n} samples, {el:.1f} s", file=sys.stderr, flush=True)
+    progress = -(-n // chunk) > 4 if progress is None else progress
+    coef, codes = evaluate_draws(system, drawn, outputs, kwargs, chunk, progress, start)
     ok = codes == status_codes(STATUS.successful)
     good = coef[ok]
     if good.shape[0]:
@@ -277,6 +267,35 @@ def tolerance_study(
         int(ok.sum()),
         time.perf_counter() - start,
     )
+
+
+def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=None):
+    """The coefficients `(n, outputs)` (NaN where a draw failed) and status codes `(n,)` of the draws `drawn`.
+
+    Chunks of `chunk` draws (the last padded with the last draw), each one
+    vmapped, jitted call; under `jax.distributed` each process evaluates every
+    P-th chunk and the rows are gathered on every process (`processes.py`).
+    """
+    start = time.perf_counter() if start is None else start
+    n = next(iter(drawn.values())).shape[0]
+    n_chunks = -(-n // chunk)
+    index, count = process_layout()
+    who = f" (process {index + 1} of {count})" if count > 1 else ""
+    coef = np.full((n, len(outputs)), np.nan)
+    codes = np.zeros(n, dtype=np.int32)
+    done, mine = 0, int(np.sum((np.arange(n) // chunk) % count == index))
+    for c in owned_chunks(n_chunks):
+        lo, hi = c * chunk, min((c + 1) * chunk, n)
+        idx = np.minimum(np.arange(lo, lo + chunk), n - 1)  # pad with the last sample
+        values = {k: v[idx] for k, v in drawn.items()}
+        part, status = _chunk(system, values, outputs, kwargs)
+        coef[lo:hi] = np.asarray(part)[: hi - lo]
+        codes[lo:hi] = np.asarray(status)[: hi - lo]
+        done += hi - lo
+        if progress:
+            el = time.perf_counter() - start
+            print(f"tolerance_study{who}: {done}/{mine} samples, {el:.1f} s", file=sys.stderr, flush=True)
+    return gather_rows((coef, codes), chunk)
 
 
 def harrell_davis(x, q: float):
