@@ -468,6 +468,7 @@ def _optimise(system, out: _Output, args) -> dict:
     _progress(f"optimise the sleeve thickness in [{lo * 1e3:g}, {hi * 1e3:g}] mm, {args.steps} steps")
     settings = dict(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
     res = jg.optimise(system, bounds=(lo, hi), min_stiffness=k_min, steps=args.steps, **settings)
+    assert isinstance(res, jg.DesignResult)  # the one-variable form
     if not bool(res.status == jg.STATUS.successful):
         raise _SolveFailed(f"a solve in the optimisation failed: {jg.STATUS[res.status]}")
     print("Sleeve design (optax Adam on a sigmoid-bounded thickness; objective: internal coefficient)")

@@ -130,6 +130,31 @@ def plot_speed_sweep(result, ax=None):
     return ax
 
 
+def plot_pareto(front, ax=None, xscale: float = 1.0, yscale: float = 1.0, xlabel=None, ylabel=None):
+    """A `ParetoFront`: the second objective against the first, the anchors marked, failed points as crosses.
+
+    `xscale`, `yscale` multiply the values (e.g. 1e6 for um); the labels
+    default to the terms' names.
+    """
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 4))
+    ok = front.ok
+    order = np.argsort(front.first)
+    keep = order[ok[order]]
+    ax.plot(front.first[keep] * xscale, front.second[keep] * yscale, "-o", ms=4, label="front (converged)")
+    ax.plot(
+        front.first[:2] * xscale, front.second[:2] * yscale, "s", ms=7, mfc="none", color="k", label="anchors"
+    )
+    if not ok.all():
+        ax.plot(front.first[~ok] * xscale, front.second[~ok] * yscale, "x", color="C3", label="not converged")
+    ax.set_xlabel(xlabel or front.objectives[0])
+    ax.set_ylabel(ylabel or front.objectives[1])
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
 def planet_shares(ls):
     """Per-planet load-sharing coefficient over time, $b_n(t) = N F_n(t) / \\sum_m F_m(t)$, of both
     meshes (paper Fig. 8): `(time_s, sun (times, planets), ring (times, planets))`; NaN where a mesh

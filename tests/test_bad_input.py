@@ -351,6 +351,48 @@ CATALOGUE = [
         r"bounds=\(0\.009, 0\.006\) is invalid: the upper bound must exceed the lower",
     ),
     Case(
+        "design_variable_bounds",
+        "a design variable's bounds in the wrong order",
+        lambda: jg.optimise(
+            paper_ring_system(), variables={"sleeve_height": (0.1, 0.04)}, objective=jg.SleeveMass()
+        ),
+        r"variables\['sleeve_height'\]=\(0\.1, 0\.04\) is invalid: the upper bound must exceed the lower",
+    ),
+    Case(
+        "design_limit",
+        "a design limit with both an upper and a lower bound",
+        lambda: jg.Limit(jg.SleeveMass(), upper=5.0, lower=1.0),
+        r"Limit\(upper=5\.0, lower=1\.0\) is invalid: give exactly one of them",
+    ),
+    Case(
+        "design_term_output",
+        "a load-sharing coefficient term of an unknown output",
+        lambda: jg.Coefficient("worst"),
+        r"output='worst' is invalid: it must be one of",
+    ),
+    Case(
+        "pareto_points",
+        "a Pareto front of two points",
+        lambda: jg.pareto(
+            paper_ring_system(),
+            (jg.SleeveMass(), jg.RingDeflection()),
+            {"sleeve_height": (0.04, 0.1)},
+            points=2,
+        ),
+        r"points=2 is invalid: it must be >= 3",
+    ),
+    Case(
+        "pareto_epsilons",
+        "a Pareto bound that is not finite",
+        lambda: jg.pareto(
+            paper_ring_system(),
+            (jg.SleeveMass(), jg.RingDeflection()),
+            {"sleeve_height": (0.04, 0.1)},
+            epsilons=[float("nan")],
+        ),
+        r"epsilons=\[nan\] is invalid: it must be a non-empty 1-D sequence of finite, non-zero values",
+    ),
+    Case(
         "design_file_key",
         "a design file with an unknown key (the corpus of tests/test_design_file.py)",
         lambda: jg.override_design(jg.paper_system(), {"sun.modul_mm": "3"}),

@@ -191,3 +191,35 @@ def test_undamped_unforced_constant_stiffness_energy_is_conserved(system, seed):
     assert abs(float(rate)) < 1e-12
     assert float(fine) < 1e-7, (float(fine), float(omega))
     assert float(coarse) > 16 * float(fine)
+
+
+@SETTINGS
+@given(designs())
+def test_a_stage_with_every_support_removed_has_five_rigid_body_modes(system):
+    # Every central member's radial and torsional support removed (the ring's rotation stays
+    # held by its bolts). K stays positive semi-definite with exactly five zero modes for any
+    # N >= 3: zero energy needs every bearing and mesh deflection zero; the bearings fix each
+    # planet's (zeta, eta), one mesh fixes its rotation, and the other leaves one condition
+    # A + B cos(psi_n) + C sin(psi_n) = 0 on the 8 central coordinates (x, y of sun, ring and
+    # carrier; u_s, u_c), with A, B, C linear in them (Lin & Parker's mesh deflections, equal
+    # pressure angles). Over N >= 3 equally spaced planets that is 3 conditions: 8 - 3 = 5
+    # (the stage's two translations, the gear train's turning, and two relative translations
+    # of the floating members).
+    stage = jg.lumped_stage(system)
+    d = stage.dynamics
+
+    def free(member):
+        return eqx.tree_at(
+            lambda c: (c.support_stiffness, c.torsional_stiffness),
+            member,
+            (0.0 * member.support_stiffness, 0.0 * member.torsional_stiffness),
+        )
+
+    dynamics = eqx.tree_at(
+        lambda d: (d.sun, d.ring, d.carrier), d, (free(d.sun), free(d.ring), free(d.carrier))
+    )
+    m, k = (np.asarray(a) for a in stage_matrices(eqx.tree_at(lambda s: s.dynamics, stage, dynamics)))
+    eig = np.linalg.eigvalsh(k / np.sqrt(np.outer(m, m)))
+    assert eig.min() > -1e-10 * eig.max()
+    assert int(np.sum(eig < 1e-10 * eig.max())) == 5
+    assert eig[5] > 1e-6 * eig.max()  # the sixth is a vibration mode, clear of rounding

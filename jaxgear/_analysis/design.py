@@ -32,9 +32,10 @@ import optax
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
 from .._system.registry import check_value, get_parameter, replace_value
-from .._system.stiffness import mean_mesh_stiffness
 from .._system.system import PlanetarySystem
+from .constrained import ConstrainedDesign, optimise_design
 from .evaluate import check_names, evaluate
+from .ring_response import ring_mesh_stiffness
 
 
 def _forward_value_and_grad(fun):
@@ -72,18 +73,6 @@ class DesignResult(eqx.Module):
     history_value: np.ndarray
     history_objective: np.ndarray
     status: STATUS
-
-
-def ring_mesh_stiffness(system: PlanetarySystem, param: str = "sleeve_thickness", value=None):
-    """Cycle-mean ring–planet mesh stiffness mid-way between bolts (N/m), optionally with `param` = `value`."""
-    if value is not None:
-        system = replace_value(system, param, value)
-    return _ring_mesh_mean(system)
-
-
-@eqx.filter_jit  # one compiled program for every value (eager: ~0.2 s a call op by op)
-def _ring_mesh_mean(system):
-    return mean_mesh_stiffness(system, "ring", jnp.pi / system.ring_structure.n_bolts)
 
 
 def design_objective(
@@ -130,13 +119,19 @@ def optimise(
     output: str = "internal",
     speeds=None,
     min_stiffness=None,
-    penalty: float = 100.0,
+    penalty: float | None = None,
     steps: int = 40,
     learning_rate: float = 0.3,
     final_learning_rate: float = 3e-3,
     initial=None,
+    variables=None,
+    objective=None,
+    constraints=(),
+    tol: float = 1e-4,
+    max_evaluations: int = 120,
+    choices=None,
     **load_sharing_kwargs,
-) -> DesignResult:
+) -> "DesignResult | ConstrainedDesign":
     """Minimise the worst-case load-sharing coefficient over `speeds` within `bounds`, subject to
     the ring–planet mesh stiffness $\\bar k_{rp} \\ge$ `min_stiffness` (N/m).
 
@@ -146,16 +141,46 @@ def optimise(
     - `output` (a `LoadSharing` coefficient name).
     - `speeds` (rad/s; default the system's own).
     - `min_stiffness` (N/m, or None for no constraint).
-    - `penalty`, the weight of the squared relative violation.
+    - `penalty`, the weight of the squared relative violation (default 100).
     - `steps` of Adam, its step decaying from `learning_rate` to `final_learning_rate` (in the reparametrised variable).
     - `initial` (default mid-bounds).
     - other keywords go to `load_sharing` (`method=` default the periodic orbit).
 
     **Returns:** a `DesignResult`.
 
+    **Several variables, named objectives and constraints:** with
+    `variables={name: (lo, hi), ...}`, `objective=` a design term
+    (`jaxgear.Coefficient`, `RobustCoefficient`, `SleeveMass`, ...) and
+    `constraints=` a sequence of `jaxgear.Limit`s, the augmented-Lagrangian
+    solver of `jaxgear/_analysis/constrained.py` runs instead (`initial` a
+    `{name: value}` mapping, `tol` its KKT tolerance, `max_evaluations` its
+    budget, `penalty` its first $\\mu$, `choices` integer choices to
+    enumerate, e.g. `{"n_bolts": (16, 24)}`; the single-variable keywords unused)
+    and a `ConstrainedDesign` is returned.
+
     **Raises:** `ValueError` for an unknown `param` or `output`, bounds or an
     initial value outside them, or a non-positive `min_stiffness`.
     """
+    if variables is not None:
+        if objective is None:
+            raise ValueError(
+                "objective=None is invalid with variables=: give a design term (e.g. jg.Coefficient())."
+            )
+        return optimise_design(
+            system,
+            variables,
+            objective,
+            constraints,
+            initial=initial,
+            tol=tol,
+            max_evaluations=max_evaluations,
+            penalty=10.0 if penalty is None else penalty,
+            choices=choices,
+            **load_sharing_kwargs,
+        )
+    if objective is not None or constraints:
+        raise ValueError("objective= and constraints= need variables={name: (lower, upper)}.")
+    penalty = 100.0 if penalty is None else penalty
     check_names((param,), (output,))
     lo, hi = float(bounds[0]), float(bounds[1])
     check_value(param, lo)

@@ -15,7 +15,8 @@ import jax.numpy as jnp
 
 from .._dynamics.model import nominal_mesh_force
 from .._ring.stress import RingStress, solid_stress
-from .._system.stiffness import ring_structural_stiffness
+from .._system.registry import replace_value
+from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
 from .._system.system import PlanetarySystem
 
 
@@ -70,3 +71,15 @@ def ring_deflection(system: PlanetarySystem, angle=None, force=None):
     """
     angle, force = _defaults(system, angle, force)
     return force / ring_structural_stiffness(system, angle)
+
+
+def ring_mesh_stiffness(system: PlanetarySystem, param: str = "sleeve_thickness", value=None):
+    """Cycle-mean ring–planet mesh stiffness mid-way between bolts (N/m), optionally with `param` = `value`."""
+    if value is not None:
+        system = replace_value(system, param, value)
+    return _ring_mesh_mean(system)
+
+
+@eqx.filter_jit  # one compiled program for every value (eager: ~0.2 s a call op by op)
+def _ring_mesh_mean(system):
+    return mean_mesh_stiffness(system, "ring", jnp.pi / system.ring_structure.n_bolts)

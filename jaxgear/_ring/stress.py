@@ -15,6 +15,7 @@ rim's bending stress).
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -38,7 +39,11 @@ class RingStress(eqx.Module):
 
     **Fields:** `sleeve`, `rim` (Pa); `sleeve_at`, `rim_at` (3,): where, as
     $(r, \\theta, z)$ (m, rad from bolt 0, m from the rim's free face);
-    `force`, the mesh force (N); `angle`, the mesh point's angle from bolt 0 (rad).
+    `force`, the mesh force (N); `angle`, the mesh point's angle from bolt 0 (rad);
+    `sleeve_smooth`, `rim_smooth` (Pa): Kreisselmeier–Steinhauser aggregates of
+    the same points at sharpness `KS_SHARPNESS` (relative), smooth where the
+    peak moves between sampling points and above the peaks by at most
+    $\\sigma \\log n / 500$ (for gradient-based design).
     """
 
     sleeve: Array
@@ -47,13 +52,25 @@ class RingStress(eqx.Module):
     rim_at: Array
     force: Array
     angle: Array
+    sleeve_smooth: Array
+    rim_smooth: Array
 
 
-def _peak(vm: Array, mask: Array, r: Array, theta: Array, z: Array) -> tuple[Array, Array]:
+#: Sharpness of the smooth peak (Kreisselmeier–Steinhauser aggregate, relative to the peak).
+KS_SHARPNESS = 500.0
+
+
+def _peak(vm: Array, mask: Array, r: Array, theta: Array, z: Array) -> tuple[Array, Array, Array]:
     v = jnp.where(mask, vm, -jnp.inf).ravel()
     k = jnp.argmax(v)
     where = jnp.stack([jnp.broadcast_to(x, vm.shape).ravel()[k] for x in (r, theta, z)])
-    return vm.ravel()[k], where
+    peak = vm.ravel()[k]
+    # KS(v) = m + (m/rho) log sum exp(rho (v - m)/m), m the peak held fixed: smooth where the
+    # peak moves from one sampling point to another, >= the peak by at most m log(n)/rho.
+    m = jax.lax.stop_gradient(peak)
+    w = jnp.where(mask, KS_SHARPNESS * (vm - m) / m, -jnp.inf).ravel()
+    smooth = m + m / KS_SHARPNESS * jax.scipy.special.logsumexp(w)
+    return peak, where, smooth
 
 
 def solid_stress(
@@ -87,6 +104,8 @@ def solid_stress(
     near_patch = (jnp.abs(p) * r <= jnp.pi / ring_gear.n_teeth * rf + half_rim) & (r < rf + half_rim)
     rim_mask = (region == solid.RIM) & ~corner & ~near_patch
     theta = jnp.mod(p + angle, 2 * jnp.pi)  # from bolt 0
-    s_val, s_at = _peak(vm, sleeve_mask, r, theta, z)
-    r_val, r_at = _peak(vm, rim_mask, r, theta, z)
-    return RingStress(s_val, r_val, s_at, r_at, jnp.asarray(force, dtype=s_val.dtype), angle)
+    s_val, s_at, s_smooth = _peak(vm, sleeve_mask, r, theta, z)
+    r_val, r_at, r_smooth = _peak(vm, rim_mask, r, theta, z)
+    return RingStress(
+        s_val, r_val, s_at, r_at, jnp.asarray(force, dtype=s_val.dtype), angle, s_smooth, r_smooth
+    )

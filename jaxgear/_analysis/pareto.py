@@ -1,0 +1,228 @@
+"""The trade-off between two design terms: a Pareto front by ε-constraint solves, batched.
+
+For objectives $(a, b)$, the front is traced as
+$\\min a$ s.t. the problem's constraints and $b \\le \\varepsilon_k$
+(Haimes, Lasdon & Wismer, "On a bicriterion formulation of the problems of
+integrated system identification and system optimization", IEEE Trans. SMC
+1(3), 1971): the two anchors ($\\min a$ and $\\min b$ alone) fix the range of
+$b$, and the $\\varepsilon_k$ are spread evenly between them (or given). Each
+point is one augmented-Lagrangian solve (`constrained.py`), all of them run
+in lockstep with their pending designs evaluated in one `jax.vmap`ped call
+per round (chunks of `chunk_size`), so a front costs about as many rounds as
+its slowest point needs. A point that fails (infeasible $\\varepsilon$, a
+failed solve) keeps its status and message; the others are what they would
+be without it.
+"""
+
+from collections.abc import Mapping, Sequence
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from .._system.registry import replace_values
+from .._system.system import PlanetarySystem
+from .coefficients import load_sharing
+from .constrained import (
+    ConstrainedDesign,
+    al_steps,
+    best_of,
+    check_terms,
+    drive_batched,
+    halton,
+    problem_of,
+    start_of,
+)
+from .terms import Context, Limit, Term
+
+
+class ParetoFront(eqx.Module):
+    """Result of `pareto`: one row per point, the two anchors first.
+
+    **Fields:** `objectives` (the two terms' names); `params`; `values`
+    (points, variables), SI; `first`, `second` (points,), the two terms'
+    exact values (their units); `epsilon` (points,), the bound put on the
+    second term (NaN for the anchors); `status`, `messages` (per point, as
+    `ConstrainedDesign`); `designs`, every point's `ConstrainedDesign`;
+    `evaluations` (all points), `rounds` (batched calls' rounds).
+    """
+
+    objectives: tuple[str, str] = eqx.field(static=True)
+    params: tuple[str, ...] = eqx.field(static=True)
+    values: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+    epsilon: np.ndarray
+    status: tuple[str, ...] = eqx.field(static=True)
+    messages: tuple[str, ...] = eqx.field(static=True)
+    designs: tuple[ConstrainedDesign, ...]
+    evaluations: int
+    rounds: int
+
+    @property
+    def ok(self) -> np.ndarray:
+        """True for the points whose solve converged."""
+        return np.array([s == "converged" for s in self.status])
+
+    def format(self) -> str:
+        """A text table of the front."""
+        a, b = self.objectives
+        rows = [f"{'':>3} {a:>24} {b:>24} {'epsilon':>12}  " + " ".join(f"{p:>18}" for p in self.params)]
+        for i in range(self.values.shape[0]):
+            vals = " ".join(f"{v:18.6g}" for v in self.values[i])
+            note = "" if self.status[i] == "converged" else f"  {self.status[i]}: {self.messages[i]}"
+            rows.append(
+                f"{i:>3} {self.first[i]:24.6g} {self.second[i]:24.6g} {self.epsilon[i]:12.5g}  {vals}{note}"
+            )
+        return "\n".join(rows)
+
+
+def pareto(
+    system: PlanetarySystem,
+    objectives: tuple[Term, Term],
+    variables: Mapping[str, tuple[float, float]],
+    constraints: Sequence[Limit] = (),
+    *,
+    points: int = 8,
+    epsilons: Sequence[float] | None = None,
+    chunk_size: int = 8,
+    tol: float = 1e-4,
+    max_evaluations: int = 120,
+    penalty: float = 10.0,
+    starts: int = 1,
+    **load_sharing_kwargs,
+) -> ParetoFront:
+    """The Pareto front of two design terms over `variables`, subject to `constraints` (ε-constraint).
+
+    **Arguments:**
+
+    - `objectives`: `(a, b)`, two design terms, both minimised.
+    - `variables`, `constraints`, `tol`, `max_evaluations`, `penalty`: as `optimise`.
+    - `points`: points on the front, the two anchors included (>= 3).
+    - `epsilons`: the bounds on `b` for the interior points (default
+      `points - 2` spread evenly between the anchors' values of `b`).
+    - `chunk_size`: designs per batched call.
+    - `starts`: start points of each anchor's solve (as `optimise`); each
+      interior point starts on the segment between the anchors' designs.
+    - other keywords go to `load_sharing`.
+
+    **Returns:** a `ParetoFront` (anchors first: $\\min a$, then $\\min b$).
+
+    **Raises:** `ValueError` naming a bad objective, variable, constraint, `points` or `epsilons`.
+    """
+    if not (isinstance(objectives, (tuple, list)) and len(objectives) == 2):
+        raise ValueError(f"objectives={objectives!r} is invalid: it must be a pair of design terms (a, b).")
+    a, b = objectives
+    for name, t in (("objectives[0]", a), ("objectives[1]", b)):
+        if not isinstance(t, Term):
+            raise ValueError(f"{name}={t!r} is invalid: it must be a jaxgear design term.")
+    if int(points) < 3:
+        raise ValueError(
+            f"points={points!r} is invalid: it must be >= 3 (two anchors and one interior point)."
+        )
+    if int(chunk_size) < 1:
+        raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
+    if int(starts) < 1:
+        raise ValueError(f"starts={starts!r} is invalid: it must be >= 1.")
+    if epsilons is not None:
+        eps = np.atleast_1d(np.asarray(epsilons, dtype=np.float64))
+        if eps.ndim != 1 or eps.size == 0 or not np.all(np.isfinite(eps)) or np.any(eps == 0):
+            raise ValueError(
+                f"epsilons={epsilons!r} is invalid: it must be a non-empty 1-D sequence of finite, non-zero values."
+            )
+    _, constraints = check_terms(a, constraints)
+    n_c = len(constraints)
+    bounds, x0 = start_of(system, variables, None, tol, max_evaluations)
+    # Every point's problem has the terms (a, the constraints' terms..., b): one compiled
+    # program; each point picks its objective's row and its constraints' rows.
+    problem = problem_of(
+        system,
+        dict(zip(tuple(variables), bounds)),
+        a,
+        (*constraints, Limit(b, upper=1.0)),
+        **load_sharing_kwargs,
+    )
+    rows = list(range(1, n_c + 1))
+
+    def steps(objective, index, limits, extra_rows, start):
+        return al_steps(
+            problem,
+            (*constraints, *limits),
+            objective,
+            start,
+            bounds,
+            float(tol),
+            int(max_evaluations),
+            float(penalty),
+            index,
+            rows + extra_rows,
+        )
+
+    # The anchors from `starts` start points each (the system's design, then Halton points).
+    lo, hi = np.array([q[0] for q in bounds]), np.array([q[1] for q in bounds])
+    firsts = [x0, *(lo + (hi - lo) * u for u in halton(int(starts) - 1, len(bounds)))]
+    anchor_steps = [steps(a, 0, (), [], x) for x in firsts] + [steps(b, n_c + 1, (), [], x) for x in firsts]
+    anchors, rounds_a = drive_counted(anchor_steps, system, problem, chunk_size)
+    ra, rb = best_of(anchors[: len(firsts)]), best_of(anchors[len(firsts) :])
+    b_of_a = _term_value(ra, system, b, problem[4])
+    a_of_b = _term_value(rb, system, a, problem[4])
+    if epsilons is None:
+        eps = np.linspace(float(rb.objective), b_of_a, int(points))[1:-1]
+    # Each interior point starts on the segment between the anchors' designs, by its bound.
+    width = b_of_a - float(rb.objective)
+    fractions = np.clip((eps - float(rb.objective)) / width, 0.0, 1.0) if width != 0 else np.zeros(eps.size)
+    interior_steps = [
+        steps(a, 0, (Limit(b, upper=float(e)),), [n_c + 1], rb.values + f * (ra.values - rb.values))
+        for e, f in zip(eps, fractions)
+    ]
+    interior, rounds_i = drive_counted(interior_steps, system, problem, chunk_size)
+    designs = (ra, rb, *interior)
+    first = np.array([float(ra.objective), a_of_b] + [float(d.objective) for d in interior])
+    second = np.array([b_of_a, float(rb.objective)] + [float(d.constraint_values[n_c]) for d in interior])
+    return ParetoFront(
+        (a.name, b.name),
+        ra.params,
+        np.stack([d.values for d in designs]),
+        first,
+        second,
+        np.concatenate([[np.nan, np.nan], eps]),
+        tuple(d.status for d in designs),
+        tuple(d.message for d in designs),
+        designs,
+        int(sum(d.evaluations for d in designs)),
+        rounds_a + rounds_i,
+    )
+
+
+def _term_value(design: ConstrainedDesign, system, term: Term, kwargs: tuple) -> float:
+    # A term's exact value at a design (one evaluation; a dynamic term solves the stage).
+    s = replace_values(system, design.params, jnp.asarray(design.values))
+    ls = load_sharing(s, **dict(kwargs)) if term.dynamic else None
+    return float(term.value(s, Context(ls, kwargs)))
+
+
+def drive_counted(steps, system, problem, chunk_size):
+    """`drive_batched` of `steps` (one problem), and the number of rounds it took."""
+    counter = _Rounds(steps)
+    return drive_batched(counter.wrapped, system, problem, int(chunk_size)), counter.rounds
+
+
+class _Rounds:
+    # Counts the rounds of a lockstep drive: the most requests of any one generator.
+    def __init__(self, steps):
+        self.counts = [0] * len(steps)
+        self.wrapped = [self._wrap(i, g) for i, g in enumerate(steps)]
+
+    def _wrap(self, i, g):
+        try:
+            request = next(g)
+            while True:
+                self.counts[i] += 1
+                raw = yield request
+                request = g.send(raw)
+        except StopIteration as done:
+            return done.value
+
+    @property
+    def rounds(self) -> int:
+        return max(self.counts, default=0)
