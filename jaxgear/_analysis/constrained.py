@@ -57,10 +57,12 @@ class ConstrainedDesign(eqx.Module):
     ((lo, hi) per variable); `objective`, the objective term's exact value
     there; `objective_name`; `constraints` (names); `constraint_values`
     (their terms' values, SI); `residuals` ($g_i$, relative, <= 0 where
-    met); `multipliers` ($\\lambda_i$ of the scaled problem: 0 for inactive
+    met; of the exact values); `multipliers` ($\\lambda_i$ of the scaled problem: 0 for inactive
     constraints; $\\lambda_i \\cdot$ `objective_scale` is $-\\partial f/\\partial g_i$
     in the objective's units); `objective_scale` (the objective's units per
-    unit of scaled slope); `active` (bool per constraint: $g_i > -$`tol`);
+    unit of scaled slope); `active` (bool per constraint: $g_i > -$`tol` for the smooth
+    stand-in the solver enforced, e.g. a stress's KS aggregate, which lies
+    slightly above the exact peak);
     `kkt` (the KKT residual); `tol`; `status`: `"converged"`,
     `"infeasible"` (the penalty grew past 1e6 and a constraint is still
     violated; the least-violating design met is returned: least sum of
@@ -623,8 +625,8 @@ def _result(
     history,
 ):
     params, lo, hi = problem[0], np.array(problem[1]), np.array(problem[2])
-    *_, exact, g_exact, _ = ev
-    active = g_exact > -tol
+    _, _, g_smooth, _, exact, g_exact, _ = ev
+    active = g_smooth > -tol  # the constraint as the solver enforced it (the smooth stand-in)
     return ConstrainedDesign(
         params,
         lo + (hi - lo) * np.asarray(s),
