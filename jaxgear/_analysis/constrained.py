@@ -123,8 +123,9 @@ def _evaluate(system, x, params, terms, kwargs):
     s = replace_values(system, params, x)
     ls = load_sharing(s, **dict(kwargs)) if any(t.dynamic for t in terms) else None
     ctx = Context(ls, kwargs)
-    exact = jnp.stack([jnp.asarray(t.value(s, ctx)) for t in terms])
-    smooth = jnp.stack([jnp.asarray(t.smooth(s, ctx)) for t in terms])
+    pairs = [t.value_and_smooth(s, ctx) for t in terms]
+    exact = jnp.stack([jnp.asarray(v) for v, _ in pairs])
+    smooth = jnp.stack([jnp.asarray(w) for _, w in pairs])
     status = STATUS.successful if ls is None else ls.status
     ok = (status == STATUS.successful) & jnp.all(jnp.isfinite(exact)) & jnp.all(jnp.isfinite(smooth))
     return smooth, (exact, ok)

@@ -69,6 +69,11 @@ class Term(eqx.Module):
     def smooth(self, system: PlanetarySystem, ctx: "Context"):
         return self.value(system, ctx)
 
+    def value_and_smooth(self, system: PlanetarySystem, ctx: "Context"):
+        """`(value, smooth)` from one evaluation (what the solver traces: a term's solve once, not twice)."""
+        v = self.value(system, ctx)
+        return v, v
+
 
 class Coefficient(Term):
     """A load-sharing coefficient of the design (`output`, a `LoadSharing` name; default `"internal"`).
@@ -100,6 +105,9 @@ class Coefficient(Term):
 
     def value(self, system, ctx):
         return getattr(ctx.load_sharing, self.output)
+
+    def value_and_smooth(self, system, ctx):
+        return self.value(system, ctx), self.smooth(system, ctx)
 
     def smooth(self, system, ctx):
         ls = ctx.load_sharing
@@ -186,6 +194,10 @@ class SleeveStress(Term):
     def smooth(self, system, ctx):
         return ring_stress(system).sleeve_smooth
 
+    def value_and_smooth(self, system, ctx):
+        r = ring_stress(system)  # one solid-ring solve for both
+        return r.sleeve, r.sleeve_smooth
+
 
 class RimStress(Term):
     """Peak von Mises stress in the rim (Pa) under the nominal mesh force mid-way between bolts (smooth stand-in as `SleeveStress`)."""
@@ -203,6 +215,10 @@ class RimStress(Term):
 
     def smooth(self, system, ctx):
         return ring_stress(system).rim_smooth
+
+    def value_and_smooth(self, system, ctx):
+        r = ring_stress(system)  # one solid-ring solve for both
+        return r.rim, r.rim_smooth
 
 
 class RingDeflection(Term):
