@@ -12,8 +12,9 @@ Every subprocess runs with `EQX_ON_ERROR=nan`, as the CLI does (equinox's
 runtime checks are then storable in the cache; see
 `jaxgear.enable_compilation_cache`).
 
-The CLI main job (`jaxgear`) is timed as a whole process: cold with
-`--no-cache`, warm cache with a filled cache folder.
+The CLI main job (`jaxgear`) is timed as a whole process, as a user runs it
+(no `EQX_ON_ERROR` in its environment): cold with `--no-cache`, warm cache
+with a filled cache folder (`--only cli` runs this row alone).
 
     .venv/bin/python benchmarks/cold_start.py --json benchmarks/cold_start.json
 
@@ -100,6 +101,8 @@ def _cli(cache: str | None) -> float:
     exe = pathlib.Path(sys.executable).with_name("jaxgear")
     args = [str(exe), "--out", tempfile.mkdtemp()]
     env = _env(None)
+    # As a user runs it: the command line sets equinox's error mode itself.
+    env.pop("EQX_ON_ERROR", None)
     if cache is None:
         args.append("--no-cache")
     else:

@@ -3,9 +3,14 @@
 The paper's stage, sleeve thickness swept over 3–18 mm, the periodic orbit
 (the default method). For each precision: one single solve (compiled once,
 then timed: min of repeats), a Python loop of single solves over N designs,
-and `jaxgear.sweep` with a chunk of N designs (one vmapped, jitted call), for
-N in 1, 8, 64, 256. Compile time is excluded (a warm-up call first); the
-coefficients of the sweep and of the loop are compared.
+and `jaxgear.sweep` with a chunk of N designs (one jitted call), its designs
+side by side (`batch="vmap"`) or one after another in the program
+(`batch="map"`, the CPU default), for N in 1, 8, 64, 256. Each precision
+runs in its own process with one CPU device, and float64 once more with one
+host device per core (`XLA_FLAGS=--xla_force_host_platform_device_count`,
+the chunk split over them by `jax.shard_map`). Compile time is excluded (a
+warm-up call first); the coefficients of the sweep and of the single
+solves are compared.
 
     .venv/bin/python benchmarks/sweep_throughput.py --json benchmarks/sweep_throughput.json
 """
@@ -24,6 +29,7 @@ import jax
 import numpy as np
 
 SIZES = (1, 8, 64, 256)
+BATCHES = ("map", "vmap")
 
 
 def _time(fn, repeats: int) -> float:
@@ -36,40 +42,53 @@ def _time(fn, repeats: int) -> float:
     return best
 
 
-def run(dtype: str, sizes, repeats: int) -> list[dict]:
+#: Swept ranges: the sleeve thickness (every design its own ring solve) and a parameter the
+#: ring does not depend on (the ring solve is the same for every design of the chunk).
+RANGES = {"sleeve_thickness": (3e-3, 18e-3), "pin_tangential_error": (0.0, 40e-6)}
+
+
+def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> list[dict]:
     import jaxgear as jg
 
     s = jg.paper_system()
     rows = []
-    single = jax.jit(lambda t: jg.load_sharing(jg.replace(s, sleeve_thickness=t)).internal)
-    t_single = _time(lambda: jax.block_until_ready(single(6e-3)), repeats)
+    devices = jax.local_device_count()
+    single = jax.jit(lambda t: jg.load_sharing(jg.replace(s, **{param: t})).internal)
+    t_single = _time(lambda: jax.block_until_ready(single(float(jg.get_parameter(s, param)))), repeats)
     for n in sizes:
-        ts = np.linspace(3e-3, 18e-3, n)
+        ts = np.linspace(*RANGES[param], n)
 
         def loop(ts=ts):
             return [float(single(t)) for t in ts]
 
-        def batch(ts=ts, n=n):
-            return jg.sweep(s, sleeve_thickness=ts, outputs=("internal",), chunk_size=n, progress=False)
-
         # The loop is timed up to 64 designs; past that it is projected from the single solve.
         t_loop = _time(loop, 1) if n <= 64 else t_single * n
-        t_batch = _time(batch, max(1, repeats // 2))
         k = min(n, 16)  # the sweep against single solves, on its first designs
         ref = np.asarray([float(single(t)) for t in ts[:k]])
-        diff = float(np.max(np.abs(batch().coefficients[:k, 0] - ref)))
-        rows.append(
-            {
-                "dtype": dtype,
-                "designs": n,
-                "single solve (ms)": 1e3 * t_single,
-                "loop per design (ms)": 1e3 * t_loop / n,
-                "sweep per design (ms)": 1e3 * t_batch / n,
-                "sweep / single": t_batch / n / t_single,
-                "max |sweep - loop|": diff,
-            }
-        )
-        print(json.dumps(rows[-1]), flush=True)
+        for batch in BATCHES:
+
+            def sweep(ts=ts, n=n, batch=batch):
+                return jg.sweep(
+                    s, outputs=("internal",), chunk_size=n, batch=batch, progress=False, **{param: ts}
+                )
+
+            t_batch = _time(sweep, max(1, repeats // 2))
+            diff = float(np.max(np.abs(sweep().coefficients[:k, 0] - ref)))
+            rows.append(
+                {
+                    "dtype": dtype,
+                    "parameter": param,
+                    "devices": devices,
+                    "batch": batch,
+                    "designs": n,
+                    "single solve (ms)": 1e3 * t_single,
+                    "loop per design (ms)": 1e3 * t_loop / n,
+                    "sweep per design (ms)": 1e3 * t_batch / n,
+                    "sweep / single": t_batch / n / t_single,
+                    "max |sweep - loop|": diff,
+                }
+            )
+            print(json.dumps(rows[-1]), flush=True)
     return rows
 
 
@@ -78,39 +97,47 @@ def main() -> None:
     parser.add_argument("--json", default=None)
     parser.add_argument("--sizes", type=int, nargs="*", default=list(SIZES))
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--dtype", choices=["float64", "float32", "both"], default="both")
+    parser.add_argument("--dtype", choices=["float64", "float32", "all"], default="all")
+    parser.add_argument("--param", choices=list(RANGES), default="sleeve_thickness")
+    parser.add_argument("--merge", action="store_true", help="add the rows to those already in --json")
     args = parser.parse_args()
     rows = []
-    if args.dtype == "both":
-        # One process per precision: JAX's x64 flag is not meant to change inside a process
-        # (constants traced under one setting meet indices of the other).
-        for dtype in ("float64", "float32"):
+    if args.dtype == "all":
+        # One process per precision and device count: JAX's x64 flag is not meant to change
+        # inside a process, and the host device count is read when JAX starts.
+        cores = os.cpu_count() or 1
+        runs = [("float64", 1), ("float32", 1)] + ([("float64", cores)] if cores > 1 else [])
+        for dtype, devices in runs:
             with tempfile.TemporaryDirectory() as tmp:
                 out = pathlib.Path(tmp) / "rows.json"
-                cmd = [
-                    sys.executable,
-                    __file__,
-                    "--dtype",
-                    dtype,
-                    "--json",
-                    str(out),
+                cmd = [sys.executable, __file__, "--dtype", dtype, "--json", str(out)]
+                cmd += [
                     "--repeats",
                     str(args.repeats),
+                    "--param",
+                    args.param,
+                    "--sizes",
+                    *map(str, args.sizes),
                 ]
-                subprocess.run([*cmd, "--sizes", *map(str, args.sizes)], check=True)
+                flags = os.environ.get("XLA_FLAGS", "")
+                env = dict(os.environ, XLA_FLAGS=f"{flags} --xla_force_host_platform_device_count={devices}")
+                subprocess.run(cmd, check=True, env=env)
                 rows += json.loads(out.read_text())["rows"]
     else:
         jax.config.update("jax_enable_x64", args.dtype == "float64")
-        rows = run(args.dtype, args.sizes, args.repeats)
-    result = {"machine": platform.platform(), "cpus": os.cpu_count(), "rows": rows}
+        rows = run(args.dtype, args.sizes, args.repeats, args.param)
+    if args.merge and args.json and pathlib.Path(args.json).exists():
+        rows = json.loads(pathlib.Path(args.json).read_text())["rows"] + rows
+    result = {"machine": platform.platform(), "cpus": os.cpu_count(), "ring model": "solid", "rows": rows}
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     cols = ["single solve (ms)", "loop per design (ms)", "sweep per design (ms)", "sweep / single"]
-    print("\n| dtype | designs | " + " | ".join(cols) + " | max abs diff |")
-    print("|---" * (len(cols) + 3) + "|")
+    print("\n| dtype | parameter | devices | batch | designs | " + " | ".join(cols) + " | max abs diff |")
+    print("|---" * (len(cols) + 6) + "|")
     for r in rows:
+        r.setdefault("parameter", "sleeve_thickness")
         print(
-            f"| {r['dtype']} | {r['designs']} | "
+            f"| {r['dtype']} | {r['parameter']} | {r['devices']} | {r['batch']} | {r['designs']} | "
             + " | ".join(f"{r[c]:.3g}" for c in cols)
             + f" | {r['max |sweep - loop|']:.1e} |"
         )

@@ -39,6 +39,11 @@ _COMMANDS = {
     "coefficient, optionally keeping the ring-mesh stiffness of a --min-stiffness-at T (mm) sleeve",
     "tolerance": "Monte Carlo load sharing over manufacturing tolerances (--tolerance FIELD_um=uniform:W, "
     "--samples N, --seed S): mean, std, p95, p99, max of both coefficients",
+    "design": "constrained design over several parameters (--vary NAME_mm=MIN:MAX, repeatable; default "
+    "sleeve thickness 3-18 mm and height 40-100 mm): the smallest --objective (a coefficient, or its "
+    "--robust Q quantile over the --tolerance distribution) under --sleeve-stress-max / --rim-stress-max "
+    "(MPa), --deflection-max (um) and --min-stiffness-at T (mm) limits, with every constraint's value, "
+    "multiplier and activity; --front N adds the Pareto front against the sleeve mass (N points)",
 }
 _SENSITIVITY_PARAMS = (
     "sleeve_thickness",
@@ -58,10 +63,11 @@ def _setup(cache: bool) -> None:
 
     if cache:
         # Runtime checks in compiled programs (equinox's error_if, used by diffrax on
-        # its step grids) are host callbacks, which JAX's persistent cache does not
-        # store; as NaN they are storable, and a failed check shows as a non-finite
-        # state in the result's status. Read by equinox at import, so set here first.
+        # its step grids and save times) are host callbacks, which JAX's persistent
+        # cache does not store; as NaN they are storable, and a failed check shows as
+        # a non-finite state in the result's status.
         os.environ.setdefault("EQX_ON_ERROR", "nan")
+        _errors_as_nan()
     import jax
     import matplotlib
 
@@ -76,6 +82,23 @@ def _setup(cache: bool) -> None:
         from jaxgear import enable_compilation_cache
 
         enable_compilation_cache()
+
+
+def _errors_as_nan() -> None:
+    # Equinox reads EQX_ON_ERROR once, when it is imported, and `jaxgear.cli` is only
+    # reached through `import jaxgear`, which imports equinox: the variable set above
+    # comes too late for this process (it still reaches the processes we start). Without
+    # this, no solve of the command line was stored in the cache: its periodic program
+    # held diffrax's step-grid checks as callbacks (measured: the main job took 29 s with
+    # the cache filled). equinox has no public setter, so its module value is set here,
+    # where it exists and the user has not asked for another mode;
+    # tests/test_cli.py checks that the periodic solve is stored.
+    import importlib
+    import os
+
+    errors = importlib.import_module("equinox._errors")
+    if os.environ.get("EQX_ON_ERROR") == "nan" and getattr(errors, "EQX_ON_ERROR", None) == "raise":
+        setattr(errors, "EQX_ON_ERROR", "nan")
 
 
 class _Output:
@@ -540,6 +563,151 @@ def _optimise(system, out: _Output, args) -> dict:
     }
 
 
+def _variables(specs: list[str]) -> dict:
+    import jaxgear as jg
+
+    specs = specs or ["sleeve_thickness_mm=3:18", "sleeve_height_mm=40:100"]
+    variables = {}
+    for spec in specs:
+        key, sep, span = spec.partition("=")
+        lo, sep2, hi = span.partition(":")
+        name, to_si = key.strip(), float
+        if name.endswith("_mm") and name[:-3] in jg.PARAMETERS and jg.PARAMETERS[name[:-3]].unit == "m":
+            name, to_si = name[:-3], lambda v: _mm_to_m(float(v))
+        try:
+            bounds = (to_si(lo), to_si(hi))
+        except ValueError:
+            bounds = None
+        if not (sep and sep2) or name not in jg.PARAMETERS or bounds is None:
+            raise ValueError(
+                f"--vary {spec!r} is invalid: it must be NAME=MIN:MAX with NAME a parameter of "
+                "jaxgear.PARAMETERS (SI) or a length parameter with _mm, e.g. sleeve_thickness_mm=3:18"
+            )
+        variables[name] = bounds
+    return variables
+
+
+def _design_problem(system, args):
+    # The objective and the limits of the `design` command as jaxgear terms.
+    import jax
+
+    import jaxgear as jg
+
+    if args.objective == "sleeve_mass":
+        if args.robust is not None:
+            raise ValueError("--robust is invalid with --objective sleeve_mass: it takes a coefficient")
+        objective = jg.SleeveMass()
+    elif args.objective not in jg.OUTPUTS:
+        raise ValueError(
+            f"--objective {args.objective!r} is invalid: it must be sleeve_mass or one of {list(jg.OUTPUTS)}"
+        )
+    elif args.robust is not None:
+        if not 0.0 < args.robust < 1.0 or args.robust_samples < 2:
+            raise ValueError(
+                f"--robust {args.robust:g} --robust-samples {args.robust_samples} is invalid: need 0 < Q < 1 and "
+                ">= 2 samples"
+            )
+        tolerances = tuple(_tolerances(args.tolerance))
+        key = jax.random.key(args.seed)
+        objective = jg.RobustCoefficient(
+            tolerances, args.robust_samples, key, q=args.robust, output=args.objective
+        )
+    else:
+        objective = jg.Coefficient(args.objective)
+    constraints = []
+    for flag, term, value, scale in (
+        ("--sleeve-stress-max", jg.SleeveStress(), args.sleeve_stress_max, 1e6),
+        ("--rim-stress-max", jg.RimStress(), args.rim_stress_max, 1e6),
+        ("--deflection-max", jg.RingDeflection(), args.deflection_max, 1e-6),
+    ):
+        if value is not None:
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{flag} {value:g} is invalid: it must be a positive number")
+            constraints.append(jg.Limit(term, upper=value * scale))
+    if args.min_stiffness_at is not None:
+        k_min = float(jg.ring_mesh_stiffness(system, "sleeve_thickness", _mm_to_m(args.min_stiffness_at)))
+        constraints.append(jg.Limit(jg.RingMeshStiffness(), lower=k_min))
+    return objective, constraints
+
+
+def _design_summary(design) -> dict:
+    return {
+        "status": design.status,
+        "message": design.message,
+        "values_SI": dict(zip(design.params, _floats(design.values))),
+        "bounds_SI": {p: list(b) for p, b in zip(design.params, design.bounds)},
+        "objective": design.objective_name,
+        "objective_value": float(design.objective),
+        "constraints": [
+            {"name": n, "value": float(v), "residual": float(g), "multiplier": float(m), "active": bool(a)}
+            for n, v, g, m, a in zip(
+                design.constraints,
+                design.constraint_values,
+                design.residuals,
+                design.multipliers,
+                design.active,
+            )
+        ],
+        "kkt": float(design.kkt),
+        "tol": float(design.tol),
+        "evaluations": int(design.evaluations),
+        "solves": int(design.solves),
+    }
+
+
+def _design(system, out: _Output, args) -> dict:
+    import jaxgear as jg
+    from jaxgear import plots
+
+    variables = _variables(args.vary)
+    objective, constraints = _design_problem(system, args)
+    if args.front is not None and args.front < 3:
+        raise ValueError(f"--front {args.front} is invalid: a front needs >= 3 points")
+    if args.starts < 1 or args.max_evaluations < 1:
+        raise ValueError(
+            f"--starts {args.starts} --max-evaluations {args.max_evaluations} is invalid: both must be >= 1"
+        )
+    settings = dict(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
+    solve = dict(starts=args.starts, max_evaluations=args.max_evaluations, **settings)
+    names = ", ".join(f"{p} in [{lo:g}, {hi:g}]" for p, (lo, hi) in variables.items())
+    _progress(f"design: minimise {objective.name} over {names} (SI), {len(constraints)} limit(s)")
+    design = jg.optimise(system, variables=variables, objective=objective, constraints=constraints, **solve)
+    assert isinstance(design, jg.ConstrainedDesign)
+    print(f"Constrained design (augmented Lagrangian, optax L-BFGS inside; objective: {objective.name})")
+    print(design.summary())
+    params = list(design.params)
+    out.csv("design_history.csv", [*params, "objective", "largest_residual"], design.history)
+    result = _design_summary(design)
+    if design.status != "converged":
+        raise _SolveFailed(f"the design did not converge: {design.status} ({design.message})")
+    if args.front is not None:
+        _progress(f"design: the front of {objective.name} against the sleeve mass, {args.front} points")
+        front = jg.pareto(
+            system, (objective, jg.SleeveMass()), variables, constraints, points=args.front, **solve
+        )
+        print(f"\nPareto front: {objective.name} against the sleeve mass (kg)")
+        print(front.format())
+        out.csv(
+            "pareto_front.csv",
+            [*params, objective.name.replace(" ", "_"), "sleeve_mass_kg", "epsilon_kg", "converged"],
+            [
+                [*map(float, v), float(a), float(b), float(e), float(s == "converged")]
+                for v, a, b, e, s in zip(front.values, front.first, front.second, front.epsilon, front.status)
+            ],
+        )
+        out.figure(plots.plot_pareto(front, ylabel="sleeve mass (kg)"), "pareto_front.png")
+        result["front"] = {
+            "objectives": list(front.objectives),
+            "first": _floats(front.first),
+            "second_kg": _floats(front.second),
+            "epsilon_kg": _floats(front.epsilon),
+            "values_SI": [_floats(v) for v in front.values],
+            "status": list(front.status),
+            "evaluations": int(front.evaluations),
+        }
+    return result
+
+
 def _tolerances(specs: list[str]):
     import jaxgear as jg
 
@@ -686,6 +854,64 @@ def _common(top: bool) -> argparse.ArgumentParser:
         "default: both pin-hole errors uniform within 20 um)",
     )
     common.add_argument("--samples", type=int, default=d(256), help="Monte Carlo samples (tolerance)")
+    common.add_argument(
+        "--vary",
+        action="append",
+        default=d([]),
+        metavar="NAME=MIN:MAX",
+        help="design: a variable and its bounds, a parameter name (SI) or a length with _mm, e.g. "
+        "sleeve_thickness_mm=3:18 (repeatable; default sleeve_thickness_mm=3:18 and sleeve_height_mm=40:100)",
+    )
+    common.add_argument(
+        "--objective",
+        default=d("internal"),
+        help="design: the coefficient to minimise (internal, external, mean_based_internal, ...; default "
+        "internal) or sleeve_mass",
+    )
+    common.add_argument(
+        "--robust",
+        type=float,
+        default=d(None),
+        metavar="Q",
+        help="design: minimise the Q quantile (e.g. 0.95) of the coefficient over the --tolerance "
+        "distribution, --robust-samples draws per evaluation (default: the nominal coefficient)",
+    )
+    common.add_argument(
+        "--robust-samples",
+        type=int,
+        default=d(8),
+        help="design: draws per evaluation of --robust (default 8)",
+    )
+    common.add_argument(
+        "--sleeve-stress-max",
+        type=float,
+        default=d(None),
+        metavar="MPA",
+        help="design: sleeve stress limit (MPa)",
+    )
+    common.add_argument(
+        "--rim-stress-max", type=float, default=d(None), metavar="MPA", help="design: rim stress limit (MPa)"
+    )
+    common.add_argument(
+        "--deflection-max",
+        type=float,
+        default=d(None),
+        metavar="UM",
+        help="design: ring deflection limit along the line of action (um, nominal mesh force)",
+    )
+    common.add_argument(
+        "--front",
+        type=int,
+        default=d(None),
+        metavar="N",
+        help="design: also the Pareto front of the objective against the sleeve mass, N >= 3 points",
+    )
+    common.add_argument(
+        "--starts", type=int, default=d(1), help="design: start points of each solve (the best is kept)"
+    )
+    common.add_argument(
+        "--max-evaluations", type=int, default=d(120), help="design: evaluations allowed per solve"
+    )
     common.add_argument("--seed", type=int, default=d(0), help="random seed (tolerance)")
     common.add_argument(
         "--no-cache",
@@ -764,6 +990,8 @@ def _run_command(args, out: _Output) -> dict:
         result["optimise"] = _optimise(system, out, args)
     if command == "tolerance":
         result["tolerance"] = _tolerance(system, out, args)
+    if command == "design":
+        result["design"] = _design(system, out, args)
     if command in ("campbell", "speed"):
         lo, hi = args.rpm
         if not (0.0 < lo < hi) or args.points < 2:

@@ -325,6 +325,12 @@ CATALOGUE = [
         r"outputs: 'worst'",
     ),
     Case(
+        "sweep_batch",
+        "an unknown way of batching a sweep",
+        lambda: jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], batch="pmap"),
+        r"batch='pmap' is invalid: it must be one of \['auto', 'map', 'vmap'\]",
+    ),
+    Case(
         "tolerance_field",
         "a tolerance of a field the error model does not have",
         lambda: jg.Tolerance.uniform("backlash", 1e-6),

@@ -1,9 +1,14 @@
 """The command line: the README's main job runs and prints real numbers."""
 
+import json
+import os
 import re
+import subprocess
+import sys
 
 import pytest
 
+import jaxgear as jg
 from jaxgear import cli
 
 
@@ -110,3 +115,63 @@ def test_speed_command(tmp_path, capsys):
     rows = (tmp_path / "speed_sweep.csv").read_text().splitlines()
     assert len(rows) == 9 and rows[0].startswith("input_speed,external,internal")
     assert (tmp_path / "speed_sweep.png").stat().st_size > 1000
+
+
+@pytest.mark.slow  # ~40 s: a command-line process compiling into an empty user cache
+def test_the_command_line_keeps_its_solves_in_the_user_cache(tmp_path):
+    # The CLI turns JAX's persistent cache on in the user's cache folder (platformdirs, so
+    # XDG_CACHE_HOME on Linux) and makes its solves storable: the periodic solve is stored
+    # (it held diffrax's step-grid checks as host callbacks, which JAX does not store,
+    # until the command line set equinox's error mode itself). `--no-cache` stores nothing.
+    drop = ("JAXGEAR_NO_CACHE", "EQX_ON_ERROR", "JAX_COMPILATION_CACHE_DIR")
+    env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("JAX_PERSISTENT")}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
+    main = "import sys; from jaxgear.cli import main; sys.exit(main(sys.argv[1:]))"
+    run = [sys.executable, "-c", main, "simulate", "--ring-model", "paper", "--json"]
+    r = subprocess.run(
+        [*run, "--out", str(tmp_path / "a")], env=env, capture_output=True, text=True, timeout=900
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    folder = tmp_path / "xdg" / "jaxgear" / "jax"
+    stored = {p.name.split("-")[0] for p in folder.iterdir()}
+    assert "jit__periodic" in stored, sorted(stored)
+    env["XDG_CACHE_HOME"] = str(tmp_path / "none")
+    r = subprocess.run(
+        [*run, "--out", str(tmp_path / "b"), "--no-cache"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert not (tmp_path / "none" / "jaxgear").exists()
+
+
+def test_design_command_is_the_constrained_optimiser(tmp_path, capsys):
+    # The lightest sleeve (thickness free, 3-18 mm) whose peak stress under the nominal mesh
+    # force stays below 30 MPa (33 MPa at 6 mm, 23 MPa at 9 mm): the stress limit is active at
+    # the optimum, and the command's design is the Python API's for the same problem.
+    argv = ["design", "--vary", "sleeve_thickness_mm=3:18", "--objective", "sleeve_mass"]
+    argv += ["--sleeve-stress-max", "30", "--json", "--out", str(tmp_path)]
+    assert cli.main(argv) == 0
+    result = json.loads(capsys.readouterr().out)["design"]
+    assert result["status"] == "converged"
+    (limit,) = result["constraints"]
+    assert limit["active"] and limit["multiplier"] > 0
+    # The exact peak, at or just below the limit: the solver holds its smooth stand-in (at most
+    # 2 % above the peak) at the limit to its tolerance (1e-4).
+    assert 0.98 * 30e6 <= limit["value"] <= (1 + 1e-4) * 30e6
+    api = jg.optimise(
+        jg.paper_system(),
+        variables={"sleeve_thickness": (3e-3, 18e-3)},
+        objective=jg.SleeveMass(),
+        constraints=[jg.Limit(jg.SleeveStress(), upper=30e6)],
+    )
+    assert result["values_SI"]["sleeve_thickness"] == pytest.approx(float(api.values[0]), rel=1e-9)
+    assert (tmp_path / "design_history.csv").read_text().startswith("sleeve_thickness,objective,")
+    # Bad input names the flag and writes nothing.
+    for bad in (["--vary", "thickness=3:18"], ["--front", "2"], ["--objective", "best"]):
+        out = tmp_path / "bad"
+        assert cli.main(["design", *bad, "--out", str(out)]) == 2
+        assert not out.exists()
+    assert "--vary 'thickness=3:18' is invalid" in capsys.readouterr().err

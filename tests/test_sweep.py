@@ -1,4 +1,4 @@
-"""Batch sweeps (issue 5): vmap chunks equal a loop; sharded over 4 host devices equals 1 device."""
+"""Batch sweeps (issues 5, 12): chunks (mapped or vmapped) equal a loop; sharded over 4 host devices equals 1 device."""
 
 import csv
 import os
@@ -40,31 +40,45 @@ def test_vmap_sweep_equals_loop(table):
     assert np.all(table.coefficients > 1.004)
 
 
+def test_vmapped_chunks_equal_the_mapped_ones(table):
+    # The CPU's default batch maps the designs inside the program (`batch="auto"`); the
+    # side-by-side batch (the default on a GPU) gives the same coefficients to rounding.
+    assert jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], batch="auto").ok.all()
+    v = jg.sweep(
+        paper_ring_system(), sleeve_thickness=THICKNESSES[:8], chunk_size=8, batch="vmap", **SETTINGS
+    )
+    assert np.all(v.ok)
+    np.testing.assert_allclose(v.coefficients, table.coefficients[:8], rtol=1e-12, atol=0)
+
+
 _SHARDED = """
 import sys, jax
 jax.config.update("jax_enable_x64", True)
 import numpy as np, jaxgear as jg
 assert len(jax.local_devices()) == 4, jax.local_devices()
-t = jg.sweep(jg.paper_system(ring_model="paper"), sleeve_thickness=np.linspace(3e-3, 18e-3, 32), chunk_size=8,
-             steps_per_period=64, saves_per_period=8, progress=False)
-assert t.devices == 4
-t.to_npz(sys.argv[1])
+for batch in ("map", "vmap"):  # each device maps (the CPU default) or vmaps its share of a chunk
+    t = jg.sweep(jg.paper_system(ring_model="paper"), sleeve_thickness=np.linspace(3e-3, 18e-3, 32),
+                 chunk_size=8, steps_per_period=64, saves_per_period=8, progress=False, batch=batch)
+    assert t.devices == 4
+    t.to_npz(sys.argv[1] + batch + ".npz")
 """
 
 
 @pytest.mark.slow  # ~50 s: a 4-device subprocess
 def test_sharded_sweep_equals_single_device(table, tmp_path):
-    out = tmp_path / "sharded.npz"
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu")
+    out = tmp_path / "sharded_"
+    flags = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count=4".strip()
+    env = dict(os.environ, XLA_FLAGS=flags, JAX_PLATFORMS="cpu")
     cache = pathlib.Path(__file__).resolve().parent.parent / ".jax_cache"
     env.setdefault("JAX_COMPILATION_CACHE_DIR", str(cache))
     r = subprocess.run(
         [sys.executable, "-c", _SHARDED, str(out)], env=env, capture_output=True, text=True, timeout=900
     )
     assert r.returncode == 0, r.stderr[-3000:]
-    data = np.load(out)
-    np.testing.assert_allclose(data["coefficients"], table.coefficients, rtol=1e-10, atol=0)
-    np.testing.assert_array_equal(data["status"], table.status_codes)
+    for batch in ("map", "vmap"):
+        data = np.load(f"{out}{batch}.npz")
+        np.testing.assert_allclose(data["coefficients"], table.coefficients, rtol=1e-10, atol=0)
+        np.testing.assert_array_equal(data["status"], table.status_codes)
 
 
 def test_failed_and_invalid_designs_are_marked(tmp_path):

@@ -1,8 +1,9 @@
 """Derivatives of the load-sharing coefficients with respect to named design parameters.
 
 `sensitivity(system, params=[...])` differentiates `load_sharing` through the
-solve: forward mode by default (`jax.jacfwd` with `diffrax.ForwardMode`: one
-tangent per parameter, the cheap way with a few parameters), reverse mode
+solve: forward mode by default (`jax.jvp` for one parameter, `jax.jacfwd` for
+several, with `diffrax.ForwardMode`: one tangent per parameter, the cheap way
+with a few parameters), reverse mode
 on request (`jax.jacrev` through diffrax's checkpointed adjoint). The
 max-based coefficients are piecewise smooth (a max over planets and saved
 times): the derivative is that of the planet and instant that attain the
@@ -59,6 +60,14 @@ def _jacobian(system, values, params, outputs, kwargs, mode):
         c, status = evaluate(system, v, params, outputs, kwargs)
         return c, (c, status)
 
+    if mode == "forward" and values.shape[0] == 1:
+        # One tangent: `jax.jvp` itself, not `jacfwd` (a vmap of it over a batch of one),
+        # which compiles the solve's tangent unbatched: 17 s against 27 s cold, 0.33 s
+        # against 0.55 s warm (paper stage, 2 cores), the same derivative to rounding.
+        (c, status), (dc, _) = jax.jvp(
+            lambda v: evaluate(system, v, params, outputs, kwargs), (values,), (jnp.ones_like(values),)
+        )
+        return c, dc[:, None], status
     jac = jax.jacfwd if mode == "forward" else jax.jacrev
     d, (c, status) = jac(with_aux, has_aux=True)(values)
     return c, d, status
@@ -120,7 +129,7 @@ def sensitivity(
       `"pin_tangential_error"`, `"mesh_damping_ratio"`, `"input_speed"`).
     - `outputs`: coefficient names of `LoadSharing` (default the max-based
       `"external"` and `"internal"`).
-    - `mode`: `"forward"` (`jax.jacfwd`, `diffrax.ForwardMode`; default) or
+    - `mode`: `"forward"` (`jax.jvp` for one parameter, `jax.jacfwd` for several, `diffrax.ForwardMode`; default) or
       `"reverse"` (`jax.jacrev`).
     - other keywords go to `load_sharing` (e.g. `method=`, default the periodic orbit).
 

@@ -2,9 +2,19 @@
 
 `sweep(system, sleeve_thickness=[...], input_speed=[...])` evaluates the
 load-sharing coefficients on the Cartesian grid of the given values. Each
-chunk of `chunk_size` designs is one `jax.vmap`ped, jitted call (compiled
-once; the last chunk is padded); with several local devices the chunk is
-split across them with `jax.sharding` (a 1-D mesh over the design axis).
+chunk of `chunk_size` designs is one jitted call (compiled once; the last
+chunk is padded) that solves its designs side by side (`batch="vmap"`) or
+one after another inside the program (`batch="map"`, `jax.lax.map`); with
+several local devices the chunk is split across them (`jax.shard_map` over
+a 1-D mesh of the design axis), each device taking its share.
+
+Which batch pays depends on the machine. On a CPU the periodic solve is
+arithmetic-bound (GEMMs over all segments) and a vmapped batch of solid-ring
+designs factorises all their harmonic systems at once, which leaves the
+caches: the batch costs more per design than one solve (64 designs, 2 cores:
+1.38x), while the designs one after another in one program save the
+dispatch of every call (0.85x). On a GPU the side-by-side batch is the point.
+`batch="auto"` (default) maps on CPUs and vmaps elsewhere.
 Every value is checked first (`ValueError` rules of `PARAMETERS`): an
 invalid design is kept in the table with `STATUS.invalid_input` and its
 reason, and a design whose solve fails keeps its status and NaN
@@ -101,8 +111,20 @@ class SweepTable(eqx.Module):
         )
 
 
+BATCHES = ("auto", "map", "vmap")
+
+
+def batch_kind(batch: str, devices) -> str:
+    """`"map"` or `"vmap"` for `batch` (`"auto"`: map on CPUs, vmap on other devices)."""
+    if batch not in BATCHES:
+        raise ValueError(f"batch={batch!r} is invalid: it must be one of {list(BATCHES)}.")
+    if batch == "auto":
+        return "map" if all(d.platform == "cpu" for d in devices) else "vmap"
+    return batch
+
+
 @eqx.filter_jit
-def _chunk(system, values, params, outputs, kwargs):
+def _chunk(system, values, params, outputs, kwargs, batch, mesh):
     def one(v):
         c, status = evaluate(system, v, params, outputs, kwargs)
         ok = status == STATUS.successful
@@ -110,7 +132,15 @@ def _chunk(system, values, params, outputs, kwargs):
         status = STATUS.where(jnp.all(jnp.isfinite(c)) | ~ok, status, STATUS.nonfinite)
         return c, status_code_array(status)
 
-    return jax.vmap(one)(values)
+    def block(vs):
+        return jax.lax.map(one, vs) if batch == "map" else jax.vmap(one)(vs)
+
+    if mesh is not None:  # each device its share of the chunk
+        spec = PartitionSpec("design")
+        # check_vma off: the solves' loops start from constants (the same on every device)
+        # and carry per-design values, which the varying-axes check would have us cast.
+        block = jax.shard_map(block, mesh=mesh, in_specs=spec, out_specs=(spec, spec), check_vma=False)
+    return block(values)
 
 
 def sweep(
@@ -119,6 +149,7 @@ def sweep(
     outputs: str | Sequence[str] = ("external", "internal"),
     chunk_size: int = 8,
     devices=None,
+    batch: str = "auto",
     progress: bool | None = None,
     **values_and_kwargs,
 ) -> SweepTable:
@@ -136,6 +167,10 @@ def sweep(
     - `devices`: local devices to shard each chunk over (default all local
       devices). Under `jax.distributed` each process takes every P-th chunk
       and every process returns the whole table.
+    - `batch`: how a chunk's designs are solved: `"vmap"` side by side,
+      `"map"` one after another in one compiled program, `"auto"` (default)
+      map on CPUs, vmap on GPUs (see the module notes; the coefficients are
+      the same to rounding).
     - `progress`: print a line per chunk to stderr; default on when there are
       more than 4 chunks.
     - other keywords (not parameter names) go to `load_sharing` (e.g.
@@ -154,6 +189,8 @@ def sweep(
     params, outputs = check_names(tuple(axes), outputs)
     if int(chunk_size) < 1:
         raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
+    if batch not in BATCHES:
+        raise ValueError(f"batch={batch!r} is invalid: it must be one of {list(BATCHES)}.")
     axis_values = {}
     for name, vals in axes.items():
         arr = np.atleast_1d(np.asarray(vals, dtype=np.float64))
@@ -185,9 +222,9 @@ def sweep(
         progress = n_chunks > 4
     kwargs.setdefault("fundamental", fundamental_period(system))
     kwargs = tuple(sorted(kwargs.items()))
-    sharding = (
-        NamedSharding(Mesh(np.array(devices), ("design",)), PartitionSpec("design")) if n_dev > 1 else None
-    )
+    mesh = Mesh(np.array(devices), ("design",)) if n_dev > 1 else None
+    sharding = NamedSharding(mesh, PartitionSpec("design")) if mesh is not None else None
+    kind = batch_kind(batch, devices)
 
     coef = np.full((n_designs, len(outputs)), np.nan)
     status = np.zeros(n_designs, dtype=np.int64)
@@ -203,7 +240,7 @@ def sweep(
         block = jnp.asarray(block)
         if sharding is not None:
             block = jax.device_put(block, sharding)
-        c, st = _chunk(system, block, params, outputs, kwargs)
+        c, st = _chunk(system, block, params, outputs, kwargs, kind, mesh)
         coef[lo:hi] = np.asarray(c)[: hi - lo]
         status[lo:hi] = np.asarray(st)[: hi - lo]
         done += hi - lo
