@@ -841,7 +841,7 @@ def _common(top: bool) -> argparse.ArgumentParser:
         type=float,
         default=d(None),
         metavar="T",
-        help="optimise: keep the ring-mesh stiffness at least that of a T mm sleeve (default: no limit)",
+        help="optimise, design: keep the ring-mesh stiffness at least that of a T mm sleeve (default: no limit)",
     )
     common.add_argument("--steps", type=int, default=d(25), help="optimiser steps (optimise)")
     common.add_argument(

@@ -7,17 +7,9 @@ import pathlib
 # non-finite state, which every jaxgear result reports in its status), the suite's
 # compiled solves are shared by all its processes. Read by equinox at import.
 os.environ.setdefault("EQX_ON_ERROR", "nan")
-# Compiling is most of the suite's time, running little: LLVM at optimisation level 0
-# compiles the solves ~20 % faster and runs them ~2x slower, with the same numbers to
-# rounding (default tier on two cores: 433 s of test time against 546 s, with this
-# session's other changes). Set before jax is imported; a level the caller chose is
-# kept, and the benchmarks and the library never see this.
-_flags = os.environ.get("XLA_FLAGS", "")
-if "xla_backend_optimization_level" not in _flags:
-    os.environ["XLA_FLAGS"] = f"{_flags} --xla_backend_optimization_level=0".strip()
 
 import jax  # noqa: E402
-import pytest  # noqa: E402
+import pytest
 
 jax.config.update("jax_enable_x64", True)
 # Compile time dominates the suite: keep compiled programs between runs, and

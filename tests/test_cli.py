@@ -147,6 +147,7 @@ def test_the_command_line_keeps_its_solves_in_the_user_cache(tmp_path):
     assert not (tmp_path / "none" / "jaxgear").exists()
 
 
+@pytest.mark.slow  # ~20 s: the solid ring's stress and its tangent, compiled for the design loop
 def test_design_command_is_the_constrained_optimiser(tmp_path, capsys):
     # The lightest sleeve (thickness free, 3-18 mm) whose peak stress under the nominal mesh
     # force stays below 30 MPa (33 MPa at 6 mm, 23 MPa at 9 mm): the stress limit is active at

@@ -40,14 +40,15 @@ def test_vmap_sweep_equals_loop(table):
     assert np.all(table.coefficients > 1.004)
 
 
+@pytest.mark.slow  # ~10 s: the vmapped chunk's own compile (on 4 devices: the sharded test)
 def test_vmapped_chunks_equal_the_mapped_ones(table):
-    # The CPU's default batch maps the designs inside the program (`batch="auto"`); the
-    # side-by-side batch (the default on a GPU) gives the same coefficients to rounding.
-    assert jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], batch="auto").ok.all()
+    # The CPU's default batch (`batch="auto"`, the table's) maps the designs inside the
+    # program; the side-by-side batch (the default on a GPU) gives the same coefficients.
+    assert table.batch == "map"
     v = jg.sweep(
         paper_ring_system(), sleeve_thickness=THICKNESSES[:8], chunk_size=8, batch="vmap", **SETTINGS
     )
-    assert np.all(v.ok)
+    assert np.all(v.ok) and v.batch == "vmap"
     np.testing.assert_allclose(v.coefficients, table.coefficients[:8], rtol=1e-12, atol=0)
 
 

@@ -54,7 +54,8 @@ class SweepTable(eqx.Module):
     (the validation error for `STATUS.invalid_input`, the status's message
     otherwise; empty for ok rows); `elapsed` (s), `devices` (local devices
     used by each process), `processes` (the `jax.distributed` processes that
-    shared the chunks; 1 without it).
+    shared the chunks; 1 without it), `batch` (`"map"` or `"vmap"`: how each
+    chunk's designs were solved).
     """
 
     params: tuple[str, ...] = eqx.field(static=True)
@@ -66,6 +67,7 @@ class SweepTable(eqx.Module):
     elapsed: float = eqx.field(static=True)
     devices: int = eqx.field(static=True)
     processes: int = eqx.field(static=True, default=1)
+    batch: str = eqx.field(static=True, default="vmap")
 
     def column(self, name: str) -> np.ndarray:
         """A parameter's values or an output's coefficients, by name."""
@@ -260,4 +262,4 @@ def sweep(
     words = {int(c): str(STATUS[status_from_codes(int(c))]) for c in set(status.tolist())}
     messages = [m if m else ("" if code == 0 else words[int(code)]) for m, code in zip(messages, status)]
     elapsed = time.perf_counter() - start
-    return SweepTable(params, outputs, grid, coef, item, tuple(messages), elapsed, n_dev, count)
+    return SweepTable(params, outputs, grid, coef, item, tuple(messages), elapsed, n_dev, count, kind)
