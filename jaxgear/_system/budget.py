@@ -28,6 +28,7 @@ through the floating members, are not in it (the dynamic model has them).
 
 from typing import NamedTuple
 
+import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.custom_types import Array
@@ -61,6 +62,7 @@ class ComplianceBudget(NamedTuple):
         return {p: float(s) for p, s in zip(self.parts, self.share)}
 
 
+@eqx.filter_jit  # one program (op by op: ~150 small ones, compiled anew in every process)
 def compliance_budget(system: PlanetarySystem) -> ComplianceBudget:
     """The compliances along a planet's load path and their shares (see the module docstring).
 

@@ -117,11 +117,8 @@ def mean_mesh_stiffness(
     return _cycle_mean_in_series(system, mesh, k_fr, order)
 
 
-@eqx.filter_jit
 def _cycle_mean_in_series(system, mesh, k_fr, order=None):
-    # One ring solve (k_fr) for both pieces of the cycle, not one per piece. One compiled
-    # program per mesh and order (op by op, the energy-method integrals were ~150 small
-    # programs, each compiled anew in every process: ~0.4 s a call in the command line).
+    # One ring solve (k_fr) for both pieces of the cycle, not one per piece.
     gears, material, q = system.gears, system.material, system.quadrature_order
     return cycle_mean(
         gears,
