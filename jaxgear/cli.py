@@ -663,6 +663,10 @@ def _design(system, out: _Output, args) -> dict:
     objective, constraints = _design_problem(system, args)
     if args.front is not None and args.front < 3:
         raise ValueError(f"--front {args.front} is invalid: a front needs >= 3 points")
+    if args.front is not None and args.objective == "sleeve_mass":
+        raise ValueError(
+            "--front is invalid with --objective sleeve_mass: the front is against the sleeve mass"
+        )
     if args.starts < 1 or args.max_evaluations < 1:
         raise ValueError(
             f"--starts {args.starts} --max-evaluations {args.max_evaluations} is invalid: both must be >= 1"

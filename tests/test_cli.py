@@ -171,7 +171,13 @@ def test_design_command_is_the_constrained_optimiser(tmp_path, capsys):
     assert result["values_SI"]["sleeve_thickness"] == pytest.approx(float(api.values[0]), rel=1e-9)
     assert (tmp_path / "design_history.csv").read_text().startswith("sleeve_thickness,objective,")
     # Bad input names the flag and writes nothing.
-    for bad in (["--vary", "thickness=3:18"], ["--front", "2"], ["--objective", "best"]):
+    bad_inputs = (
+        ["--vary", "thickness=3:18"],
+        ["--front", "2"],
+        ["--objective", "best"],
+        ["--objective", "sleeve_mass", "--front", "4"],
+    )
+    for bad in bad_inputs:
         out = tmp_path / "bad"
         assert cli.main(["design", *bad, "--out", str(out)]) == 2
         assert not out.exists()
