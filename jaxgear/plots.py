@@ -173,7 +173,8 @@ def plot_speed_sweep(result, ax=None):
 
 
 def plot_pareto(front, ax=None, xscale: float = 1.0, yscale: float = 1.0, xlabel=None, ylabel=None):
-    """A `ParetoFront`: the second objective against the first, the anchors marked, failed points as crosses.
+    """A `ParetoFront`: the second objective against the first, the anchors marked, failed points as
+    crosses, dominated points (e.g. a solve's local minimum) hollow and off the line.
 
     `xscale`, `yscale` multiply the values (e.g. 1e6 for um); the labels
     default to the terms' names.
@@ -181,13 +182,16 @@ def plot_pareto(front, ax=None, xscale: float = 1.0, yscale: float = 1.0, xlabel
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 4))
-    ok = front.ok
+    ok, dominated = front.ok, front.dominated
     order = np.argsort(front.first)
-    keep = order[ok[order]]
+    keep = order[(ok & ~dominated)[order]]
     ax.plot(front.first[keep] * xscale, front.second[keep] * yscale, "-o", ms=4, label="front (converged)")
     ax.plot(
         front.first[:2] * xscale, front.second[:2] * yscale, "s", ms=7, mfc="none", color="k", label="anchors"
     )
+    if dominated.any():
+        x, y = front.first[dominated] * xscale, front.second[dominated] * yscale
+        ax.plot(x, y, "o", ms=5, mfc="none", color="0.5", label="dominated (off the front)")
     if not ok.all():
         ax.plot(front.first[~ok] * xscale, front.second[~ok] * yscale, "x", color="C3", label="not converged")
     ax.set_xlabel(xlabel or front.objectives[0])

@@ -5,6 +5,7 @@ the same active constraint), the KKT conditions recomputed from central differen
 closed forms for the terms that have one (the sleeve's mass).
 """
 
+import dataclasses
 import math
 
 import jax
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear import plots
 from jaxgear._analysis.constrained import _value_and_jacobian, problem_of
 from jaxgear._analysis.terms import Context
 
@@ -313,6 +315,35 @@ def test_pareto_front_of_mass_and_deflection_matches_the_grid(system, mass_defle
         assert mass[i] <= best * (1 + 1e-9)
         assert best - mass[i] <= mass[i] * dt / front.values[i, 0]
     assert front.rounds < front.evaluations  # the points shared their batched calls
+
+
+def test_dominated_points_are_marked_and_left_off_the_front():
+    # The worked example's front (examples/sleeve_design.json, p95 internal coefficient and
+    # sleeve mass): its first anchor, a local minimum of the p95 at t = 5.1 mm, is beaten in both
+    # terms by the mass anchor (t = 3 mm); point 2 lies 0.12 % heavier than point 1 at the same
+    # p95 (dominated beyond the 1e-4 tolerance), point 3 equals point 1 to 1.5e-5 (not dominated).
+    first = np.array([1.032139960802994, 1.0187490498527716, 1.0187613310419537, 1.0187491956013741])
+    second = np.array([3.1091320500292605, 2.3571901896927443, 2.360081953415091, 2.3572246056068713])
+    front = jg.ParetoFront(
+        objectives=("p95 internal coefficient", "sleeve mass"),
+        params=("sleeve_thickness",),
+        values=np.zeros((4, 1)),
+        first=first,
+        second=second,
+        epsilon=np.array([np.nan, np.nan, 2.6078, 2.8585]),
+        status=("converged",) * 4,
+        messages=("",) * 4,
+        designs=(),
+        evaluations=117,
+        rounds=135,
+    )
+    assert front.dominated.tolist() == [True, False, True, False]
+    assert "dominated" in front.format().splitlines()[1]
+    failed = dataclasses.replace(front, status=("converged", "stalled", "converged", "converged"))
+    assert failed.dominated.tolist() == [True, False, True, False]  # a failed point dominates nothing
+    ax = plots.plot_pareto(front)
+    xs = ax.lines[0].get_xdata()
+    assert sorted(xs.tolist()) == sorted(first[[1, 3]].tolist())  # the line joins the front only
 
 
 @pytest.mark.slow  # ~40 s: two fronts' interior points

@@ -64,6 +64,21 @@ class ParetoFront(eqx.Module):
         """True for the points whose solve converged."""
         return np.array([s == "converged" for s in self.status])
 
+    @property
+    def dominated(self) -> np.ndarray:
+        """True for the converged points that another converged point dominates (no worse in
+        both terms and better in one, each beyond a relative 1e-4, the solves' default KKT
+        tolerance): not on the front. The terms need not be convex, so a solve can stop at a
+        local minimum that another point of the front beats (`examples/sleeve_design.py`)."""
+        ok, a, b = self.ok, np.asarray(self.first), np.asarray(self.second)
+        tol_a, tol_b = 1e-4 * np.abs(a), 1e-4 * np.abs(b)
+        out = np.zeros(a.shape, dtype=bool)
+        for i in np.flatnonzero(ok):
+            no_worse = ok & (a <= a[i] + tol_a[i]) & (b <= b[i] + tol_b[i])
+            better = (a < a[i] - tol_a[i]) | (b < b[i] - tol_b[i])
+            out[i] = bool(np.any(no_worse & better))
+        return out
+
     def format(self) -> str:
         """A text table of the front."""
         a, b = self.objectives
@@ -71,6 +86,8 @@ class ParetoFront(eqx.Module):
         for i in range(self.values.shape[0]):
             vals = " ".join(f"{v:18.6g}" for v in self.values[i])
             note = "" if self.status[i] == "converged" else f"  {self.status[i]}: {self.messages[i]}"
+            if self.dominated[i]:
+                note += "  dominated"
             rows.append(
                 f"{i:>3} {self.first[i]:24.6g} {self.second[i]:24.6g} {self.epsilon[i]:12.5g}  {vals}{note}"
             )
