@@ -16,8 +16,7 @@ distribution: pin-hole tangential positions uniform within +-20 um, ring-mesh er
 The dynamics use the paper's own in-plane ring model (the stress always comes from the solid
 model of the ring structure); the p95 is over 8 draws; 4 front points, each anchor from 3
 starts (the coefficient is not convex in the sleeve's dimensions). 22 minutes on two CPU cores
-(each evaluation is 8 forward-mode solves and a solid-ring stress; measured with the rounds
-vmapped, before they were mapped on CPUs). The result (examples/sleeve_design.json): the
+(each evaluation is 8 forward-mode solves and a solid-ring stress). The result (examples/sleeve_design.json): the
 lightest design under the stress limit is also the best in p95, and the p95 anchor's solve
 stopped at a local minimum that design beats in both terms (`front.dominated` marks it).
 """

@@ -47,7 +47,6 @@ from .._system.registry import check_value, get_parameter, replace_values
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
 from .evaluate import check_names
-from .sweep import batch_kind
 from .terms import Context, Limit, RobustCoefficient, Term
 
 
@@ -167,18 +166,13 @@ def problem_of(system, variables, objective, constraints, **load_sharing_kwargs)
     return params, lo, hi, terms, tuple(sorted(kwargs.items()))
 
 
-@eqx.filter_jit  # several problems' designs in one batched call (pareto, several starts)
-def _batched_value_and_jacobian(system, s, problem, batch):
-    # Mapped one after another inside the program on CPUs, side by side elsewhere (as `sweep`:
-    # a vmapped batch of solid-ring designs costs more per design on a CPU than one alone).
-    def one(s):
-        return _value_and_jacobian(system, s, problem)
-
-    return jax.lax.map(one, s) if batch == "map" else jax.vmap(one)(s)
+@eqx.filter_jit  # several problems' designs in one vmapped call (pareto)
+def _batched_value_and_jacobian(system, s, problem):
+    return jax.vmap(lambda s: _value_and_jacobian(system, s, problem))(s)
 
 
 def drive_batched(steps: list, system, problem, chunk_size: int) -> list:
-    """Run several `al_steps` generators of one problem in lockstep, their pending designs in one batched call.
+    """Run several `al_steps` generators of one problem in lockstep, their pending designs in one vmapped call.
 
     Each round evaluates every generator's pending design, `chunk_size` rows per
     call (the last call padded with its last row: one compiled shape). Rows do
@@ -186,7 +180,6 @@ def drive_batched(steps: list, system, problem, chunk_size: int) -> list:
     layout.
     """
     results: list = [None] * len(steps)
-    batch = batch_kind("auto", jax.local_devices())
     pending = {}
     for i, g in enumerate(steps):
         try:
@@ -202,7 +195,7 @@ def drive_batched(steps: list, system, problem, chunk_size: int) -> list:
             pad = chunk_size - block.shape[0]
             if pad:
                 block = np.concatenate([block, np.repeat(block[-1:], pad, axis=0)])
-            smooth, jac, exact, ok = _batched_value_and_jacobian(system, jnp.asarray(block), problem, batch)
+            smooth, jac, exact, ok = _batched_value_and_jacobian(system, jnp.asarray(block), problem)
             k = min(chunk_size, len(order) - lo)
             out += [
                 (np.asarray(smooth)[j], np.asarray(jac)[j], np.asarray(exact)[j], bool(np.asarray(ok)[j]))
@@ -271,7 +264,7 @@ def optimise_design(
       continuous problem is solved for each combination and the best
       converged design returned, the others in its `candidates`.
     - `starts`: solves from `starts` start points (the given one, then Halton
-      points of the box), run in lockstep with one batched evaluation per
+      points of the box), run in lockstep with one vmapped evaluation per
       round; the best converged design is returned, the others in its
       `candidates` (the terms need not be convex: a coefficient over sleeve
       thickness is not, docs/validation.md M).
