@@ -191,8 +191,7 @@ def sweep(
     params, outputs = check_names(tuple(axes), outputs)
     if int(chunk_size) < 1:
         raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
-    if batch not in BATCHES:
-        raise ValueError(f"batch={batch!r} is invalid: it must be one of {list(BATCHES)}.")
+    kind = batch_kind(batch, jax.local_devices() if devices is None else list(devices))
     axis_values = {}
     for name, vals in axes.items():
         arr = np.atleast_1d(np.asarray(vals, dtype=np.float64))
@@ -226,7 +225,6 @@ def sweep(
     kwargs = tuple(sorted(kwargs.items()))
     mesh = Mesh(np.array(devices), ("design",)) if n_dev > 1 else None
     sharding = NamedSharding(mesh, PartitionSpec("design")) if mesh is not None else None
-    kind = batch_kind(batch, devices)
 
     coef = np.full((n_designs, len(outputs)), np.nan)
     status = np.zeros(n_designs, dtype=np.int64)
