@@ -13,14 +13,16 @@ import pytest
 
 jax.config.update("jax_enable_x64", True)
 # Compile time dominates the suite: keep compiled programs between runs, and
-# let the notebook kernels and subprocesses the tests start share the cache.
+# let the notebook kernels and subprocesses the tests start share the cache. Every
+# program is stored, the small op-by-op ones too (each test module starts from
+# cleared caches, below): the default tier 281 s -> 249 s on two cores.
 _cache = os.environ.get(
     "JAXGEAR_JAX_CACHE", str(pathlib.Path(__file__).resolve().parent.parent / ".jax_cache")
 )
 jax.config.update("jax_compilation_cache_dir", _cache)
-jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", _cache)
-os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 
 
 @pytest.fixture(scope="session")

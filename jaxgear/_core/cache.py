@@ -16,7 +16,7 @@ def default_cache_dir() -> pathlib.Path:
 
 
 def enable_compilation_cache(
-    path: str | os.PathLike | None = None, *, min_compile_time_secs: float = 0.5
+    path: str | os.PathLike | None = None, *, min_compile_time_secs: float = 0.0
 ) -> pathlib.Path:
     """Turn on JAX's persistent compilation cache, so a new process reuses compiled solves.
 
@@ -36,7 +36,10 @@ def enable_compilation_cache(
     **Arguments:**
 
     - `path`: the cache folder (default `default_cache_dir()`); created if missing.
-    - `min_compile_time_secs`: programs that compile faster than this are not stored.
+    - `min_compile_time_secs`: programs that compile faster than this are not stored
+      (default 0: every program, the small op-by-op ones too; a cache hit costs
+      milliseconds. The command line's main job with the cache filled: 12.8 s, against
+      16.6 s with JAX's own threshold of 0.5 s, on two cores).
 
     **Returns:** the cache folder.
     """
