@@ -6,7 +6,8 @@ and the Richardson estimate), the package's K_fr (`ring_structural_stiffness`,
 for the default solid-of-revolution model and for the paper's in-plane two-ring
 model), their ratios to FE, and the peak stresses under the nominal mesh force
 of the FE (with their change from the previous mesh) and of the solid model
-(`jaxgear.ring_stress`); wall time per thickness.
+(`jaxgear.ring_stress`, and its field at the FE's peak points, `jaxgear.ring_stress_at`);
+wall time per thickness.
 
     .venv/bin/python benchmarks/ring_fe.py --json benchmarks/ring_fe.json --figure benchmarks/ring_fe.png
 
@@ -85,6 +86,9 @@ def main():
         paper = np.asarray(jaxgear.ring_structural_stiffness(paper_sys, angles))
         model = np.asarray(jaxgear.ring_structural_stiffness(system, angles))
         ours = jaxgear.ring_stress(system)
+        # The solid model's field at the FE's own read-out points (like for like: the FE reads
+        # its peaks on its grid, up to a few mm inside the edges the solid model reads on).
+        at_fe = np.asarray(jaxgear.ring_stress_at(system, [stress.sleeve_at, stress.rim_at]))
         for j, name in enumerate(["bolt", "mid-span"]):
             k_fe = float(conv.extrapolated[j])
             row = {
@@ -103,6 +107,8 @@ def main():
                 "solid_rim_stress_pa": float(ours.rim),
                 "solid_sleeve_stress_at": [float(x) for x in ours.sleeve_at],
                 "solid_rim_stress_at": [float(x) for x in ours.rim_at],
+                "solid_sleeve_stress_at_fe_point_pa": float(at_fe[0]),
+                "solid_rim_stress_at_fe_point_pa": float(at_fe[1]),
                 "n_dofs": list(conv.n_dofs),
                 "fe_seconds": fe_time,
                 "sleeve_stress_pa": stress.sleeve,
@@ -124,7 +130,9 @@ def main():
             f"sleeve {stress.sleeve / 1e6:.1f} MPa (last refinement {abs(stress.sleeve / coarser.sleeve - 1):.1%}), "
             f"rim {stress.rim / 1e6:.1f} MPa ({abs(stress.rim / coarser.rim - 1):.1%}); solid model: "
             f"sleeve {float(ours.sleeve) / 1e6:.1f} MPa ({float(ours.sleeve) / stress.sleeve:.3f} of FE), "
-            f"rim {float(ours.rim) / 1e6:.1f} MPa ({float(ours.rim) / stress.rim:.3f})",
+            f"rim {float(ours.rim) / 1e6:.1f} MPa ({float(ours.rim) / stress.rim:.3f}); at the FE's points: "
+            f"sleeve {at_fe[0] / 1e6:.1f} MPa ({at_fe[0] / stress.sleeve:.3f}), "
+            f"rim {at_fe[1] / 1e6:.1f} MPa ({at_fe[1] / stress.rim:.3f})",
             flush=True,
         )
     if args.json:

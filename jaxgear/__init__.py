@@ -34,6 +34,7 @@ from ._analysis.pareto import pareto as pareto
 from ._analysis.ring_response import ring_deflection as ring_deflection
 from ._analysis.ring_response import ring_mesh_stiffness as ring_mesh_stiffness
 from ._analysis.ring_response import ring_stress as ring_stress
+from ._analysis.ring_response import ring_stress_at as ring_stress_at
 from ._analysis.sensitivity import Sensitivity as Sensitivity
 from ._analysis.sensitivity import coefficient_function as coefficient_function
 from ._analysis.sensitivity import finite_difference as finite_difference

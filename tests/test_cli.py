@@ -122,7 +122,8 @@ def test_the_command_line_keeps_its_solves_in_the_user_cache(tmp_path):
     # The CLI turns JAX's persistent cache on in the user's cache folder (platformdirs, so
     # XDG_CACHE_HOME on Linux) and makes its solves storable: the periodic solve is stored
     # (it held diffrax's step-grid checks as host callbacks, which JAX does not store,
-    # until the command line set equinox's error mode itself). `--no-cache` stores nothing.
+    # until the command line set equinox's error mode itself). `--no-cache` stores nothing
+    # (shown on the cheaper `stiffness` command: with the cache on, every program is stored).
     drop = ("JAXGEAR_NO_CACHE", "EQX_ON_ERROR", "JAX_COMPILATION_CACHE_DIR")
     env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("JAX_PERSISTENT")}
     env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
@@ -137,7 +138,7 @@ def test_the_command_line_keeps_its_solves_in_the_user_cache(tmp_path):
     assert "jit__periodic" in stored, sorted(stored)
     env["XDG_CACHE_HOME"] = str(tmp_path / "none")
     r = subprocess.run(
-        [*run, "--out", str(tmp_path / "b"), "--no-cache"],
+        [sys.executable, "-c", main, "stiffness", "--json", "--out", str(tmp_path / "b"), "--no-cache"],
         env=env,
         capture_output=True,
         text=True,
@@ -150,7 +151,7 @@ def test_the_command_line_keeps_its_solves_in_the_user_cache(tmp_path):
 @pytest.mark.slow  # ~20 s: the solid ring's stress and its tangent, compiled for the design loop
 def test_design_command_is_the_constrained_optimiser(tmp_path, capsys):
     # The lightest sleeve (thickness free, 3-18 mm) whose peak stress under the nominal mesh
-    # force stays below 30 MPa (33 MPa at 6 mm, 23 MPa at 9 mm): the stress limit is active at
+    # force stays below 30 MPa (37 MPa at 6 mm, 26 MPa at 9 mm): the stress limit is active at
     # the optimum, and the command's design is the Python API's for the same problem.
     argv = ["design", "--vary", "sleeve_thickness_mm=3:18", "--objective", "sleeve_mass"]
     argv += ["--sleeve-stress-max", "30", "--json", "--out", str(tmp_path)]

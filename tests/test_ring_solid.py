@@ -32,6 +32,13 @@ FE_K = {
 # Anchor G: FE peak von Mises stresses (MPa) at mid-span under the nominal 12.67 kN, finest
 # mesh, read on element faces one wall thickness from the re-entrant corners.
 FE_STRESS = {3: (45.8, 31.9), 9: (23.4, 27.9), 18: (13.2, 24.8)}  # sleeve, rim
+# Where the FE read them, (r, theta from bolt 0, z) in m, rad, m (benchmarks/ring_fe.json): on
+# its grid of points, up to ~2 mm inside the edges that the solid model reads on exactly.
+FE_STRESS_AT = {
+    3: ((0.3058704, 0.0164062, 0.0927143), (0.287875, 0.0730934, 0.0125714)),
+    9: ((0.3088704, 0.0054687, 0.1445714), (0.308875, 0.085898, 0.0)),
+    18: ((0.290875, 0.1630968, 0.1068571), (0.308875, 0.0987026, 0.0)),
+}
 
 
 def _with_model(system, **changes):
@@ -104,14 +111,21 @@ def test_ring_deflection_is_force_over_stiffness(paper):
 
 @pytest.mark.parametrize("t_mm", [3, 9, 18])
 def test_ring_stress_matches_fe_reference(t_mm):
-    # Acceptance 15 %; the model is within 4.3 % (sleeve) and 3.2 % (rim) for t = 3...18 mm.
-    st = jg.ring_stress(jg.paper_system(sleeve_thickness=t_mm * 1e-3))
-    assert_close(
-        np.array([float(st.sleeve), float(st.rim)]) / 1e6,
-        np.array(FE_STRESS[t_mm]),
-        rtol=0.08,
-        name=f"stresses at {t_mm} mm",
-    )
+    # Like for like, the solid model's field at the FE's read-out points: within 8 % (measured
+    # 0.970-1.089 of FE for t = 3...18 mm, sleeve and rim). The peaks, acceptance 15 %: the
+    # solid model reads the sleeve on the edges of its nominal-stress region, where the FE reads
+    # on its grid up to ~2 mm inside them, so its sleeve peak is the higher (1.00-1.15 of FE).
+    s = jg.paper_system(sleeve_thickness=t_mm * 1e-3)
+    st = jg.ring_stress(s)
+    fe = np.array(FE_STRESS[t_mm])
+    at_fe = np.asarray(jg.ring_stress_at(s, FE_STRESS_AT[t_mm])) / 1e6
+    assert_close(at_fe, fe, rtol=0.08, name=f"field at the FE's points, {t_mm} mm")
+    peaks = np.array([float(st.sleeve), float(st.rim)]) / 1e6
+    assert_close(peaks, fe, rtol=0.15, name=f"peak stresses at {t_mm} mm")
+    assert peaks[0] >= at_fe[0] - 1e-9  # the region's peak is at least the field at any point in it
+    if t_mm == 3:
+        with pytest.raises(ValueError, match=r"points of shape \(3,\) is invalid: it must be \(k, 3\)"):
+            jg.ring_stress_at(s, FE_STRESS_AT[3][0])
     # Where: the sleeve's peak on its wall, within [B + t, B + H - t]; the rim's on its outer half.
     b, h, t = 0.088, 0.066, t_mm * 1e-3
     assert b + t - 1e-12 <= float(st.sleeve_at[2]) <= b + h - t + 1e-12
@@ -127,6 +141,20 @@ def test_ring_stress_is_linear_in_the_force(paper):
     assert_close(
         [torque.sleeve, torque.rim], [2 * nominal.sleeve, 2 * nominal.rim], rtol=1e-12, name="2x torque"
     )
+
+
+def test_sleeve_stress_is_continuous_where_its_region_edge_passes_a_grid_point():
+    # Reading on the sampling grid alone, the sleeve's nominal peak fell from 39.05 to 33.72 MPa
+    # between t = 5.38 and 5.62 mm (a grid point next to the flange left the region B + t <= z
+    # <= B + H - t). With the edges read exactly: no step over 1 % per 0.03 mm (measured 0.3 %).
+    @jax.jit
+    def sleeve(t):
+        return jg.ring_stress(jg.paper_system(sleeve_thickness=t)).sleeve
+
+    ts = np.linspace(5.38e-3, 5.62e-3, 9)
+    vals = np.array([float(sleeve(t)) for t in ts])
+    assert np.max(np.abs(np.diff(vals)) / vals[1:]) < 0.01
+    assert np.all(np.diff(vals) < 0)  # thicker, less stressed, all the way
 
 
 # d K_fr / dt through the solid model is checked against central differences in

@@ -14,7 +14,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from .._dynamics.model import nominal_mesh_force
-from .._ring.stress import RingStress, solid_stress
+from .._ring.stress import RingStress, solid_stress, solid_stress_at
 from .._system.registry import replace_value
 from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
 from .._system.system import PlanetarySystem
@@ -49,8 +49,11 @@ def ring_stress(system: PlanetarySystem, angle=None, force=None) -> RingStress:
     rim's free face). Nominal ("hot-spot") stresses: points within one wall
     thickness of the section's sharp re-entrant corners are left out, as in
     `jaxgear.fe.ring_stress` (a fillet's concentration factor multiplies
-    them). Linear in the force (so in the input torque); jittable and
-    differentiable in every float of `system`.
+    them). The peaks are read on a grid of points in every element and on
+    the edges of those regions themselves (one wall thickness from the
+    corners, exactly), so they are continuous in the dimensions that move
+    the edges (the sleeve thickness). Linear in the force (so in the input
+    torque); jittable and differentiable in every float of `system`.
     """
     angle, force = _defaults(system, angle, force)
     return _ring_stress(_solid(system), angle, force)
@@ -59,6 +62,32 @@ def ring_stress(system: PlanetarySystem, angle=None, force=None) -> RingStress:
 @eqx.filter_jit
 def _ring_stress(system, angle, force):
     return solid_stress(system.gears.ring, system.material, system.ring_structure, angle, force)
+
+
+def ring_stress_at(system: PlanetarySystem, points, angle=None, force=None):
+    """Von Mises stress (Pa) of the ring's solid model at `points`, (k, 3): $(r, \\theta, z)$.
+
+    **Arguments:** `points` in m, rad from bolt 0 and m from the rim's free face
+    (as `RingStress.sleeve_at`); `angle`, `force` as `ring_stress`. A point just
+    outside the section (on a faceted mesh's chord) is read at its nearest element.
+
+    For reading the field where a reference or a strain gauge reads it
+    (`benchmarks/ring_fe.py` compares it with `jaxgear.fe.ring_stress` at the
+    FE's own peak points). Returns (k,).
+    """
+    angle, force = _defaults(system, angle, force)
+    points = jnp.asarray(points, dtype=angle.dtype)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(
+            f"points of shape {points.shape} is invalid: it must be (k, 3), rows (r, theta, z) in m, rad, m."
+        )
+    return _ring_stress_at(_solid(system), points, angle, force)
+
+
+@eqx.filter_jit
+def _ring_stress_at(system, points, angle, force):
+    r = system.ring_structure
+    return solid_stress_at(system.gears.ring, system.material, r, angle, force, points)
 
 
 def ring_deflection(system: PlanetarySystem, angle=None, force=None):

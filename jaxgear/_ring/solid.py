@@ -225,6 +225,14 @@ def node_coordinates(mesh: SectionMesh, geom: SectionGeometry) -> tuple[Array, A
     return rn, zn
 
 
+def element_bounds(mesh: SectionMesh, geom: SectionGeometry) -> tuple[Array, Array, Array, Array]:
+    """Every element's radial and axial extent (m): `r0, r1, z0, z1`, each (elements,)."""
+    rn = _graded(geom.r_breaks, mesh.r_counts)
+    zn = _graded(geom.z_breaks, mesh.z_counts)
+    i, j = mesh.cells[:, 0], mesh.cells[:, 1]
+    return rn[2 * i], rn[2 * i + 2], zn[2 * j], zn[2 * j + 2]
+
+
 def element_fields(mesh: SectionMesh, geom: SectionGeometry, points=GAUSS) -> ElementFields:
     """Shape data of every element at the local `points` (the elements are axis-aligned rectangles)."""
     pts, pw = points
@@ -233,19 +241,56 @@ def element_fields(mesh: SectionMesh, geom: SectionGeometry, points=GAUSS) -> El
     shape = np.einsum("pa,pb->pab", lx, lz).reshape(-1, 9)
     d_xi = np.einsum("pa,pb->pab", dlx, lz).reshape(-1, 9)
     d_eta = np.einsum("pa,pb->pab", lx, dlz).reshape(-1, 9)
-    rn = _graded(geom.r_breaks, mesh.r_counts)
-    zn = _graded(geom.z_breaks, mesh.z_counts)
-    i, j = mesh.cells[:, 0], mesh.cells[:, 1]
-    r0, r1 = rn[2 * i], rn[2 * i + 2]
-    z0, z1 = zn[2 * j], zn[2 * j + 2]
+    r0, r1, z0, z1 = element_bounds(mesh, geom)
     hr, hz = 0.5 * (r1 - r0), 0.5 * (z1 - z0)
     r = 0.5 * (r0 + r1)[:, None] + hr[:, None] * pts[None, :, 0]
     z = 0.5 * (z0 + z1)[:, None] + hz[:, None] * pts[None, :, 1]
-    n = jnp.broadcast_to(jnp.asarray(shape, dtype=r.dtype), (len(i), *shape.shape))
+    n = jnp.broadcast_to(jnp.asarray(shape, dtype=r.dtype), (len(mesh.cells), *shape.shape))
     dn_dr = jnp.asarray(d_xi)[None] / hr[:, None, None]
     dn_dz = jnp.asarray(d_eta)[None] / hz[:, None, None]
     weight = jnp.asarray(pw)[None] * (hr * hz)[:, None] * r
     return ElementFields(r, z, n, dn_dr, dn_dz, weight)
+
+
+def line_fields(
+    mesh: SectionMesh, geom: SectionGeometry, elements: np.ndarray, axis: int, at, xs
+) -> tuple[ElementFields, Array]:
+    """Shape data on the line r = `at` (`axis` 0) or z = `at` (`axis` 1) through `elements`.
+
+    In each element the line's local coordinate (clipped to the element) and,
+    along it, the local points `xs` (static); `at` may be traced (the sleeve's
+    nominal-stress edges move with its thickness). Returns the fields (weights
+    zero: not for integration) and, per element, whether the line crosses it.
+    """
+    r0, r1, z0, z1 = (b[elements] for b in element_bounds(mesh, geom))
+    lo, hi = (r0, r1) if axis == 0 else (z0, z1)
+    inside = (lo <= at) & (at <= hi)
+    fixed = jnp.clip((at - 0.5 * (lo + hi)) / (0.5 * (hi - lo)), -1.0, 1.0)  # (e,)
+    along = jnp.broadcast_to(jnp.asarray(xs, dtype=fixed.dtype), (len(elements), len(xs)))
+    fixed = jnp.broadcast_to(fixed[:, None], along.shape)
+    xi, eta = (fixed, along) if axis == 0 else (along, fixed)
+    return local_fields(mesh, geom, elements, xi, eta), inside
+
+
+def local_fields(mesh: SectionMesh, geom: SectionGeometry, elements: np.ndarray, xi, eta) -> ElementFields:
+    """Shape data of `elements` at local points `xi`, `eta` (elements, points), which may be traced."""
+    r0, r1, z0, z1 = (b[elements] for b in element_bounds(mesh, geom))
+    lx, dlx = _shape_1d_traced(xi)  # (e, p, 3)
+    lz, dlz = _shape_1d_traced(eta)
+    hr, hz = 0.5 * (r1 - r0), 0.5 * (z1 - z0)
+    n = jnp.einsum("epa,epb->epab", lx, lz).reshape(*xi.shape, 9)
+    dn_dr = jnp.einsum("epa,epb->epab", dlx, lz).reshape(*xi.shape, 9) / hr[:, None, None]
+    dn_dz = jnp.einsum("epa,epb->epab", lx, dlz).reshape(*xi.shape, 9) / hz[:, None, None]
+    r = 0.5 * (r0 + r1)[:, None] + hr[:, None] * xi
+    z = 0.5 * (z0 + z1)[:, None] + hz[:, None] * eta
+    return ElementFields(r, z, n, dn_dr, dn_dz, jnp.zeros_like(r))
+
+
+def _shape_1d_traced(x):
+    # `_shape_1d` on traced local coordinates: quadratic Lagrange shapes at -1, 0, 1 and derivatives.
+    return jnp.stack([0.5 * x * (x - 1.0), 1.0 - x * x, 0.5 * x * (x + 1.0)], -1), jnp.stack(
+        [x - 0.5, -2.0 * x, x + 0.5], -1
+    )
 
 
 def strain_operators(f: ElementFields) -> tuple[Array, Array]:
@@ -536,9 +581,15 @@ def stresses(mesh: SectionMesh, geom: SectionGeometry, d: Array, u: Array, point
     components go with $\\cos n\\theta$, its shears with $\\sin n\\theta$; the
     antisymmetric set's with $\\sin n\\theta$ and $-\\cos n\\theta$.
     """
-    f = element_fields(mesh, geom, points)
+    return field_stresses(mesh, np.arange(len(mesh.cells)), element_fields(mesh, geom, points), d, u, theta)
+
+
+def field_stresses(
+    mesh: SectionMesh, elements: np.ndarray, f: ElementFields, d: Array, u: Array, theta: Array
+) -> Array:
+    """`stresses` at the points of `f`, shape data of `elements` (`element_fields`, `line_fields`)."""
     b0, b1 = strain_operators(f)
-    dofs = (3 * mesh.nodes[:, :, None] + np.arange(3)).reshape(len(mesh.cells), 27)
+    dofs = (3 * mesh.nodes[elements, :, None] + np.arange(3)).reshape(len(elements), 27)
     ue = u[:, :, dofs]  # (N+1, 2, el, 27)
     n = jnp.arange(u.shape[0], dtype=u.dtype)
     strain = jnp.einsum("epij,nsej->nsepi", b0, ue) + n[:, None, None, None, None] * jnp.einsum(

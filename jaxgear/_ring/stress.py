@@ -11,7 +11,12 @@ $B + t \\le z \\le B + H - t$ and the rim's outside the $2t \\times t$ corner
 next to the sleeve — the nominal ("hot-spot") stresses that a fillet's
 concentration factor multiplies; under the load patch the rim's inner half
 is left out (there the patch's local, contact-like stress would mask the
-rim's bending stress).
+rim's bending stress). Besides the grid, the field is read on the edges of
+those regions (the lines $z = B + t$, $z = B + H - t$ in the sleeve; the
+corner's $z = B - t$ and $r = R_o - 2t$ and the patch's $r = r_f + h_r/2$ in
+the rim, 5 points along each per element): the edges move with $t$, and on
+the grid alone the peak jumped where a grid point crossed one (39.05 to
+33.72 MPa between t = 5.38 and 5.62 mm, paper preset; continuous now).
 """
 
 import equinox as eqx
@@ -32,6 +37,7 @@ from .structure import (
 )
 
 SAMPLE_POINTS = solid.local_points(np.linspace(-1.0, 1.0, 5))
+LINE_POINTS = np.linspace(-1.0, 1.0, 5)  # along each nominal-stress edge, per element
 
 
 class RingStress(eqx.Module):
@@ -65,12 +71,60 @@ def _peak(vm: Array, mask: Array, r: Array, theta: Array, z: Array) -> tuple[Arr
     k = jnp.argmax(v)
     where = jnp.stack([jnp.broadcast_to(x, vm.shape).ravel()[k] for x in (r, theta, z)])
     peak = vm.ravel()[k]
-    # KS(v) = m + (m/rho) log sum exp(rho (v - m)/m), m the peak held fixed: smooth where the
-    # peak moves from one sampling point to another, >= the peak by at most m log(n)/rho.
-    m = jax.lax.stop_gradient(peak)
+    # KS(v) = m + (m/rho) log sum exp(rho (v - m)/m), m the peak: smooth where the peak moves
+    # from one sampling point to another (a kink there of relative size ~log(n)/rho), >= the
+    # peak by at most m log(n)/rho. m is differentiated too (held fixed, the derivative missed
+    # its share, 2e-5 relative where several points are close to the peak, as on the edges).
+    m = peak
     w = jnp.where(mask, KS_SHARPNESS * (vm - m) / m, -jnp.inf).ravel()
     smooth = m + m / KS_SHARPNESS * jax.scipy.special.logsumexp(w)
     return peak, where, smooth
+
+
+def _solved(ring_gear: SpurGear, material: Material, structure: RingStructure, angle):
+    # The section mesh and geometry, the displacement's harmonics under a unit mesh force at
+    # `angle` (with the bolts) and the elasticity matrix.
+    mesh, geom = section_mesh(), section_geometry(ring_gear, structure)
+    h = solid_harmonics(ring_gear, material, structure)
+    beta = bolt_half_angle(ring_gear, structure)
+    b = solid.bolted(h, solid.bolt_flexibility(h, structure.n_bolts, beta), angle, structure.n_bolts, beta)
+    u = solid.displacement(h, b, angle, structure.n_bolts, beta)
+    return mesh, geom, u, solid.elasticity(material.youngs_modulus, material.poisson_ratio)
+
+
+def solid_stress_at(
+    ring_gear: SpurGear, material: Material, structure: RingStructure, angle, force, points
+) -> Array:
+    """Von Mises stress (Pa) of the solid model at `points` (k, 3): $(r, \\theta, z)$ (m, rad from bolt 0, m).
+
+    The field itself, at any point of the section (a point on an element edge is
+    read in the first element that holds it, a point just outside the section,
+    such as one on a faceted mesh's chord, at the nearest element's edge): for
+    comparing with a reference at its own read-out points (`jaxgear.fe.ring_stress`).
+    """
+    angle = jnp.asarray(angle, dtype=jnp.result_type(float))
+    mesh, geom, u, d = _solved(ring_gear, material, structure, angle)
+    r0, r1, z0, z1 = solid.element_bounds(mesh, geom)
+    every = np.arange(len(mesh.cells))
+
+    def one(point):
+        r, theta, z = point[0], point[1], point[2]
+        off = jnp.maximum(jnp.maximum(r0 - r, r - r1), 0.0) + jnp.maximum(jnp.maximum(z0 - z, z - z1), 0.0)
+        xi = jnp.clip((2 * r - r0 - r1) / (r1 - r0), -1.0, 1.0)[:, None]
+        eta = jnp.clip((2 * z - z0 - z1) / (z1 - z0), -1.0, 1.0)[:, None]
+        f = solid.local_fields(mesh, geom, every, xi, eta)
+        psi = jnp.reshape(theta - angle, (1,))  # from the mesh point
+        vm = solid.von_mises(solid.field_stresses(mesh, every, f, d, u, psi))  # (1, elements, 1)
+        return vm[0, jnp.argmin(off), 0] * force
+
+    return jax.vmap(one)(jnp.asarray(points, dtype=angle.dtype))
+
+
+def _joined(sets):
+    # The sample sets (vm (theta, n), r, z (1, n), mask) side by side, the masks (theta, n).
+    vm, r, z, mask = zip(*sets)
+    mask = [jnp.broadcast_to(m, v.shape) for m, v in zip(mask, vm)]
+    return [jnp.concatenate(parts, axis=1) for parts in (vm, r, z, mask)]
 
 
 def solid_stress(
@@ -83,29 +137,60 @@ def solid_stress(
     point's).
     """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
-    mesh, geom = section_mesh(), section_geometry(ring_gear, structure)
-    h = solid_harmonics(ring_gear, material, structure)
-    beta = bolt_half_angle(ring_gear, structure)
-    b = solid.bolted(h, solid.bolt_flexibility(h, structure.n_bolts, beta), angle, structure.n_bolts, beta)
-    u = solid.displacement(h, b, angle, structure.n_bolts, beta)
+    mesh, geom, u, d = _solved(ring_gear, material, structure, angle)
     n_theta = 4 * structure.n_harmonics
     psi = 2 * jnp.pi * jnp.arange(n_theta) / n_theta - jnp.pi  # from the mesh point
-    d = solid.elasticity(material.youngs_modulus, material.poisson_ratio)
-    vm = solid.von_mises(solid.stresses(mesh, geom, d, u, SAMPLE_POINTS, psi)) * force  # (theta, el, p)
-    f = solid.element_fields(mesh, geom, SAMPLE_POINTS)
-    r, z = f.r[None], f.z[None]
-    region = jnp.asarray(mesh.region)[None, :, None]
     t, ro, rf = structure.sleeve_thickness, ring_gear.rim_radius, ring_gear.root_radius
     bw, hs = ring_gear.face_width, structure.sleeve_height
-    p = psi[:, None, None]
-    sleeve_mask = (region == solid.SLEEVE) & (z >= bw + t) & (z <= bw + hs - t)
-    corner = (r >= ro - 2 * t) & (z >= bw - t)
     half_rim = 0.5 * (ro - rf)
-    near_patch = (jnp.abs(p) * r <= jnp.pi / ring_gear.n_teeth * rf + half_rim) & (r < rf + half_rim)
-    rim_mask = (region == solid.RIM) & ~corner & ~near_patch
+    p = psi[:, None]
+    sleeve_el = np.flatnonzero(mesh.region == solid.SLEEVE)
+    rim_el = np.flatnonzero(mesh.region == solid.RIM)
+
+    def sampled(elements, f, inside=None):
+        # Von Mises stress (theta, points) at the fields' points, with their r, z (1, points)
+        # and whether each point is a sample at all (the line crosses its element).
+        vm = solid.von_mises(solid.field_stresses(mesh, elements, f, d, u, psi)) * force
+        ok = (
+            jnp.ones(f.r.shape, dtype=bool)
+            if inside is None
+            else jnp.broadcast_to(inside[:, None], f.r.shape)
+        )
+        return vm.reshape(n_theta, -1), f.r.reshape(1, -1), f.z.reshape(1, -1), ok.reshape(1, -1)
+
+    def near_patch(r):
+        return (jnp.abs(p) * r <= jnp.pi / ring_gear.n_teeth * rf + half_rim) & (r < rf + half_rim)
+
+    def corner(r, z):
+        return (r >= ro - 2 * t) & (z >= bw - t)
+
+    grid = solid.element_fields(mesh, geom, SAMPLE_POINTS)
+
+    def on(elements, axis, at):
+        return sampled(elements, *solid.line_fields(mesh, geom, elements, axis, at, LINE_POINTS))
+
+    # The sleeve: its grid points inside [B + t, B + H - t], and the two edges themselves.
+    vm_g, r_g, z_g, _ = sampled(sleeve_el, solid.ElementFields(*(a[sleeve_el] for a in grid)))
+    sets = [(vm_g, r_g, z_g, (z_g >= bw + t) & (z_g <= bw + hs - t))]
+    for at in (bw + t, bw + hs - t):
+        vm_l, r_l, z_l, ok = on(sleeve_el, 1, at)
+        sets.append((vm_l, r_l, z_l, ok & (bw + t <= bw + hs - t)))
+    sleeve = _joined(sets)
+    # The rim: its grid points outside the corner and the patch's inner half, and the edges
+    # of those (the corner's two, the patch's radial one), each kept to the other's rule.
+    vm_g, r_g, z_g, _ = sampled(rim_el, solid.ElementFields(*(a[rim_el] for a in grid)))
+    sets = [(vm_g, r_g, z_g, ~corner(r_g, z_g) & ~near_patch(r_g))]
+    for axis, at, rule in (
+        (1, bw - t, lambda r, z: ~near_patch(r)),
+        (0, ro - 2 * t, lambda r, z: ~near_patch(r)),
+        (0, rf + half_rim, lambda r, z: ~corner(r, z)),
+    ):
+        vm_l, r_l, z_l, ok = on(rim_el, axis, at)
+        sets.append((vm_l, r_l, z_l, ok & rule(r_l, z_l)))
+    rim = _joined(sets)
     theta = jnp.mod(p + angle, 2 * jnp.pi)  # from bolt 0
-    s_val, s_at, s_smooth = _peak(vm, sleeve_mask, r, theta, z)
-    r_val, r_at, r_smooth = _peak(vm, rim_mask, r, theta, z)
+    s_val, s_at, s_smooth = _peak(sleeve[0], sleeve[3], sleeve[1], theta, sleeve[2])
+    r_val, r_at, r_smooth = _peak(rim[0], rim[3], rim[1], theta, rim[2])
     return RingStress(
         s_val, r_val, s_at, r_at, jnp.asarray(force, dtype=s_val.dtype), angle, s_smooth, r_smooth
     )
