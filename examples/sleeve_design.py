@@ -82,8 +82,10 @@ def main():
             "values": front.values.tolist(),
             "epsilon_kg": front.epsilon.tolist(),
             "status": list(front.status),
+            "dominated": front.dominated.tolist(),
             "evaluations": front.evaluations,
             "rounds": front.rounds,
+            "anchor_restarts": front.restarts,
         },
         "elapsed_s": elapsed,
     }

@@ -346,6 +346,44 @@ def test_dominated_points_are_marked_and_left_off_the_front():
     assert sorted(xs.tolist()) == sorted(first[[1, 3]].tolist())  # the line joins the front only
 
 
+class _DoubleWell(jg.Term):
+    # A non-convex term of the sleeve thickness alone, u = (t - 3 mm) / 15 mm: its lower well at
+    # the bound t = 3 mm (value 1), a local one at u = 0.5972 (t = 11.96 mm, value 1.0120)
+    # behind a hump at u ~ 0.3.
+    @property
+    def name(self):
+        return "double well"
+
+    @property
+    def unit(self):
+        return "-"
+
+    def value(self, system, ctx):
+        u = (system.ring_structure.sleeve_thickness - 3e-3) / 15e-3
+        return 1.0 + 10.0 * u**2 * (u - 0.6) ** 2 + 0.02 * u
+
+
+def test_an_anchor_at_a_local_minimum_is_solved_again_from_the_other_anchor(system):
+    # From t = 12 mm the double well's anchor stops in its local well; the mass anchor (t = 3 mm)
+    # beats it in its own term (1 < 1.012), so it is solved again from there and lands in the
+    # lower well: the front collapses to one design.
+    start = jg.replace(system, sleeve_thickness=12e-3)
+    well = _DoubleWell()
+    front = jg.pareto(start, (jg.SleeveMass(), well), {"sleeve_thickness": T_BOUNDS}, points=3)
+    assert front.status == ("converged",) * 3, front.messages
+    assert front.restarts == 1
+    first_try = front.designs[1].candidates
+    assert len(first_try) == 1 and first_try[0].values[0] == pytest.approx(11.958e-3, abs=0.02e-3)
+    assert first_try[0].objective == pytest.approx(1.0120, abs=1e-4)
+    # Every point at the bound to the solves' tolerance (the mass anchor stops 0.6 um above it,
+    # 1.9e-4 heavier than the interior point, which `dominated` sees beyond its 1e-4).
+    np.testing.assert_allclose(front.values[:, 0], 3e-3, atol=1e-6)
+    assert front.second[1] == pytest.approx(1.0, abs=1e-6)
+    assert not front.dominated[1]
+    solves = [front.designs[0], front.designs[1], *first_try, *front.designs[2:]]
+    assert front.evaluations == sum(d.evaluations for d in solves)
+
+
 @pytest.mark.slow  # ~40 s: two fronts' interior points
 def test_a_failing_pareto_point_does_not_change_the_others(system):
     # The same interior points twice, the middle one the second time below the least deflection

@@ -44,7 +44,10 @@ class ParetoFront(eqx.Module):
     exact values (their units); `epsilon` (points,), the bound put on the
     second term (NaN for the anchors); `status`, `messages` (per point, as
     `ConstrainedDesign`); `designs`, every point's `ConstrainedDesign`;
-    `evaluations` (all points), `rounds` (batched calls' rounds).
+    `evaluations` (every solve's: all the anchors' starts, their restarts and the
+    interior points), `rounds` (batched calls' rounds); `restarts`, the anchors
+    solved again from the other anchor's design because it beat them in their own
+    term (a local minimum; 0, 1 or 2).
     """
 
     objectives: tuple[str, str] = eqx.field(static=True)
@@ -58,6 +61,7 @@ class ParetoFront(eqx.Module):
     designs: tuple[ConstrainedDesign, ...]
     evaluations: int
     rounds: int
+    restarts: int = 0
 
     @property
     def ok(self) -> np.ndarray:
@@ -120,7 +124,9 @@ def pareto(
       `points - 2` spread evenly between the anchors' values of `b`).
     - `chunk_size`: designs per batched call.
     - `starts`: start points of each anchor's solve (as `optimise`); each
-      interior point starts on the segment between the anchors' designs.
+      interior point starts on the segment between the anchors' designs. An
+      anchor whose term the other anchor's design beats (a local minimum) is
+      solved once more from that design (`ParetoFront.restarts`).
     - other keywords go to `load_sharing`.
 
     **Returns:** a `ParetoFront` (anchors first: $\\min a$, then $\\min b$).
@@ -183,6 +189,24 @@ def pareto(
     ra, rb = best_of(anchors[: len(firsts)]), best_of(anchors[len(firsts) :])
     b_of_a = _term_value(ra, system, b, problem[4])
     a_of_b = _term_value(rb, system, a, problem[4])
+    # An anchor that the other anchor's design beats in its own term stopped at a local
+    # minimum (the terms need not be convex): it is solved again from that design, and the
+    # better of its solves kept (`ParetoFront.restarts`).
+    again = []
+    if _beats(rb, b_of_a, ra):
+        again.append(("b", steps(b, n_c + 1, (), [], ra.values)))
+    if _beats(ra, a_of_b, rb):
+        again.append(("a", steps(a, 0, (), [], rb.values)))
+    redone, rounds_r = [], 0
+    if again:
+        redone, rounds_r = drive_counted([g for _, g in again], system, problem, chunk_size)
+        for (which, _), new in zip(again, redone):
+            if which == "b":
+                rb = best_of([rb, *rb.candidates, new])
+                a_of_b = _term_value(rb, system, a, problem[4])
+            else:
+                ra = best_of([ra, *ra.candidates, new])
+                b_of_a = _term_value(ra, system, b, problem[4])
     if epsilons is None:
         eps = np.linspace(float(rb.objective), b_of_a, int(points))[1:-1]
     # Each interior point starts on the segment between the anchors' designs, by its bound.
@@ -206,9 +230,19 @@ def pareto(
         tuple(d.status for d in designs),
         tuple(d.message for d in designs),
         designs,
-        int(sum(d.evaluations for d in designs)),
-        rounds_a + rounds_i,
+        int(sum(r.evaluations for r in (*anchors, *redone, *interior))),
+        rounds_a + rounds_r + rounds_i,
+        len(again),
     )
+
+
+def _beats(anchor: ConstrainedDesign, other_value: float, other: ConstrainedDesign) -> bool:
+    # The other converged anchor's design is lower in this anchor's own term, beyond the
+    # relative 1e-4 of `ParetoFront.dominated`.
+    if anchor.status != "converged" or other.status != "converged":
+        return False
+    own = float(anchor.objective)
+    return other_value < own - 1e-4 * abs(own)
 
 
 def _term_value(design: ConstrainedDesign, system, term: Term, kwargs: tuple) -> float:
