@@ -228,7 +228,7 @@ def test_bad_design_problems_are_rejected(system, call, match, name, value):
 SETTINGS = dict(steps_per_period=64, saves_per_period=8)
 
 
-@pytest.mark.slow  # ~30 s for the design (33 forward-mode solves), ~30 s for the grid
+@pytest.mark.slow  # ~35 s for the design (59 forward-mode solves), ~15 s for the grid
 def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     # The best-sharing sleeve (internal coefficient, smooth stand-in for the gradient) whose peak
     # sleeve stress under the nominal mesh force stays below 40 MPa (a nominal-stress limit;
@@ -318,7 +318,8 @@ def test_pareto_front_of_mass_and_deflection_matches_the_grid(system, mass_defle
 
 
 def test_dominated_points_are_marked_and_left_off_the_front():
-    # The worked example's front (examples/sleeve_design.json, p95 internal coefficient and
+    # An earlier run of the worked example's front (examples/sleeve_design.py, before anchors were
+    # solved again and the stress read on its region's edges; p95 internal coefficient and
     # sleeve mass): its first anchor, a local minimum of the p95 at t = 5.1 mm, is beaten in both
     # terms by the mass anchor (t = 3 mm); point 2 lies 0.12 % heavier than point 1 at the same
     # p95 (dominated beyond the 1e-4 tolerance), point 3 equals point 1 to 1.5e-5 (not dominated).
