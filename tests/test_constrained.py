@@ -142,10 +142,11 @@ def test_sleeve_mass_is_the_wall_annulus():
 def test_static_term_gradients_match_central_differences(system, term, param):
     x0 = float(np.asarray(jg.get_parameter(system, param)))
 
+    @jax.jit  # one program for the value (three calls) and one for the tangent, not op by op
     def f(x):
         return term.value(jg.replace(system, **{param: x}), Context(None, ()))
 
-    grad = float(jax.jacfwd(f)(jnp.asarray(x0)))
+    grad = float(jax.jit(jax.jacfwd(f))(jnp.asarray(x0)))
     h = 1e-5 * x0
     fd = (float(f(x0 + h)) - float(f(x0 - h))) / (2 * h)
     assert grad == pytest.approx(fd, rel=1e-5), (term.name, param)

@@ -175,6 +175,7 @@ def _energy_check(system, x0, v0, omega_h):
     return (inertia + spring) / (jnp.abs(inertia) + jnp.abs(spring)), jnp.max(jnp.abs(e - e[0])) / e[0], omega
 
 
+@pytest.mark.slow  # ~18 s on CI: each random planet count compiles its own energy check
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(designs(), st.integers(0, 2**32 - 1))
 def test_undamped_unforced_constant_stiffness_energy_is_conserved(system, seed):
