@@ -147,8 +147,7 @@ def test_sleeve_stress_is_continuous_where_its_region_edge_passes_a_grid_point()
     # Reading on the sampling grid alone, the sleeve's nominal peak fell from 39.05 to 33.72 MPa
     # between t = 5.38 and 5.62 mm (a grid point next to the flange left the region B + t <= z
     # <= B + H - t). With the edges read exactly: no step over 1 % per 0.03 mm (measured 0.3 %).
-    @jax.jit
-    def sleeve(t):
+    def sleeve(t):  # the compiled stress of the tests above, not a program of its own
         return jg.ring_stress(jg.paper_system(sleeve_thickness=t)).sleeve
 
     ts = np.linspace(5.38e-3, 5.62e-3, 9)
