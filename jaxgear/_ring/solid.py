@@ -189,9 +189,11 @@ class SectionGeometry(NamedTuple):
     z_breaks: Array
 
 
-def _shape_1d(x):
-    x = np.asarray(x, dtype=float)
-    return np.stack([0.5 * x * (x - 1.0), 1.0 - x * x, 0.5 * x * (x + 1.0)], -1), np.stack(
+def _shape_1d(x, xp=np):
+    # Quadratic Lagrange shapes at local -1, 0, 1 and their derivatives at `x`: NumPy for the
+    # static sampling points, `xp=jnp` for traced ones (`local_fields`).
+    x = np.asarray(x, dtype=float) if xp is np else x
+    return xp.stack([0.5 * x * (x - 1.0), 1.0 - x * x, 0.5 * x * (x + 1.0)], -1), xp.stack(
         [x - 0.5, -2.0 * x, x + 0.5], -1
     )
 
@@ -275,8 +277,8 @@ def line_fields(
 def local_fields(mesh: SectionMesh, geom: SectionGeometry, elements: np.ndarray, xi, eta) -> ElementFields:
     """Shape data of `elements` at local points `xi`, `eta` (elements, points), which may be traced."""
     r0, r1, z0, z1 = (b[elements] for b in element_bounds(mesh, geom))
-    lx, dlx = _shape_1d_traced(xi)  # (e, p, 3)
-    lz, dlz = _shape_1d_traced(eta)
+    lx, dlx = _shape_1d(xi, jnp)  # (e, p, 3)
+    lz, dlz = _shape_1d(eta, jnp)
     hr, hz = 0.5 * (r1 - r0), 0.5 * (z1 - z0)
     n = jnp.einsum("epa,epb->epab", lx, lz).reshape(*xi.shape, 9)
     dn_dr = jnp.einsum("epa,epb->epab", dlx, lz).reshape(*xi.shape, 9) / hr[:, None, None]
@@ -284,13 +286,6 @@ def local_fields(mesh: SectionMesh, geom: SectionGeometry, elements: np.ndarray,
     r = 0.5 * (r0 + r1)[:, None] + hr[:, None] * xi
     z = 0.5 * (z0 + z1)[:, None] + hz[:, None] * eta
     return ElementFields(r, z, n, dn_dr, dn_dz, jnp.zeros_like(r))
-
-
-def _shape_1d_traced(x):
-    # `_shape_1d` on traced local coordinates: quadratic Lagrange shapes at -1, 0, 1 and derivatives.
-    return jnp.stack([0.5 * x * (x - 1.0), 1.0 - x * x, 0.5 * x * (x + 1.0)], -1), jnp.stack(
-        [x - 0.5, -2.0 * x, x + 0.5], -1
-    )
 
 
 def strain_operators(f: ElementFields) -> tuple[Array, Array]:

@@ -147,16 +147,10 @@ def solid_stress(
     sleeve_el = np.flatnonzero(mesh.region == solid.SLEEVE)
     rim_el = np.flatnonzero(mesh.region == solid.RIM)
 
-    def sampled(elements, f, inside=None):
-        # Von Mises stress (theta, points) at the fields' points, with their r, z (1, points)
-        # and whether each point is a sample at all (the line crosses its element).
+    def sampled(elements, f):
+        # Von Mises stress (theta, points) at the fields' points, with their r, z (1, points).
         vm = solid.von_mises(solid.field_stresses(mesh, elements, f, d, u, psi)) * force
-        ok = (
-            jnp.ones(f.r.shape, dtype=bool)
-            if inside is None
-            else jnp.broadcast_to(inside[:, None], f.r.shape)
-        )
-        return vm.reshape(n_theta, -1), f.r.reshape(1, -1), f.z.reshape(1, -1), ok.reshape(1, -1)
+        return vm.reshape(n_theta, -1), f.r.reshape(1, -1), f.z.reshape(1, -1)
 
     def near_patch(r):
         return (jnp.abs(p) * r <= jnp.pi / ring_gear.n_teeth * rf + half_rim) & (r < rf + half_rim)
@@ -167,10 +161,12 @@ def solid_stress(
     grid = solid.element_fields(mesh, geom, SAMPLE_POINTS)
 
     def on(elements, axis, at):
-        return sampled(elements, *solid.line_fields(mesh, geom, elements, axis, at, LINE_POINTS))
+        # `sampled` on a line, and whether each point is a sample at all (the line crosses its element).
+        f, inside = solid.line_fields(mesh, geom, elements, axis, at, LINE_POINTS)
+        return *sampled(elements, f), jnp.broadcast_to(inside[:, None], f.r.shape).reshape(1, -1)
 
     # The sleeve: its grid points inside [B + t, B + H - t], and the two edges themselves.
-    vm_g, r_g, z_g, _ = sampled(sleeve_el, solid.ElementFields(*(a[sleeve_el] for a in grid)))
+    vm_g, r_g, z_g = sampled(sleeve_el, solid.ElementFields(*(a[sleeve_el] for a in grid)))
     sets = [(vm_g, r_g, z_g, (z_g >= bw + t) & (z_g <= bw + hs - t))]
     for at in (bw + t, bw + hs - t):
         vm_l, r_l, z_l, ok = on(sleeve_el, 1, at)
@@ -178,7 +174,7 @@ def solid_stress(
     sleeve = _joined(sets)
     # The rim: its grid points outside the corner and the patch's inner half, and the edges
     # of those (the corner's two, the patch's radial one), each kept to the other's rule.
-    vm_g, r_g, z_g, _ = sampled(rim_el, solid.ElementFields(*(a[rim_el] for a in grid)))
+    vm_g, r_g, z_g = sampled(rim_el, solid.ElementFields(*(a[rim_el] for a in grid)))
     sets = [(vm_g, r_g, z_g, ~corner(r_g, z_g) & ~near_patch(r_g))]
     for axis, at, rule in (
         (1, bw - t, lambda r, z: ~near_patch(r)),
