@@ -25,31 +25,6 @@ os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", _cache)
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 
 
-# Test files by their time on two cores, longest first (measured in session 15, default and
-# slow tier): with `--no-loadscope-reorder` (pyproject's addopts) pytest-xdist hands files to
-# its workers in collection order, so a long file does not start last while the other worker
-# idles. A stale order costs balance, never a test; files not listed go after these.
-DEFAULT_TIER_LONGEST_FIRST = (
-    "test_constrained", "test_ring_solid", "test_errors", "test_dynamics", "test_stiffness",
-    "test_sensitivity", "test_sweep", "test_cli", "test_ring", "test_profile", "test_properties",
-    "test_beam", "test_fe", "test_symmetry", "test_budget", "test_periodic", "test_modes",
-    "test_system", "test_design_file", "test_operating_range",
-)  # fmt: skip
-SLOW_TIER_LONGEST_FIRST = (
-    "test_notebooks", "test_constrained", "test_tolerance", "test_cli", "test_processes",
-    "test_sweep", "test_design", "test_constrained_choices", "test_pin_error", "test_sensitivity",
-    "test_budget", "test_profile", "test_symmetry", "test_design_file", "test_properties",
-    "test_ring", "test_errors", "test_tooth_fe", "test_ring_solid", "test_stiffness",
-    "test_operating_range", "test_periodic",
-)  # fmt: skip
-
-
-def pytest_collection_modifyitems(config, items):
-    order = SLOW_TIER_LONGEST_FIRST if config.getoption("markexpr") == "slow" else DEFAULT_TIER_LONGEST_FIRST
-    rank = {name: i for i, name in enumerate(order)}
-    items.sort(key=lambda item: rank.get(pathlib.Path(str(item.fspath)).stem, len(rank)))  # stable
-
-
 @pytest.fixture(scope="session")
 def paper():
     import jaxgear as jg
