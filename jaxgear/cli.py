@@ -149,6 +149,15 @@ def _floats(x):
     return a.tolist()
 
 
+def _host(tree):
+    """`tree` with its arrays on the host (NumPy): iterating or reducing a device array
+    compiles a program of its own (`unstack`, `reduce_min`, ...) in every process."""
+    import jax
+    import numpy as np
+
+    return jax.tree.map(lambda x: np.asarray(x) if isinstance(x, jax.Array) else x, tree)
+
+
 def _mm(x) -> float:
     return float(x) * 1e3
 
@@ -165,18 +174,24 @@ def _mm_to_m(x: float) -> float:
 
 
 def _stiffness(system, out: _Output, n: int) -> dict:
+    import numpy as np
+
     import jaxgear as jg
     from jaxgear import plots
 
     _progress("mesh stiffness (potential-energy method)")
     mid = math.pi / system.ring_structure.n_bolts
     rows = [
-        ("sun", "sun–planet", jg.mesh_stiffness(system, "sun", n=n)),
-        ("ring_rigid", "ring–planet, rigid ring", jg.mesh_stiffness(system, "ring", n=n, rigid_ring=True)),
+        ("sun", "sun–planet", _host(jg.mesh_stiffness(system, "sun", n=n))),
+        (
+            "ring_rigid",
+            "ring–planet, rigid ring",
+            _host(jg.mesh_stiffness(system, "ring", n=n, rigid_ring=True)),
+        ),
         (
             "ring",
             f"ring–planet, t={_mm(system.ring_structure.sleeve_thickness):g} mm",
-            jg.mesh_stiffness(system, "ring", n=n, bolt_angle=mid),
+            _host(jg.mesh_stiffness(system, "ring", n=n, bolt_angle=mid)),
         ),
     ]
     print("Mesh stiffness (potential-energy method)")
@@ -184,16 +199,17 @@ def _stiffness(system, out: _Output, n: int) -> dict:
     width_mm = _mm(system.gears.sun.face_width)
     result = {}
     for key, name, r in rows:
+        k_min, k_max = float(np.min(r.stiffness)), float(np.max(r.stiffness))
         print(
-            f"{name:<26}{float(r.contact_ratio):7.3f}{float(r.minimum) / 1e9:9.3f}"
-            f"{float(r.mean) / 1e9:9.3f}{float(r.maximum) / 1e9:9.3f}"
+            f"{name:<26}{float(r.contact_ratio):7.3f}{k_min / 1e9:9.3f}"
+            f"{float(r.mean) / 1e9:9.3f}{k_max / 1e9:9.3f}"
             f"{float(r.mean) / width_mm / 1e6:14.2f}"
         )
         result[key] = {
             "contact_ratio": float(r.contact_ratio),
-            "min_N_per_m": float(r.minimum),
+            "min_N_per_m": k_min,
             "mean_N_per_m": float(r.mean),
-            "max_N_per_m": float(r.maximum),
+            "max_N_per_m": k_max,
         }
     result["ring"]["bolt_angle_rad"] = mid
     out.figure(plots.plot_mesh_stiffness([r for _, _, r in rows]), "mesh_stiffness.png")
@@ -236,8 +252,8 @@ def _teeth(system, out: _Output) -> dict:
             f"{name:<8}{_mm(profile.root_radius):13.3f}{_mm(profile.form_radius):13.3f}"
             f"{_mm(profile.base_radius):13.3f}{float(profile.root_half_angle):15.5f}"
         )
-        x, y = profile.xy()
-        columns += [[_mm(v) for v in x], [_mm(v) for v in y], [float(v) for v in profile.segment]]
+        x, y = _host(profile.xy())
+        columns += [[_mm(v) for v in x], [_mm(v) for v in y], [float(v) for v in _host(profile.segment)]]
         header += [f"{name}_x_mm", f"{name}_y_mm", f"{name}_segment"]
     result["model"] = {"profile": model.profile, "plane": model.plane}
     fig.tight_layout()
@@ -251,7 +267,7 @@ def _sleeve(system, out: _Output, n: int) -> dict:
     from jaxgear import plots
 
     _progress("ring-planet mesh against sleeve thickness")
-    study = jg.sleeve_study(system, n=n)
+    study = _host(jg.sleeve_study(system, n=n))
     print("\nRing–planet mesh vs sleeve thickness (paper Fig. 7), mesh point mid-way between bolts")
     print(f"{'t (mm)':>7}{'K_fr (1e9 N/m)':>16}{'mean k_rp (1e9 N/m)':>21}")
     for t, kfr, km in zip(study.thickness, study.k_fr, study.mean):
@@ -278,7 +294,7 @@ def _budget(system, out: _Output) -> dict:
 
     import jaxgear as jg
 
-    budget = jg.compliance_budget(system)
+    budget = _host(jg.compliance_budget(system))
     t_mm = _mm(system.ring_structure.sleeve_thickness)
     print(
         f"\nCompliance budget of a planet's load path (t = {t_mm:g} mm; per unit mesh force, "

@@ -35,16 +35,24 @@ class Chebyshev(eqx.Module):
         return Chebyshev(self.coefficients * factor, self.lower, self.upper)
 
 
-def chebyshev_fit(f, lower, upper, degree: int) -> Chebyshev:
-    """Interpolate `f` (vectorised over a 1-D array) at `degree` + 1 Chebyshev points of the first kind."""
+def chebyshev_points(lower, upper, degree: int):
+    """The `degree` + 1 Chebyshev points of the first kind on $[a, b]$ = [`lower`, `upper`]."""
     n = degree + 1
-    k = np.arange(n)
-    theta = np.pi * (k + 0.5) / n
-    nodes = jnp.asarray(np.cos(theta))
-    x = 0.5 * (lower + upper) + 0.5 * (upper - lower) * nodes
-    values = f(x)
+    nodes = np.cos(np.pi * (np.arange(n) + 0.5) / n)
+    return 0.5 * (lower + upper) + 0.5 * (upper - lower) * nodes
+
+
+def chebyshev_from_values(values, lower, upper) -> Chebyshev:
+    """The interpolant through `values` (n,) at the `chebyshev_points` of degree n - 1 on [`lower`, `upper`]."""
+    n = values.shape[0]
+    theta = np.pi * (np.arange(n) + 0.5) / n
     # Discrete cosine transform as a fixed matrix: c_j = (2/n) sum_k f_k cos(j theta_k).
-    basis = jnp.asarray(np.cos(np.outer(np.arange(n), theta)) * (2.0 / n))
+    basis = jnp.asarray(np.cos(np.outer(np.arange(n), theta)) * (2.0 / n), dtype=values.dtype)
     coefficients = basis @ values
     coefficients = coefficients.at[0].multiply(0.5)
     return Chebyshev(coefficients, jnp.asarray(lower), jnp.asarray(upper))
+
+
+def chebyshev_fit(f, lower, upper, degree: int) -> Chebyshev:
+    """Interpolate `f` (vectorised over a 1-D array) at `degree` + 1 Chebyshev points of the first kind."""
+    return chebyshev_from_values(f(chebyshev_points(lower, upper, degree)), lower, upper)

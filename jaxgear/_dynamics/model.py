@@ -18,20 +18,27 @@ nominal load $F_{ref} = T_{in}/(N r_{b,s})$, forces in units of $F_{ref}$.
 The state is $y = (x, dx/d\\tau)$.
 """
 
+import math
+
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 
-from .._core.chebyshev import Chebyshev, chebyshev_fit
+from .._core.chebyshev import Chebyshev
 from .._core.custom_types import Array, MeshName
 from .._core.linalg import solve
-from .._gears.mesh import MAX_PAIRS, cycle_mean, pair_stiffness
+from .._gears.mesh import cycle_mean
+from .._gears.pair_table import PairTable
 from .._gears.phasing import mesh_phases
-from .._gears.planetary import mesh_geometry
 from .._system.errors import mesh_error_table, per_planet
 from .._system.lumped_stage import LumpedStage
 from .._system.members import StageDynamics
-from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
+from .._system.stiffness import (
+    StiffnessTables,
+    pair_table_of,
+    ring_structural_stiffness,
+    stiffness_tables,
+    table_mean,
+)
 from .._system.system import PlanetarySystem
 from .layout import Layout
 from .matrices import (
@@ -41,9 +48,6 @@ from .matrices import (
     rotating_frame_matrices,
     support_stiffness_vector,
 )
-
-PAIR_DEGREE = 24  # Chebyshev degree of the single-pair stiffness along the path
-RING_DEGREE = 24  # ... and of K_fr over one bolt span
 
 
 def carrier_speed(system: PlanetarySystem) -> Array:
@@ -62,43 +66,6 @@ def nominal_mesh_force(system: PlanetarySystem) -> Array:
     return system.operating.input_torque / (system.n_planets * system.gears.sun.base_radius)
 
 
-class MeshTable(eqx.Module):
-    """One mesh's stiffness as a function of phase, from the Chebyshev interpolant of one pair."""
-
-    pair: Chebyshev
-    base_pitch: Array
-    contact_ratio: Array
-
-    def __call__(self, phase):
-        phase = jnp.mod(phase, 1.0)[..., None]
-        k = jnp.arange(MAX_PAIRS, dtype=phase.dtype)
-        active = phase < self.contact_ratio - k
-        s = (phase + k) * self.base_pitch
-        s = jnp.where(active, s, 0.5 * self.pair.upper)  # NaN-safe masked evaluation
-        terms = jnp.where(active, self.pair(s), 0.0)
-        # Summed by slices, not a reduction: elementwise, so XLA fuses it with the rest.
-        total = terms[..., 0]
-        for i in range(1, MAX_PAIRS):
-            total = total + terms[..., i]
-        return total
-
-    def scaled(self, factor) -> "MeshTable":
-        """The same table with the stiffness multiplied by `factor` (e.g. to nondimensional units)."""
-        return MeshTable(self.pair.scaled(factor), self.base_pitch, self.contact_ratio)
-
-
-def _mesh_table(system: PlanetarySystem, mesh: MeshName) -> MeshTable:
-    # The mesh's stiffness over its cycle (N/m) from a Chebyshev fit of one pair along the path.
-    geo = mesh_geometry(system.gears, mesh)
-    f = jax.vmap(
-        lambda s: pair_stiffness(
-            system.gears, system.material, mesh, s, system.quadrature_order, system.tooth_model
-        )
-    )
-    pair = chebyshev_fit(f, 0.0, geo.length, PAIR_DEGREE)
-    return MeshTable(pair, geo.base_pitch, geo.contact_ratio)
-
-
 def _mesh_equivalent_mass(dyn: StageDynamics, mesh: MeshName):
     mp = dyn.planet.rotational_mass
     if mesh == "sun":
@@ -115,7 +82,10 @@ class PlanetaryModel(eqx.Module):
 
     Build it with `PlanetaryModel(system)`; `rigid_ring=True` drops the
     ring's structural compliance, `tooth_separation=True` turns on contact
-    loss. Fields are precomputed arrays (the stiffness interpolants carry the
+    loss; `tables`, the system's `StiffnessTables` if already computed
+    (`jaxgear._system.stiffness.stiffness_tables`: the solvers compute them in
+    their own compiled programs, shared by every entry point), else computed
+    here. Fields are precomputed arrays (the stiffness interpolants carry the
     system's parameters, so gradients flow through them).
 
     **Use:** `model.vector_field(t, y, args)` with `t` in mesh periods;
@@ -137,8 +107,8 @@ class PlanetaryModel(eqx.Module):
     c_sun: Array
     c_ring: Array
     f_const: Array
-    sun_table: MeshTable
-    ring_table: MeshTable
+    sun_table: PairTable
+    ring_table: PairTable
     ring_flex: Chebyshev | None
     gamma_sun: Array
     gamma_ring: Array
@@ -164,7 +134,14 @@ class PlanetaryModel(eqx.Module):
     ring_ecc_phase: Array
     tooth_separation: bool = eqx.field(static=True)
 
-    def __init__(self, system: PlanetarySystem, *, rigid_ring: bool = False, tooth_separation: bool = False):
+    def __init__(
+        self,
+        system: PlanetarySystem,
+        *,
+        rigid_ring: bool = False,
+        tooth_separation: bool = False,
+        tables: StiffnessTables | None = None,
+    ):
         g, dyn, ops, err = system.gears, system.dynamics, system.operating, system.errors
         n_p = g.n_planets
         layout = Layout(n_p, dyn.ring_rotation_held)
@@ -173,9 +150,15 @@ class PlanetaryModel(eqx.Module):
         f_ref = nominal_mesh_force(system)
         # Both meshes' pair stiffness and the ring's K_fr are fitted once (N/m); the
         # cycle means that set the scales and the mesh damping are read from those
-        # fits (one evaluation of the energy method per mesh in the compiled program).
-        sun_table = _mesh_table(system, "sun")
-        ring_table = _mesh_table(system, "ring")
+        # fits (one evaluation of the energy method per mesh).
+        if tables is None:
+            tables = stiffness_tables(system, rigid_ring=rigid_ring)
+        elif (tables.ring_flex is None) != rigid_ring:
+            raise ValueError(
+                f"tables are invalid: their ring_flex is {'None' if tables.ring_flex is None else 'a fit'} "
+                f"but rigid_ring={rigid_ring} (the ring's K_fr fit is there exactly when the ring is flexible)."
+            )
+        sun_table, ring_table = tables.sun, tables.ring
         span = 2 * jnp.pi / system.ring_structure.n_bolts
         order = system.quadrature_order
         k_ref = cycle_mean(g, "sun", sun_table, order)
@@ -203,7 +186,8 @@ class PlanetaryModel(eqx.Module):
             k_r_mean = cycle_mean(g, "ring", ring_table, order)
         else:
             # K_fr over one bolt span; mid-span is one of the fit's nodes.
-            ring_flex = chebyshev_fit(lambda a: ring_structural_stiffness(system, a), 0.0, span, RING_DEGREE)
+            ring_flex = tables.ring_flex
+            assert ring_flex is not None
             k_fr_mid = ring_flex(0.5 * span)
             self.ring_flex = ring_flex.scaled(stiff)
             k_r_mean = cycle_mean(g, "ring", lambda ph: 1.0 / (1.0 / ring_table(ph) + 1.0 / k_fr_mid), order)
@@ -395,18 +379,26 @@ class PlanetaryModel(eqx.Module):
         return jnp.concatenate([x0, jnp.zeros_like(x0)])
 
 
-@eqx.filter_jit  # one XLA call: op by op it took ~2 s (the energy-method integrals, the ring solve)
 def lumped_stage(
     system: PlanetarySystem, *, rigid_ring: bool = False, carrier_at_rest: bool = True
 ) -> LumpedStage:
     """The system with its meshes at their cycle-mean stiffness (ring mesh mid-way between bolts)."""
-    n_b = system.ring_structure.n_bolts
+    # The pair tables and the ring solve are their own compiled programs (shared with every
+    # other caller), the means one more (op by op they took ~2 s).
+    sun, ring = pair_table_of(system, "sun"), pair_table_of(system, "ring")
+    k_fr = None if rigid_ring else ring_structural_stiffness(system, math.pi / system.ring_structure.n_bolts)
+    return _lumped_stage(system, sun, ring, k_fr, carrier_at_rest)
+
+
+@eqx.filter_jit
+def _lumped_stage(system, sun, ring, k_fr, carrier_at_rest) -> LumpedStage:
+    g, order = system.gears, system.quadrature_order
     return LumpedStage(
         system.dynamics,
-        mean_mesh_stiffness(system, "sun"),
-        mean_mesh_stiffness(system, "ring", jnp.pi / n_b, rigid_ring=rigid_ring),
-        system.gears.sun.pressure_angle,
-        system.gears.ring.pressure_angle,
+        table_mean(g, "sun", sun, None, order),
+        table_mean(g, "ring", ring, k_fr, order),
+        g.sun.pressure_angle,
+        g.ring.pressure_angle,
         system.n_planets,
         0.0 if carrier_at_rest else carrier_speed(system),
     )

@@ -64,6 +64,7 @@ import numpy as np
 from .._core.checks import require_int
 from .._core.linalg import solve
 from .._core.status import STATUS
+from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
 from .methods import AbstractMethod, SolveSettings
 from .model import PlanetaryModel
@@ -121,18 +122,21 @@ class Periodic(AbstractMethod):
     def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
         if settings.window > self.max_segments:
             return self.fallback.solve(system, settings)
-        return _periodic(system, settings)
+        # The stiffness tables in their own compiled programs, shared with every entry point.
+        return _periodic(system, settings, stiffness_tables(system, rigid_ring=settings.rigid_ring))
 
 
 @eqx.filter_jit
-def _periodic(system: PlanetarySystem, settings: SolveSettings) -> Simulation:
+def _periodic(system: PlanetarySystem, settings: SolveSettings, tables: StiffnessTables) -> Simulation:
     window, saves_per_period, steps_per_period = (
         settings.window,
         settings.saves_per_period,
         settings.steps_per_period,
     )
     solver, adjoint = settings.solver, settings.adjoint
-    model = PlanetaryModel(system, rigid_ring=settings.rigid_ring, tooth_separation=settings.tooth_separation)
+    model = PlanetaryModel(
+        system, rigid_ring=settings.rigid_ring, tooth_separation=settings.tooth_separation, tables=tables
+    )
     n = model.layout.size
     dtype = model.mass.dtype
     ts = (jnp.arange(window * saves_per_period, dtype=dtype) + 0.5) / saves_per_period

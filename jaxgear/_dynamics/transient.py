@@ -17,6 +17,7 @@ import jax.numpy as jnp
 
 from .._core.checks import require_int
 from .._core.status import STATUS
+from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
 from .grid import time_grid
 from .methods import AbstractMethod, SolveSettings
@@ -42,13 +43,19 @@ class Transient(AbstractMethod):
 
     def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
         tf = settings.fundamental
-        return _transient(system, tf * math.ceil(self.periods / tf), settings)
+        # The stiffness tables in their own compiled programs, shared with every entry point.
+        tables = stiffness_tables(system, rigid_ring=settings.rigid_ring)
+        return _transient(system, tf * math.ceil(self.periods / tf), settings, tables)
 
 
 @eqx.filter_jit
-def _transient(system: PlanetarySystem, transient: int, settings: SolveSettings) -> Simulation:
+def _transient(
+    system: PlanetarySystem, transient: int, settings: SolveSettings, tables: StiffnessTables
+) -> Simulation:
     window, saves_per_period = settings.window, settings.saves_per_period
-    model = PlanetaryModel(system, rigid_ring=settings.rigid_ring, tooth_separation=settings.tooth_separation)
+    model = PlanetaryModel(
+        system, rigid_ring=settings.rigid_ring, tooth_separation=settings.tooth_separation, tables=tables
+    )
     n = model.layout.size
     n_p = model.layout.n_planets
     t0, t_start = 0.0, float(transient)

@@ -26,13 +26,15 @@ help much. This is a single-path view: the other planets' paths, in parallel
 through the floating members, are not in it (the dynamic model has them).
 """
 
+import math
 from typing import NamedTuple
 
 import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.custom_types import Array
-from .stiffness import mean_mesh_stiffness, ring_structural_stiffness
+from .._gears.pair_table import PairTable
+from .stiffness import pair_table_of, ring_structural_stiffness, table_mean
 from .system import PlanetarySystem
 
 BUDGET_PARTS = (
@@ -62,7 +64,6 @@ class ComplianceBudget(NamedTuple):
         return {p: float(s) for p, s in zip(self.parts, self.share)}
 
 
-@eqx.filter_jit  # one program (op by op: ~150 small ones, compiled anew in every process)
 def compliance_budget(system: PlanetarySystem) -> ComplianceBudget:
     """The compliances along a planet's load path and their shares (see the module docstring).
 
@@ -73,15 +74,22 @@ def compliance_budget(system: PlanetarySystem) -> ComplianceBudget:
     **Returns:** a `ComplianceBudget`; `jaxgear.ring_structural_stiffness` at
     mid-span gives its ring-structure part.
     """
-    d = system.dynamics
-    alpha = system.gears.sun.pressure_angle
-    cos2 = jnp.cos(alpha) ** 2
-    mid_span = jnp.pi / system.ring_structure.n_bolts
+    # The pair tables and the ring solve in their own compiled programs (shared with every
+    # other caller), the rest one more (op by op: ~150 small ones, compiled anew in every process).
+    sun, ring = pair_table_of(system, "sun"), pair_table_of(system, "ring")
+    k_fr = ring_structural_stiffness(system, math.pi / system.ring_structure.n_bolts)
+    return _budget(system, sun, ring, k_fr)
+
+
+@eqx.filter_jit
+def _budget(system: PlanetarySystem, sun: PairTable, ring: PairTable, k_fr) -> ComplianceBudget:
+    d, g, order = system.dynamics, system.gears, system.quadrature_order
+    cos2 = jnp.cos(g.sun.pressure_angle) ** 2
     compliance = jnp.stack(
         [
-            1.0 / mean_mesh_stiffness(system, "sun"),
-            1.0 / mean_mesh_stiffness(system, "ring", rigid_ring=True),
-            1.0 / ring_structural_stiffness(system, mid_span),
+            1.0 / table_mean(g, "sun", sun, None, order),
+            1.0 / table_mean(g, "ring", ring, None, order),
+            1.0 / k_fr,
             4.0 * cos2 / d.planet.bearing_stiffness,
             1.0 / d.sun.support_stiffness,
             4.0 * cos2 / d.carrier.support_stiffness,

@@ -7,17 +7,35 @@ with the whole mesh (the rim carries the sum of the pair forces):
 $$k_{rp}(\\varphi, \\theta) = \\Big(\\frac{1}{\\sum_k k_{pair}(s_k(\\varphi))} + \\frac{1}{K_{fr}(\\theta)}\\Big)^{-1}$$
 
 with $\\varphi$ the mesh phase and $\\theta$ the mesh point's angle from a bolt.
+
+The tooth pairs' part is read from the mesh's `PairTable` (a Chebyshev
+interpolant of one pair's energy-method stiffness along the path, exact to
+~1e-14), computed by `pair_table_of` in one compiled program per mesh and
+design shape, and passed on to the programs that use it (the stiffness over
+the cycle, its mean, the sleeve study, the compliance budget, the lumped
+stage, the dynamics): the energy-method integrals are compiled once per
+process, not once in each of those programs. Under a trace (jit, grad, vmap
+of the caller's own) the table is computed inline, as any other function.
+`mesh_stiffness_at` evaluates the energy method directly.
 """
 
+import math
+
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 
+from .._core.chebyshev import Chebyshev, chebyshev_from_values, chebyshev_points
+from .._core.checks import concrete_values
 from .._core.custom_types import Array, MeshName, Scalar
 from .._gears.contact import check_mesh_name
 from .._gears.mesh import cycle_mean, pair_positions, rigid_mesh_stiffness_at
+from .._gears.pair_table import PairTable, pair_table
 from .._gears.planetary import mesh_geometry
 from .._ring.structure import ring_structural_compliance
 from .system import PlanetarySystem
+
+RING_DEGREE = 24  # Chebyshev degree of K_fr over one bolt span (the dynamics' ring table)
 
 
 def ring_structural_stiffness(
@@ -51,6 +69,54 @@ def _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve):
         rigid_sleeve=rigid_sleeve,
     )
     return 1.0 / c
+
+
+def pair_table_of(system: PlanetarySystem, mesh: MeshName) -> PairTable:
+    """The `"sun"` or `"ring"` mesh's `PairTable` of `system` (rigid rim, N/m).
+
+    One compiled program per mesh, tooth counts, tooth model and quadrature
+    order, shared by every caller; it reads the gears and the material only,
+    so designs that differ elsewhere (ring structure, operating point,
+    errors) reuse it.
+    """
+    check_mesh_name(mesh)
+    return _pair_table(system.gears, system.material, mesh, system.quadrature_order, system.tooth_model)
+
+
+_pair_table = eqx.filter_jit(pair_table)
+
+
+class StiffnessTables(eqx.Module):
+    """What the dynamics evaluates of the mesh stiffness, as interpolants (N/m).
+
+    **Fields:** `sun`, `ring`: the meshes' `PairTable`s (rigid rim);
+    `ring_flex`: the ring's structural stiffness $K_{fr}$ over one bolt span
+    (`Chebyshev` in the angle from a bolt, degree `RING_DEGREE`), or None
+    for a rigid ring.
+    """
+
+    sun: PairTable
+    ring: PairTable
+    ring_flex: Chebyshev | None
+
+
+def stiffness_tables(system: PlanetarySystem, *, rigid_ring: bool = False) -> StiffnessTables:
+    """`system`'s `StiffnessTables`: the pair tables (`pair_table_of`) and the ring's $K_{fr}$ fit.
+
+    $K_{fr}$ is sampled at the Chebyshev points of one bolt span by the
+    shared ring program (`ring_structural_stiffness`); mid-span is one of them.
+    """
+    sun, ring = pair_table_of(system, "sun"), pair_table_of(system, "ring")
+    if rigid_ring:
+        return StiffnessTables(sun, ring, None)
+    span = 2 * math.pi / system.ring_structure.n_bolts
+    angles = chebyshev_points(0.0, span, RING_DEGREE)
+    return StiffnessTables(sun, ring, _fit(ring_structural_stiffness(system, angles), span))
+
+
+@eqx.filter_jit
+def _fit(values, span):
+    return chebyshev_from_values(values, 0.0, span)
 
 
 def _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve):
@@ -110,24 +176,22 @@ def mean_mesh_stiffness(
 
     The cycle is split at the jump $\\varphi = \\varepsilon - \\lfloor\\varepsilon\\rfloor$;
     each smooth piece is integrated by Gauss–Legendre (`order` points,
-    default `system.quadrature_order`).
+    default `system.quadrature_order`) over the mesh's `PairTable`.
     """
     check_mesh_name(mesh)
+    table = pair_table_of(system, mesh)
     k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve)
-    return _cycle_mean_in_series(system, mesh, k_fr, order)
+    return table_mean(system.gears, mesh, table, k_fr, system.quadrature_order if order is None else order)
 
 
-def _cycle_mean_in_series(system, mesh, k_fr, order=None):
-    # One ring solve (k_fr) for both pieces of the cycle, not one per piece.
-    gears, material, q = system.gears, system.material, system.quadrature_order
-    return cycle_mean(
-        gears,
-        mesh,
-        lambda ph: _in_series(
-            rigid_mesh_stiffness_at(gears, material, mesh, ph, q, system.tooth_model), k_fr
-        ),
-        q if order is None else order,
-    )
+@eqx.filter_jit
+def table_mean(gears, mesh: MeshName, table: PairTable, k_fr, order: int) -> Scalar:
+    """Cycle mean (N/m) of the `table`'s mesh stiffness, in series with `k_fr` (N/m, or None).
+
+    `order`-point Gauss–Legendre on each smooth piece (`jaxgear._gears.mesh.cycle_mean`);
+    one ring solve (`k_fr`) serves both pieces.
+    """
+    return cycle_mean(gears, mesh, lambda ph: _in_series(table(ph), k_fr), order)
 
 
 class MeshStiffness(eqx.Module):
@@ -175,28 +239,27 @@ def mesh_stiffness(
     """
     check_mesh_name(mesh)
     bolt_angle = jnp.asarray(bolt_angle, dtype=jnp.result_type(float))
-    # The ring solve is its own compiled program, shared with every other caller.
+    # The tooth pairs' table and the ring solve are their own compiled programs, shared
+    # with every other caller.
+    table = pair_table_of(system, mesh)
     k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, False, False)
-    return _mesh_stiffness(system, mesh, n, bolt_angle, k_fr, rigid_ring)
+    return _mesh_stiffness(
+        system.gears, mesh, n, bolt_angle, table, k_fr, rigid_ring, system.quadrature_order
+    )
 
 
 @eqx.filter_jit
-def _mesh_stiffness(system, mesh, n, bolt_angle, k_fr, rigid_ring) -> MeshStiffness:
+def _mesh_stiffness(gears, mesh, n, bolt_angle, table, k_fr, rigid_ring, order) -> MeshStiffness:
     phase = jnp.arange(n) / n
-    k = _in_series(
-        rigid_mesh_stiffness_at(
-            system.gears, system.material, mesh, phase, system.quadrature_order, system.tooth_model
-        ),
-        k_fr,
-    )
-    geo = mesh_geometry(system.gears, mesh)
+    k = _in_series(table(phase), k_fr)
+    geo = mesh_geometry(gears, mesh)
     return MeshStiffness(
         phase=phase,
         stiffness=k,
-        pairs_in_contact=jnp.sum(pair_positions(system.gears, mesh, phase)[1], axis=-1),
+        pairs_in_contact=jnp.sum(pair_positions(gears, mesh, phase)[1], axis=-1),
         contact_ratio=geo.contact_ratio,
         jump_phases=jnp.stack([jnp.zeros_like(geo.length), geo.double_contact_fraction]),
-        mean=_cycle_mean_in_series(system, mesh, k_fr),
+        mean=table_mean(gears, mesh, table, k_fr, order),
         bolt_angle=jnp.asarray(bolt_angle, dtype=k.dtype),
         mesh=mesh,
         rigid_ring=rigid_ring,
@@ -240,17 +303,19 @@ def sleeve_study(
     thicknesses = jnp.asarray(thicknesses, dtype=jnp.result_type(float))
     if bolt_angle is None:
         bolt_angle = jnp.pi / system.ring_structure.n_bolts
-    phase = jnp.arange(n) / n
-
     bolt_angle = jnp.asarray(bolt_angle, dtype=thicknesses.dtype)
-    # One compiled evaluation per thickness (t is a float leaf: no recompiles), the
-    # ring solve (shared with every other caller) apart from the tooth-pair part.
-    systems = [_with_sleeve_thickness(system, t) for t in thicknesses]
-    kfr = jnp.stack([ring_structural_stiffness(st, bolt_angle) for st in systems])
-    rows = [_sleeve_row(st, phase, k) for st, k in zip(systems, kfr)]
-    k, mean = (jnp.stack(v) for v in zip(*rows))
-    rigid_mean, rim_only_mean = _sleeve_limits(
-        system, ring_structural_stiffness(system, bolt_angle, rigid_sleeve=True)
+    # The ring solve per thickness (t is a float leaf: one program for all, shared with every
+    # other caller), the tooth pairs' table once (it does not depend on t); the loop runs over
+    # host values where it can (iterating a device array compiles a program of its own).
+    host = concrete_values(thicknesses)
+    values = thicknesses if host is None else host
+    kfr = jnp.stack(
+        [ring_structural_stiffness(_with_sleeve_thickness(system, t), bolt_angle) for t in values]
+    )
+    table = pair_table_of(system, "ring")
+    rigid_sleeve = ring_structural_stiffness(system, bolt_angle, rigid_sleeve=True)
+    phase, k, mean, rigid_mean, rim_only_mean = _sleeve_rows(
+        system.gears, table, n, kfr, rigid_sleeve, system.quadrature_order
     )
     return SleeveStudy(
         thickness=thicknesses,
@@ -260,22 +325,18 @@ def sleeve_study(
         k_fr=kfr,
         rigid_mean=rigid_mean,
         rim_only_mean=rim_only_mean,
-        bolt_angle=jnp.asarray(bolt_angle),
+        bolt_angle=bolt_angle,
     )
 
 
 @eqx.filter_jit
-def _sleeve_row(system, phase, k_fr):
-    rigid = rigid_mesh_stiffness_at(
-        system.gears, system.material, "ring", phase, system.quadrature_order, system.tooth_model
-    )
-    return _in_series(rigid, k_fr), _cycle_mean_in_series(system, "ring", k_fr)
-
-
-@eqx.filter_jit
-def _sleeve_limits(system, k_fr_rigid_sleeve):
-    # Cycle means of the ring mesh with a rigid ring and with a rigid sleeve.
-    return (
-        _cycle_mean_in_series(system, "ring", None),
-        _cycle_mean_in_series(system, "ring", k_fr_rigid_sleeve),
-    )
+def _sleeve_rows(gears, table, n, kfr, k_fr_rigid_sleeve, order):
+    # Every thickness's stiffness over the cycle and its mean, and the means with a rigid
+    # ring and with a rigid sleeve (the flexible rim only).
+    phase = jnp.arange(n) / n
+    rigid = table(phase)
+    k = 1.0 / (1.0 / rigid[None, :] + 1.0 / kfr[:, None])
+    mean = jax.vmap(lambda k_fr: table_mean(gears, "ring", table, k_fr, order))(kfr)
+    rigid_mean = table_mean(gears, "ring", table, None, order)
+    rim_only_mean = table_mean(gears, "ring", table, k_fr_rigid_sleeve, order)
+    return phase, k, mean, rigid_mean, rim_only_mean
