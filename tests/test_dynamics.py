@@ -180,3 +180,18 @@ def test_failed_solve_is_reported_not_silent():
     sim = jg.simulate(s, method="transient")
     assert bool(sim.status == jg.STATUS.nonfinite) and sim.message == jg.STATUS[jg.STATUS.nonfinite]
     assert bool(jg.coefficients(sim).status == jg.STATUS.nonfinite)
+
+
+def test_model_takes_precomputed_stiffness_tables(paper):
+    # The solvers compute the stiffness tables in their own compiled programs and pass them to
+    # the model; built from them, the model equals the one that computes them itself.
+    from jaxgear._dynamics.model import PlanetaryModel
+    from jaxgear._system.stiffness import stiffness_tables
+
+    build = eqx.filter_jit(lambda s, t: PlanetaryModel(s, tables=t))
+    inline = eqx.filter_jit(lambda s: PlanetaryModel(s))(paper)
+    given = build(paper, stiffness_tables(paper))
+    for a, b in zip(jax.tree_util.tree_leaves(inline), jax.tree_util.tree_leaves(given)):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=0)
+    with pytest.raises(ValueError, match="tables are invalid.*rigid_ring=True"):
+        PlanetaryModel(paper, rigid_ring=True, tables=stiffness_tables(paper))

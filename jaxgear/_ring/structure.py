@@ -260,9 +260,20 @@ def element_scale(rigid_rim: bool, rigid_sleeve: bool) -> np.ndarray:
 
 
 def solid_harmonics(
-    ring_gear: SpurGear, material: Material, structure: RingStructure, *, rigid_rim=False, rigid_sleeve=False
+    ring_gear: SpurGear,
+    material: Material,
+    structure: RingStructure,
+    *,
+    rigid_rim=False,
+    rigid_sleeve=False,
+    scale: Array | None = None,
 ) -> solid.Harmonics:
-    """The solid model's per-harmonic solve (bolt-free part) for the unit mesh force."""
+    """The solid model's per-harmonic solve (bolt-free part) for the unit mesh force.
+
+    `scale`, each element's modulus factor, if given, replaces `element_scale(rigid_rim, rigid_sleeve)`.
+    """
+    if scale is None:
+        scale = jnp.asarray(element_scale(rigid_rim, rigid_sleeve))
     return solid.solve_harmonics(
         section_mesh(),
         section_geometry(ring_gear, structure),
@@ -271,7 +282,7 @@ def solid_harmonics(
         root_point_load(ring_gear),
         jnp.pi / ring_gear.n_teeth,
         structure.n_harmonics,
-        jnp.asarray(element_scale(rigid_rim, rigid_sleeve)),
+        scale,
     )
 
 
@@ -288,12 +299,20 @@ def solid_compliance(
     *,
     rigid_rim: bool = False,
     rigid_sleeve: bool = False,
+    scale: Array | None = None,
 ) -> Array:
-    """$1/K_{fr}$ of the solid model (m/N) at each mesh-point `angle` from a bolt (rad, any shape)."""
+    """$1/K_{fr}$ of the solid model (m/N) at each mesh-point `angle` from a bolt (rad, any shape).
+
+    `scale`, each element's modulus factor, if given, replaces the rigid flags'
+    (`element_scale`): as an array it lets one compiled program serve every
+    combination of them but both.
+    """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
     if rigid_rim and rigid_sleeve:
         return jnp.zeros_like(angle)
-    h = solid_harmonics(ring_gear, material, structure, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
+    h = solid_harmonics(
+        ring_gear, material, structure, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve, scale=scale
+    )
     beta = bolt_half_angle(ring_gear, structure)
     flex = solid.bolt_flexibility(h, structure.n_bolts, beta)
     flat = jnp.ravel(angle)

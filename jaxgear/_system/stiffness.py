@@ -32,7 +32,7 @@ from .._gears.contact import check_mesh_name
 from .._gears.mesh import cycle_mean, pair_positions, rigid_mesh_stiffness_at
 from .._gears.pair_table import PairTable, pair_table
 from .._gears.planetary import mesh_geometry
-from .._ring.structure import ring_structural_compliance
+from .._ring.structure import element_scale, ring_structural_compliance, solid_compliance
 from .system import PlanetarySystem
 
 RING_DEGREE = 24  # Chebyshev degree of K_fr over one bolt span (the dynamics' ring table)
@@ -50,11 +50,21 @@ def ring_structural_stiffness(
     - `rigid_rim`, `rigid_sleeve`: make that part rigid (both: infinite).
 
     Paper §III.B: $K_{fr} = F/(\\delta_r + \\delta_t)$. One compiled program per
-    angle shape and flags, shared by every caller (the stiffness tables, the
-    sleeve study, the budget): the angle is always an array, never a static float.
+    angle shape (and, for the paper's ring model, flags), shared by every caller (the
+    stiffness tables, the sleeve study, the budget): the angle is always an array,
+    never a static float; the solid model takes the flags as its elements' modulus
+    factors, an input.
     """
-    return _ring_structural_stiffness(
-        system, jnp.asarray(angle, dtype=jnp.result_type(float)), rigid_rim, rigid_sleeve
+    angle = jnp.asarray(angle, dtype=jnp.result_type(float))
+    if system.ring_structure.model == "solid" and not (rigid_rim and rigid_sleeve):
+        return _solid_structural_stiffness(system, angle, jnp.asarray(element_scale(rigid_rim, rigid_sleeve)))
+    return _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve)
+
+
+@eqx.filter_jit
+def _solid_structural_stiffness(system, angle, scale):
+    return 1.0 / solid_compliance(
+        system.gears.ring, system.material, system.ring_structure, angle, scale=scale
     )
 
 
