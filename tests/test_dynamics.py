@@ -182,16 +182,16 @@ def test_failed_solve_is_reported_not_silent():
     assert bool(jg.coefficients(sim).status == jg.STATUS.nonfinite)
 
 
-def test_model_takes_precomputed_stiffness_tables(paper):
+def test_model_takes_precomputed_stiffness_tables():
     # The solvers compute the stiffness tables in their own compiled programs and pass them to
     # the model; built from them, the model equals the one that computes them itself.
     from jaxgear._dynamics.model import PlanetaryModel
     from jaxgear._system.stiffness import stiffness_tables
 
-    build = eqx.filter_jit(lambda s, t: PlanetaryModel(s, tables=t))
-    inline = eqx.filter_jit(lambda s: PlanetaryModel(s))(paper)
-    given = build(paper, stiffness_tables(paper))
+    system = paper_ring_system()  # the paper's ring model: a cheaper ring solve to compile
+    inline = eqx.filter_jit(lambda s: PlanetaryModel(s))(system)
+    given = eqx.filter_jit(lambda s, t: PlanetaryModel(s, tables=t))(system, stiffness_tables(system))
     for a, b in zip(jax.tree_util.tree_leaves(inline), jax.tree_util.tree_leaves(given)):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=0)
     with pytest.raises(ValueError, match="tables are invalid.*rigid_ring=True"):
-        PlanetaryModel(paper, rigid_ring=True, tables=stiffness_tables(paper))
+        PlanetaryModel(system, rigid_ring=True, tables=stiffness_tables(system))

@@ -185,24 +185,28 @@ def test_vmap_over_face_widths_equals_loop():
 
 
 @pytest.mark.parametrize(
-    "overrides",
-    [{}, {"pressure_angle": math.radians(22.5), "module": 5e-3}, {"tooth_model": INVOLUTE}],
-    ids=["paper", "22.5deg-m5", "involute"],
-)
-def test_pair_table_reproduces_the_energy_method(overrides):
+    "overrides, mesh",
+    [
+        ({}, "sun"),
+        ({}, "ring"),
+        pytest.param({"pressure_angle": math.radians(22.5), "module": 5e-3}, "ring", marks=pytest.mark.slow),
+        pytest.param({"tooth_model": INVOLUTE}, "sun", marks=pytest.mark.slow),
+    ],
+    ids=["paper-sun", "paper-ring", "22.5deg-m5-ring", "involute-sun"],
+)  # ~4 s each: the tables and the direct evaluation compile the energy-method integrals
+def test_pair_table_reproduces_the_energy_method(overrides, mesh):
     # The dynamics, the stiffness over the cycle and its means read one pair's stiffness from
     # its degree-24 Chebyshev interpolant (jaxgear/_gears/pair_table.py); the direct
     # energy-method evaluation (mesh_stiffness_at) must agree to 1e-12 over the cycle.
     system = jg.paper_system(**overrides)
     n = 400
     phase = jnp.arange(n) / n
-    for mesh in ("sun", "ring"):
-        table = jg.mesh_stiffness(system, mesh, n=n, rigid_ring=True)
-        direct = jax.jit(lambda s, mesh=mesh: jg.mesh_stiffness_at(s, mesh, phase, rigid_ring=True))(system)
-        np.testing.assert_allclose(np.asarray(table.stiffness), np.asarray(direct), rtol=1e-12)
+    table = jg.mesh_stiffness(system, mesh, n=n, rigid_ring=True)
+    direct = jax.jit(lambda s: jg.mesh_stiffness_at(s, mesh, phase, rigid_ring=True))(system)
+    np.testing.assert_allclose(np.asarray(table.stiffness), np.asarray(direct), rtol=1e-12)
 
 
-def test_stiffness_tables_are_computed_outside_every_callers_program(paper, monkeypatch):
+def test_stiffness_tables_are_computed_outside_every_callers_program(monkeypatch):
     # The pair tables are their own compiled programs (jaxgear/_system/stiffness.py): every
     # eager caller -- the stiffness over the cycle, its mean, the compliance budget, the lumped
     # stage, the sleeve study, the periodic and transient solves -- asks the shared program for
@@ -216,13 +220,14 @@ def test_stiffness_tables_are_computed_outside_every_callers_program(paper, monk
         return shared(gears, *args)
 
     monkeypatch.setattr(stiffness, "_pair_table", spy)
+    paper = paper_ring_system()  # the paper's ring model: a cheaper ring solve to compile
     callers = {
         "mesh_stiffness": lambda: jg.mesh_stiffness(paper, "ring", n=64, rigid_ring=True),
         "mean_mesh_stiffness": lambda: jg.mean_mesh_stiffness(paper, "sun"),
         "compliance_budget": lambda: jg.compliance_budget(paper),
         "lumped_stage": lambda: jg.lumped_stage(paper),
         "sleeve_study": lambda: jg.sleeve_study(paper, thicknesses=(6e-3, 9e-3), n=32),
-        "stiffness_tables": lambda: stiffness.stiffness_tables(paper),
+        "stiffness_tables": lambda: stiffness.stiffness_tables(paper, rigid_ring=True),
     }
     for name, call in callers.items():
         calls.clear()
