@@ -67,8 +67,9 @@ def lumped_modes(stage: LumpedStage) -> Modes:
     return Modes(frequencies=frequencies, shapes=shapes, kinds=classify(shapes, m, names), names=names)
 
 
-#: `lumped_stage` as one compiled program (not hundreds of eager operations).
-mean_stage = lumped_stage  # jitted (`model.lumped_stage`)
+#: `lumped_stage`: the shared stiffness tables and ring solve, then one compiled program
+#: for the means (not hundreds of eager operations).
+mean_stage = lumped_stage
 
 
 @eqx.filter_jit
