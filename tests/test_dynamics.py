@@ -188,10 +188,13 @@ def test_model_takes_precomputed_stiffness_tables():
     from jaxgear._dynamics.model import PlanetaryModel
     from jaxgear._system.stiffness import stiffness_tables
 
-    system = paper_ring_system()  # the paper's ring model: a cheaper ring solve to compile
-    inline = eqx.filter_jit(lambda s: PlanetaryModel(s))(system)
-    given = eqx.filter_jit(lambda s, t: PlanetaryModel(s, tables=t))(system, stiffness_tables(system))
+    # Rigid ring and the paper's ring model: the cheapest programs to compile (the solves use
+    # the flexible ring's tables in every load-sharing test).
+    system = paper_ring_system()
+    tables = stiffness_tables(system, rigid_ring=True)
+    inline = eqx.filter_jit(lambda s: PlanetaryModel(s, rigid_ring=True))(system)
+    given = eqx.filter_jit(lambda s, t: PlanetaryModel(s, rigid_ring=True, tables=t))(system, tables)
     for a, b in zip(jax.tree_util.tree_leaves(inline), jax.tree_util.tree_leaves(given)):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=0)
-    with pytest.raises(ValueError, match="tables are invalid.*rigid_ring=True"):
-        PlanetaryModel(system, rigid_ring=True, tables=stiffness_tables(system))
+    with pytest.raises(ValueError, match="tables are invalid.*rigid_ring=False"):
+        PlanetaryModel(system, tables=tables)
