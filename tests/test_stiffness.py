@@ -159,11 +159,14 @@ def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
     def f(x):
         return jg.mean_mesh_stiffness(paper_ring_system(**{name: x}), mesh, bolt_angle=0.05)
 
-    g = float(jax.grad(f)(jnp.asarray(x0)))
+    # One compiled program for the values and the gradient (eager, jax.grad would compile
+    # the tables' JVP and its transpose as programs of their own).
+    value_and_grad = jax.jit(jax.value_and_grad(f))
+    g = float(value_and_grad(jnp.asarray(x0))[1])
     # Step 1e-4: truncation ~1e-8; smaller steps meet round-off of the bolted-ring
     # solve in the flexible ring mesh.
     h = 1e-4 * x0
-    fd = (float(f(x0 + h)) - float(f(x0 - h))) / (2 * h)
+    fd = (float(value_and_grad(x0 + h)[0]) - float(value_and_grad(x0 - h)[0])) / (2 * h)
     assert g == pytest.approx(fd, rel=1e-6)
 
 
@@ -172,7 +175,8 @@ def test_tooth_stiffness_is_size_invariant():
     # it in the preset) leaves the sun mesh unchanged, d ln k / d ln m = 0.
     f = lambda m: jg.mean_mesh_stiffness(paper_ring_system(module=m), "sun")  # noqa: E731
     m0 = 3.5e-3
-    elasticity = float(jax.grad(f)(m0)) * m0 / float(f(m0))
+    k, dk = jax.jit(jax.value_and_grad(f))(m0)
+    elasticity = float(dk) * m0 / float(k)
     assert abs(elasticity) < 1e-9
 
 

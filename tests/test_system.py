@@ -52,8 +52,9 @@ def test_every_assumption_is_the_value_the_preset_uses(paper):
 
 
 def test_overrides_pass_traced_values():
-    # jax.grad through paper_system(face_width=b): the face width is a float leaf.
-    g = jax.grad(lambda b: jg.mean_mesh_stiffness(jg.paper_system(face_width=b), "sun"))(0.088)
+    # jax.grad through paper_system(face_width=b): the face width is a float leaf (jitted: one
+    # program, where eager the tables' JVP and its transpose compile as programs of their own).
+    g = jax.jit(jax.grad(lambda b: jg.mean_mesh_stiffness(jg.paper_system(face_width=b), "sun")))(0.088)
     k = jg.mean_mesh_stiffness(jg.paper_system(), "sun")
     assert float(g) == pytest.approx(float(k) / 0.088, rel=1e-10)  # exactly linear in B
 
