@@ -34,7 +34,6 @@ from .._system.lumped_stage import LumpedStage
 from .._system.members import StageDynamics
 from .._system.stiffness import (
     StiffnessTables,
-    pair_table_of,
     ring_structural_stiffness,
     stiffness_tables,
     table_mean,
@@ -385,9 +384,9 @@ def lumped_stage(
     """The system with its meshes at their cycle-mean stiffness (ring mesh mid-way between bolts)."""
     # The pair tables and the ring solve are their own compiled programs (shared with every
     # other caller), the means one more (op by op they took ~2 s).
-    sun, ring = pair_table_of(system, "sun"), pair_table_of(system, "ring")
+    tables = stiffness_tables(system, rigid_ring=True)
     k_fr = None if rigid_ring else ring_structural_stiffness(system, math.pi / system.ring_structure.n_bolts)
-    return _lumped_stage(system, sun, ring, k_fr, carrier_at_rest)
+    return _lumped_stage(system, tables.sun, tables.ring, k_fr, carrier_at_rest)
 
 
 @eqx.filter_jit

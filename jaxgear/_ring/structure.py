@@ -187,6 +187,7 @@ def ring_structural_compliance(
     *,
     rigid_rim: bool = False,
     rigid_sleeve: bool = False,
+    scale: Array | None = None,
 ) -> Array:
     """Deflection along the line of action per unit mesh force, $1/K_{fr}$ (m/N).
 
@@ -195,12 +196,14 @@ def ring_structural_compliance(
     - `ring_gear` (internal `SpurGear`), `material`, `structure` (`RingStructure`), `angle` of the mesh point from a bolt (rad, any value: periodic with $2\\pi/n_b$).
     - `rigid_rim`, `rigid_sleeve` drop either part (solid model: that part's modulus
       times `RIGID_FACTOR`; the sleeve's includes its flange).
+    - `scale`: solid model only, each element's modulus factor in place of the
+      flags' (`element_scale`), as an array (see `solid_compliance`).
 
     The model is `structure.model`'s.
     """
     if structure.model == "solid":
         return solid_compliance(
-            ring_gear, material, structure, angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve
+            ring_gear, material, structure, angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve, scale=scale
         )
     rim, sleeve = ring_sections(ring_gear, material, structure)
     g1, m02 = mesh_load_vectors(ring_gear, rim, sleeve)

@@ -34,7 +34,7 @@ import jax.numpy as jnp
 
 from .._core.custom_types import Array
 from .._gears.pair_table import PairTable
-from .stiffness import pair_table_of, ring_structural_stiffness, table_mean
+from .stiffness import ring_structural_stiffness, stiffness_tables, table_mean
 from .system import PlanetarySystem
 
 BUDGET_PARTS = (
@@ -76,9 +76,9 @@ def compliance_budget(system: PlanetarySystem) -> ComplianceBudget:
     """
     # The pair tables and the ring solve in their own compiled programs (shared with every
     # other caller), the rest one more (op by op: ~150 small ones, compiled anew in every process).
-    sun, ring = pair_table_of(system, "sun"), pair_table_of(system, "ring")
+    tables = stiffness_tables(system, rigid_ring=True)
     k_fr = ring_structural_stiffness(system, math.pi / system.ring_structure.n_bolts)
-    return _budget(system, sun, ring, k_fr)
+    return _budget(system, tables.sun, tables.ring, k_fr)
 
 
 @eqx.filter_jit

@@ -32,7 +32,7 @@ from .._gears.contact import check_mesh_name
 from .._gears.mesh import cycle_mean, pair_positions, rigid_mesh_stiffness_at
 from .._gears.pair_table import PairTable, pair_table
 from .._gears.planetary import mesh_geometry
-from .._ring.structure import element_scale, ring_structural_compliance, solid_compliance
+from .._ring.structure import element_scale, ring_structural_compliance
 from .system import PlanetarySystem
 
 RING_DEGREE = 24  # Chebyshev degree of K_fr over one bolt span (the dynamics' ring table)
@@ -57,19 +57,14 @@ def ring_structural_stiffness(
     """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
     if system.ring_structure.model == "solid" and not (rigid_rim and rigid_sleeve):
-        return _solid_structural_stiffness(system, angle, jnp.asarray(element_scale(rigid_rim, rigid_sleeve)))
-    return _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve)
+        # The flags as the elements' modulus factors, an input: one program for all of them.
+        scale = jnp.asarray(element_scale(rigid_rim, rigid_sleeve))
+        return _ring_structural_stiffness(system, angle, False, False, scale)
+    return _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve, None)
 
 
 @eqx.filter_jit
-def _solid_structural_stiffness(system, angle, scale):
-    return 1.0 / solid_compliance(
-        system.gears.ring, system.material, system.ring_structure, angle, scale=scale
-    )
-
-
-@eqx.filter_jit
-def _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve):
+def _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve, scale):
     c = ring_structural_compliance(
         system.gears.ring,
         system.material,
@@ -77,6 +72,7 @@ def _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve):
         angle,
         rigid_rim=rigid_rim,
         rigid_sleeve=rigid_sleeve,
+        scale=scale,
     )
     return 1.0 / c
 
