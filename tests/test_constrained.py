@@ -127,6 +127,28 @@ def test_sleeve_mass_is_the_wall_annulus():
     assert float(jg.SleeveMass().value(s, Context(None, ()))) == pytest.approx(expected, rel=1e-14)
 
 
+def test_sleeve_and_rim_stress_limits_share_one_ring_solve(system, monkeypatch):
+    # A sleeve- and a rim-stress limit in one problem: the solid ring's stresses are solved
+    # once per evaluation (traced once into the design's program), and each term reads the
+    # same values as alone.
+    from jaxgear._analysis import constrained, terms
+
+    calls = []
+    real = terms.ring_stress
+    monkeypatch.setattr(terms, "ring_stress", lambda s: calls.append(1) or real(s))
+    params, x = ("sleeve_thickness",), jnp.asarray([6e-3])
+    pair = (jg.SleeveStress(), jg.RimStress())
+    smooth, (exact, ok) = jax.jit(lambda x: constrained._evaluate(system, x, params, pair, ()))(x)
+    assert len(calls) == 1 and bool(ok)
+    alone = jg.ring_stress(jg.replace(system, sleeve_thickness=6e-3))
+    # (this program against ring_stress's own: the same solve, compiled apart; rounding 1e-12)
+    np.testing.assert_allclose(exact, [alone.sleeve, alone.rim], rtol=1e-10)
+    np.testing.assert_allclose(smooth, [alone.sleeve_smooth, alone.rim_smooth], rtol=1e-10)
+    calls.clear()
+    jax.eval_shape(lambda x: constrained._evaluate(system, x, params, pair[:1], ()), x)
+    assert len(calls) == 1  # one stress term: its own solve, no shared one
+
+
 @pytest.mark.parametrize(
     "term, param",
     [
@@ -251,7 +273,7 @@ def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     assert r.multipliers[0] > 0 and np.all(r.multipliers[1:] == 0.0)
 
     ts = np.linspace(*T_BOUNDS, 64)
-    table = jg.sweep(system, sleeve_thickness=ts, chunk_size=16, **SETTINGS)
+    table = jg.sweep(system, sleeve_thickness=ts, chunk_size=8, **SETTINGS)  # test_sweep.py's compiled chunk
     assert np.all(table.ok)
     stress = np.array([float(jg.ring_stress(jg.replace(system, sleeve_thickness=t)).sleeve) for t in ts])
     feasible = stress <= 40e6

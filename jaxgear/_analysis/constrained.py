@@ -47,7 +47,7 @@ from .._system.registry import check_value, get_parameter, replace_values
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
 from .evaluate import check_names
-from .terms import Context, Limit, RobustCoefficient, Term
+from .terms import Limit, RobustCoefficient, Term, shared_context
 
 
 class ConstrainedDesign(eqx.Module):
@@ -124,7 +124,7 @@ def _evaluate(system, x, params, terms, kwargs):
     # Exact values, smooth values, the status (successful unless a dynamic solve failed).
     s = replace_values(system, params, x)
     ls = load_sharing(s, **dict(kwargs)) if any(t.dynamic for t in terms) else None
-    ctx = Context(ls, kwargs)
+    ctx = shared_context(s, terms, ls, kwargs)
     pairs = [t.value_and_smooth(s, ctx) for t in terms]
     exact = jnp.stack([jnp.asarray(v) for v, _ in pairs])
     smooth = jnp.stack([jnp.asarray(w) for _, w in pairs])
@@ -430,6 +430,13 @@ def _enumerate(
     return best_of(runs)
 
 
+_LBFGS = optax.scale_by_lbfgs()
+# Compiled once per number of variables: called eagerly, the update's two-loop recursion
+# (a scan) was traced and lowered again at every step (about 0.1 s a step).
+_lbfgs_init = jax.jit(_LBFGS.init)
+_lbfgs_update = jax.jit(_LBFGS.update)
+
+
 def drive(steps, evaluate_raw):
     """Run one `al_steps` generator, evaluating each design it asks for with `evaluate_raw`."""
     try:
@@ -529,8 +536,7 @@ def al_steps(
 
     while len(cache) < max_evals:
         # Inner: minimise L_A over v with L-BFGS directions and an Armijo backtracking search.
-        opt = optax.scale_by_lbfgs()
-        state = opt.init(jnp.asarray(v))
+        state = _lbfgs_init(jnp.asarray(v))
         value, grad = yield from lagrangian(v, lam, mu)
         fresh = True  # no curvature pairs yet: the direction is the bare gradient
         for _ in range(50):
@@ -540,11 +546,11 @@ def al_steps(
             grad_s = df / scale + shifted @ dg
             if np.max(np.abs(np.clip(s - grad_s, 0.0, 1.0) - s)) <= omega or len(cache) >= max_evals:
                 break
-            direction, state = opt.update(jnp.asarray(grad), state, jnp.asarray(v))
+            direction, state = _lbfgs_update(jnp.asarray(grad), state, jnp.asarray(v))
             direction = -np.asarray(direction)  # scale_by_lbfgs returns H g; the step is -H g
             slope = float(grad @ direction)
             if slope >= 0:  # not a descent direction: restart the memory on the gradient
-                state = opt.init(jnp.asarray(v))
+                state = _lbfgs_init(jnp.asarray(v))
                 direction, slope = -grad, -float(grad @ grad)
                 fresh = True
             # A bare gradient has no length scale: its first trial moves v by at most 0.25 rad.

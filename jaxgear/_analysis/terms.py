@@ -30,6 +30,7 @@ import jax.numpy as jnp
 
 from .._dynamics.matrices import stage_matrices
 from .._dynamics.model import carrier_speed, lumped_stage, nominal_mesh_force
+from .._ring.stress import RingStress
 from .._system.system import PlanetarySystem
 from .coefficients import LoadSharing, smooth_max
 from .evaluate import OUTPUTS
@@ -38,10 +39,23 @@ from .tolerance import Tolerance, robust_coefficient
 
 
 class Context(NamedTuple):
-    """What a term may read besides the system: the design's `LoadSharing` (None unless a term is dynamic) and the `load_sharing` keywords (sorted pairs)."""
+    """What a term may read besides the system: the design's `LoadSharing` (None unless a term is dynamic), the `load_sharing` keywords (sorted pairs) and the design's `RingStress` (None unless computed once for several stress terms)."""
 
     load_sharing: LoadSharing | None
     kwargs: tuple
+    ring_stress: RingStress | None = None
+
+
+def shared_context(
+    system: PlanetarySystem, terms, load_sharing: LoadSharing | None, kwargs: tuple
+) -> Context:
+    """The `Context` of one evaluation of `terms`: the solid ring's stresses solved once when two or more terms read them (a sleeve- and a rim-stress limit: one solve, not two)."""
+    readers = sum(1 for t in terms if t.reads_ring_stress)
+    return Context(load_sharing, kwargs, ring_stress(system) if readers > 1 else None)
+
+
+def _ring_stress(system, ctx):
+    return ring_stress(system) if ctx.ring_stress is None else ctx.ring_stress
 
 
 class Term(eqx.Module):
@@ -54,6 +68,7 @@ class Term(eqx.Module):
     """
 
     dynamic: ClassVar[bool] = False
+    reads_ring_stress: ClassVar[bool] = False
 
     @property
     def name(self) -> str:
@@ -188,14 +203,16 @@ class SleeveStress(Term):
     def unit(self):
         return "Pa"
 
+    reads_ring_stress: ClassVar[bool] = True
+
     def value(self, system, ctx):
-        return ring_stress(system).sleeve
+        return _ring_stress(system, ctx).sleeve
 
     def smooth(self, system, ctx):
-        return ring_stress(system).sleeve_smooth
+        return _ring_stress(system, ctx).sleeve_smooth
 
     def value_and_smooth(self, system, ctx):
-        r = ring_stress(system)  # one solid-ring solve for both
+        r = _ring_stress(system, ctx)  # one solid-ring solve for both
         return r.sleeve, r.sleeve_smooth
 
 
@@ -210,14 +227,16 @@ class RimStress(Term):
     def unit(self):
         return "Pa"
 
+    reads_ring_stress: ClassVar[bool] = True
+
     def value(self, system, ctx):
-        return ring_stress(system).rim
+        return _ring_stress(system, ctx).rim
 
     def smooth(self, system, ctx):
-        return ring_stress(system).rim_smooth
+        return _ring_stress(system, ctx).rim_smooth
 
     def value_and_smooth(self, system, ctx):
-        r = ring_stress(system)  # one solid-ring solve for both
+        r = _ring_stress(system, ctx)  # one solid-ring solve for both
         return r.rim, r.rim_smooth
 
 
