@@ -2,7 +2,8 @@
 
 Usage: python processes_worker.py OUT.npz [COORDINATOR PROCESS_ID NUM_PROCESSES]. With the
 last three it joins JAX's multi-controller runtime first; without them it is a one-process
-run. Runs a 6-design sweep (one invalid design, chunks of 2) and a 10-sample tolerance study
+run. Runs an 18-design sweep (one invalid design, chunks of 8: tests/test_sweep.py's compiled
+chunk, from the persistent cache) and a 10-sample tolerance study
 (chunks of 4, the last padded) on the paper's ring model, and writes every array it got.
 """
 
@@ -22,11 +23,11 @@ import jaxgear as jg  # noqa: E402
 from jaxgear._core.status import status_codes  # noqa: E402
 
 SETTINGS = dict(steps_per_period=64, saves_per_period=8)
-THICKNESSES = [3e-3, 6e-3, -1e-3, 9e-3, 12e-3, 15e-3]
+THICKNESSES = [3e-3, 6e-3, -1e-3, *(9e-3 + 0.5e-3 * i for i in range(15))]
 TOLERANCES = (jg.Tolerance.uniform("pin_tangential", 20e-6),)
 
 system = jg.paper_system(ring_model="paper")
-table = jg.sweep(system, sleeve_thickness=THICKNESSES, chunk_size=2, progress=True, **SETTINGS)
+table = jg.sweep(system, sleeve_thickness=THICKNESSES, chunk_size=8, progress=True, **SETTINGS)
 study = jg.tolerance_study(system, TOLERANCES, 10, jax.random.key(3), chunk_size=4, progress=True, **SETTINGS)
 np.savez(
     sys.argv[1],

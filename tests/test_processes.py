@@ -21,7 +21,7 @@ def _free_port() -> int:
 @pytest.mark.slow
 def test_two_process_batches_equal_the_one_process_batches_bit_for_bit(tmp_path):
     # The same script, run once alone and once as two processes of JAX's multi-controller
-    # runtime (gloo collectives on the CPU): a 6-design sweep in chunks of 2 (one design
+    # runtime (gloo collectives on the CPU): an 18-design sweep in chunks of 8 (one design
     # invalid) and a 10-sample tolerance study in chunks of 4. Every array equal bit for bit.
     env = dict(os.environ, JAX_PLATFORMS="cpu")
     one = subprocess.run(
@@ -42,15 +42,15 @@ def test_two_process_batches_equal_the_one_process_batches_bit_for_bit(tmp_path)
     logs = [p.communicate(timeout=600) for p in procs]
     for p, (_, err) in zip(procs, logs):
         assert p.returncode == 0, err[-3000:]
-    # The chunks were shared out: process 1 took chunks 0 and 2 of the sweep (4 designs),
-    # process 2 chunk 1 (2 designs); of the study's 3 chunks (4, 4, 2 samples), 6 and 4 samples.
-    assert "sweep (process 1 of 2): 4/4 designs" in logs[0][1]
-    assert "sweep (process 2 of 2): 2/2 designs" in logs[1][1]
+    # The chunks were shared out: process 1 took chunks 0 and 2 of the sweep (8 + 2 designs),
+    # process 2 chunk 1 (8 designs); of the study's 3 chunks (4, 4, 2 samples), 6 and 4 samples.
+    assert "sweep (process 1 of 2): 10/10 designs" in logs[0][1]
+    assert "sweep (process 2 of 2): 8/8 designs" in logs[1][1]
     assert "tolerance_study (process 1 of 2): 6/6 samples" in logs[0][1]
     assert "tolerance_study (process 2 of 2): 4/4 samples" in logs[1][1]
     ref = np.load(tmp_path / "one.npz")
     assert int(ref["processes"]) == 1
-    assert list(ref["sweep_status"]) == [0, 0, 4, 0, 0, 0]
+    assert list(ref["sweep_status"]) == [0, 0, 4] + [0] * 15
     for i in range(2):
         got = np.load(tmp_path / f"p{i}.npz")
         assert int(got["processes"]) == 2

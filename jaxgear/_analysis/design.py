@@ -316,21 +316,14 @@ def calibrate(
     def value_and_grad(z):
         return _misfit_value_and_grad(system, z, scale_arg, target, params, outputs, kwargs)
 
-    def value_fn(z):
-        return _misfit_value(system, z, scale_arg, target, params, outputs, kwargs)
-
-    # Backtracking (Armijo) line search: it needs values only, so the whole fit
-    # stays in forward mode (the zoom search would reverse-differentiate value_fn).
-    opt = optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(max_backtracking_steps=20))
     z = jnp.asarray(x0 / sc)
-    state = opt.init(z)
+    state = _CALIBRATION_LBFGS.init(z)
     it = 0
     for it in range(1, max_iterations + 1):
         (loss, (_, st)), g = value_and_grad(z)
         if bool(st != STATUS.successful) or float(loss) < tol:
             break
-        updates, state = opt.update(g, state, z, value=loss, grad=g, value_fn=value_fn)
-        z = optax.apply_updates(z, updates)
+        z, state = _calibration_step(system, z, g, loss, state, scale_arg, target, params, outputs, kwargs)
     (loss, (c, st)), _ = value_and_grad(z)  # the compiled program of the iterations
     values = np.asarray(z) * sc
     return Calibration(
@@ -348,6 +341,17 @@ def _misfit_value_and_grad(system, z, scale, target, params, outputs, kwargs):
     return _forward_value_and_grad(lambda z: _misfit(system, z, scale, target, params, outputs, kwargs))(z)
 
 
-@eqx.filter_jit
-def _misfit_value(system, z, scale, target, params, outputs, kwargs):
-    return _misfit(system, z, scale, target, params, outputs, kwargs)[0]
+# Backtracking (Armijo) line search: it needs values only, so the whole fit stays in
+# forward mode (the zoom search would reverse-differentiate the misfit).
+_CALIBRATION_LBFGS = optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(max_backtracking_steps=20))
+
+
+@eqx.filter_jit  # module level: one compiled step (L-BFGS and its line search's solves) per problem
+def _calibration_step(system, z, g, loss, state, scale, target, params, outputs, kwargs):
+    # Called eagerly, optax's update ran the line search's while loop op by op and
+    # compiled the misfit's solve inside it again at every iteration (8 s each).
+    def value_fn(z):
+        return _misfit(system, z, scale, target, params, outputs, kwargs)[0]
+
+    updates, state = _CALIBRATION_LBFGS.update(g, state, z, value=loss, grad=g, value_fn=value_fn)
+    return optax.apply_updates(z, updates), state
