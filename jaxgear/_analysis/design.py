@@ -16,7 +16,9 @@ reported. Adam on $u$ with an exponentially decaying step.
 
 `calibrate`: fit unknown parameters (error amplitudes) to target
 coefficients, e.g. the paper's Table II row, by least squares with
-`optax.lbfgs` (backtracking line search) on scaled variables. Both take their
+L-BFGS (`optax.scale_by_lbfgs` directions, an Armijo backtracking search as
+`optax.scale_by_backtracking_linesearch`, its trials evaluated by the one
+compiled value-and-gradient program) on scaled variables. Both take their
 derivatives by forward mode (`jax.jacfwd`, `diffrax.ForwardMode`): one
 tangent per unknown.
 """
@@ -33,7 +35,7 @@ from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
 from .._system.registry import check_value, get_parameter, replace_value
 from .._system.system import PlanetarySystem
-from .constrained import ConstrainedDesign, optimise_design
+from .constrained import ConstrainedDesign, _lbfgs_init, _lbfgs_update, optimise_design
 from .evaluate import check_names, evaluate
 from .ring_response import ring_mesh_stiffness
 
@@ -290,7 +292,7 @@ def calibrate(
     - `params`, the unknowns (names of `PARAMETERS`).
     - `initial` (default the system's values).
     - `scale`, the typical size of each unknown (default `|initial|`, or 1e-5 m where that is 0), so the optimiser works on O(1) variables.
-    - `max_iterations` of `optax.lbfgs`.
+    - `max_iterations` of L-BFGS.
     - `tol`, stop when the mean squared relative misfit falls below it.
     - other keywords go to `load_sharing` (`method=` default the periodic orbit).
 
@@ -317,14 +319,15 @@ def calibrate(
         return _misfit_value_and_grad(system, z, scale_arg, target, params, outputs, kwargs)
 
     z = jnp.asarray(x0 / sc)
-    state = _CALIBRATION_LBFGS.init(z)
+    state = _lbfgs_init(z)
+    rate = 1.0
+    (loss, (c, st)), g = value_and_grad(z)
     it = 0
     for it in range(1, max_iterations + 1):
-        (loss, (_, st)), g = value_and_grad(z)
         if bool(st != STATUS.successful) or float(loss) < tol:
             break
-        z, state = _calibration_step(system, z, g, loss, state, scale_arg, target, params, outputs, kwargs)
-    (loss, (c, st)), _ = value_and_grad(z)  # the compiled program of the iterations
+        direction, state = _lbfgs_update(g, state, z)
+        z, ((loss, (c, st)), g), rate = _backtrack(value_and_grad, z, float(loss), g, -direction, rate)
     values = np.asarray(z) * sc
     return Calibration(
         params, outputs, values, np.asarray(c), np.asarray(target), float(np.sqrt(loss)), it, st
@@ -341,17 +344,23 @@ def _misfit_value_and_grad(system, z, scale, target, params, outputs, kwargs):
     return _forward_value_and_grad(lambda z: _misfit(system, z, scale, target, params, outputs, kwargs))(z)
 
 
-# Backtracking (Armijo) line search: it needs values only, so the whole fit stays in
-# forward mode (the zoom search would reverse-differentiate the misfit).
-_CALIBRATION_LBFGS = optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(max_backtracking_steps=20))
+def _backtrack(value_and_grad, z, loss, grad, direction, rate):
+    """Armijo backtracking along `direction` from `z`, as `optax.scale_by_backtracking_linesearch`
+    (the first trial at `min(1.5 rate, 1)`, then x0.8, at most 21 trials, slope tolerance 1e-4).
 
-
-@eqx.filter_jit  # module level: one compiled step (L-BFGS and its line search's solves) per problem
-def _calibration_step(system, z, g, loss, state, scale, target, params, outputs, kwargs):
-    # Called eagerly, optax's update ran the line search's while loop op by op and
-    # compiled the misfit's solve inside it again at every iteration (8 s each).
-    def value_fn(z):
-        return _misfit(system, z, scale, target, params, outputs, kwargs)[0]
-
-    updates, state = _CALIBRATION_LBFGS.update(g, state, z, value=loss, grad=g, value_fn=value_fn)
-    return optax.apply_updates(z, updates), state
+    Every trial is an evaluation of the compiled value-and-gradient program, whose gradient
+    the accepted trial hands to the next L-BFGS step: one compiled solve per problem (optax's
+    own search runs a value-only solve of its own, a second program, compiled inside its
+    while loop). Returns `(z, value_and_grad(z), rate)` of the last trial.
+    """
+    slope = float(jnp.vdot(direction, grad))
+    rate = min(1.5 * rate, 1.0)
+    for k in range(21):
+        if k:
+            rate *= 0.8
+        trial = z + rate * direction
+        out = value_and_grad(trial)
+        excess = float(out[0][0]) - loss - 1e-4 * rate * slope
+        if excess <= 0.0:  # NaN: not accepted
+            break
+    return trial, out, rate
