@@ -38,16 +38,24 @@ def test_optimiser_matches_brute_force_sweep():
 
 
 @pytest.mark.slow  # ~110 s: L-BFGS iterations with forward-mode gradients
-def test_calibration_recovers_a_known_error():
+def test_calibration_recovers_a_known_error(monkeypatch):
     # Synthetic targets from a known pin-hole error of 45 um; start at 20 um.
+    from jaxgear._analysis import design
+
     s = paper_ring_system()
     truth = jg.replace(s, pin_tangential_error=45e-6)
     ls = jg.load_sharing(truth, method="periodic", **SETTINGS)
     targets = {"external": float(ls.external), "internal": float(ls.internal)}
+    traced = []
+    real = design._misfit
+    monkeypatch.setattr(design, "_misfit", lambda *a: traced.append(1) or real(*a))
     cal = jg.calibrate(s, targets, ["pin_tangential_error"], initial=[20e-6], **SETTINGS)
     assert bool(cal.status == jg.STATUS.successful)
     assert cal.values[0] == pytest.approx(45e-6, rel=1e-4)
     assert cal.residual < 1e-6
+    # One compiled solve for the whole fit: the line search's trials call the program of the
+    # value and gradient (optax's own search traced a second, value-only solve).
+    assert len(traced) == 1
 
 
 @pytest.mark.slow  # after the optimiser test: its compiled step (same ring, settings and limit), in this process

@@ -431,10 +431,11 @@ def _enumerate(
 
 
 _LBFGS = optax.scale_by_lbfgs()
-# Compiled once per number of variables: called eagerly, the update's two-loop recursion
-# (a scan) was traced and lowered again at every step (about 0.1 s a step).
-_lbfgs_init = jax.jit(_LBFGS.init)
-_lbfgs_update = jax.jit(_LBFGS.update)
+#: optax's L-BFGS directions (`scale_by_lbfgs`, memory 10), compiled once per number of
+#: variables (here and in `calibrate`): called eagerly, the update's two-loop recursion (a
+#: scan) was traced and lowered again at every step (about 0.1 s a step).
+lbfgs_init = jax.jit(_LBFGS.init)
+lbfgs_update = jax.jit(_LBFGS.update)
 
 
 def drive(steps, evaluate_raw):
@@ -536,7 +537,7 @@ def al_steps(
 
     while len(cache) < max_evals:
         # Inner: minimise L_A over v with L-BFGS directions and an Armijo backtracking search.
-        state = _lbfgs_init(jnp.asarray(v))
+        state = lbfgs_init(jnp.asarray(v))
         value, grad = yield from lagrangian(v, lam, mu)
         fresh = True  # no curvature pairs yet: the direction is the bare gradient
         for _ in range(50):
@@ -546,11 +547,11 @@ def al_steps(
             grad_s = df / scale + shifted @ dg
             if np.max(np.abs(np.clip(s - grad_s, 0.0, 1.0) - s)) <= omega or len(cache) >= max_evals:
                 break
-            direction, state = _lbfgs_update(jnp.asarray(grad), state, jnp.asarray(v))
+            direction, state = lbfgs_update(jnp.asarray(grad), state, jnp.asarray(v))
             direction = -np.asarray(direction)  # scale_by_lbfgs returns H g; the step is -H g
             slope = float(grad @ direction)
             if slope >= 0:  # not a descent direction: restart the memory on the gradient
-                state = _lbfgs_init(jnp.asarray(v))
+                state = lbfgs_init(jnp.asarray(v))
                 direction, slope = -grad, -float(grad @ grad)
                 fresh = True
             # A bare gradient has no length scale: its first trial moves v by at most 0.25 rad.

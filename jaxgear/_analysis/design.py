@@ -35,7 +35,7 @@ from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
 from .._system.registry import check_value, get_parameter, replace_value
 from .._system.system import PlanetarySystem
-from .constrained import ConstrainedDesign, _lbfgs_init, _lbfgs_update, optimise_design
+from .constrained import ConstrainedDesign, lbfgs_init, lbfgs_update, optimise_design
 from .evaluate import check_names, evaluate
 from .ring_response import ring_mesh_stiffness
 
@@ -319,14 +319,14 @@ def calibrate(
         return _misfit_value_and_grad(system, z, scale_arg, target, params, outputs, kwargs)
 
     z = jnp.asarray(x0 / sc)
-    state = _lbfgs_init(z)
+    state = lbfgs_init(z)
     rate = 1.0
     (loss, (c, st)), g = value_and_grad(z)
     it = 0
     for it in range(1, max_iterations + 1):
         if bool(st != STATUS.successful) or float(loss) < tol:
             break
-        direction, state = _lbfgs_update(g, state, z)
+        direction, state = lbfgs_update(g, state, z)
         z, ((loss, (c, st)), g), rate = _backtrack(value_and_grad, z, float(loss), g, -direction, rate)
     values = np.asarray(z) * sc
     return Calibration(
