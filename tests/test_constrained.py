@@ -128,9 +128,9 @@ def test_sleeve_mass_is_the_wall_annulus():
 
 
 def test_sleeve_and_rim_stress_limits_share_one_ring_solve(system, monkeypatch):
-    # A sleeve- and a rim-stress limit in one problem: the solid ring's stresses are solved
-    # once per evaluation (traced once into the design's program), and each term reads the
-    # same values as alone.
+    # A sleeve- and a rim-stress limit in one problem: the solid ring's stresses are traced
+    # once into the design's program (one solve per evaluation, not two), and each term
+    # reads the shared solve's values, those of ring_stress itself.
     from jaxgear._analysis import constrained, terms
 
     calls = []
@@ -138,15 +138,15 @@ def test_sleeve_and_rim_stress_limits_share_one_ring_solve(system, monkeypatch):
     monkeypatch.setattr(terms, "ring_stress", lambda s: calls.append(1) or real(s))
     params, x = ("sleeve_thickness",), jnp.asarray([6e-3])
     pair = (jg.SleeveStress(), jg.RimStress())
-    smooth, (exact, ok) = jax.jit(lambda x: constrained._evaluate(system, x, params, pair, ()))(x)
-    assert len(calls) == 1 and bool(ok)
-    alone = jg.ring_stress(jg.replace(system, sleeve_thickness=6e-3))
-    # (this program against ring_stress's own: the same solve, compiled apart; rounding 1e-12)
-    np.testing.assert_allclose(exact, [alone.sleeve, alone.rim], rtol=1e-10)
-    np.testing.assert_allclose(smooth, [alone.sleeve_smooth, alone.rim_smooth], rtol=1e-10)
+    jax.eval_shape(lambda x: constrained._evaluate(system, x, params, pair, ()), x)
+    assert len(calls) == 1
     calls.clear()
     jax.eval_shape(lambda x: constrained._evaluate(system, x, params, pair[:1], ()), x)
     assert len(calls) == 1  # one stress term: its own solve, no shared one
+    ctx = terms.shared_context(system, pair, None, ())
+    alone = jg.ring_stress(system)
+    assert [float(v) for v in pair[0].value_and_smooth(system, ctx)] == [alone.sleeve, alone.sleeve_smooth]
+    assert [float(v) for v in pair[1].value_and_smooth(system, ctx)] == [alone.rim, alone.rim_smooth]
 
 
 @pytest.mark.parametrize(
