@@ -64,7 +64,9 @@ class Term(eqx.Module):
     `value(system, ctx)` (SI units, `unit`); `smooth(system, ctx)`, its
     differentiable stand-in (default the value); `dynamic` says whether it
     needs the design's `LoadSharing` (`ctx.load_sharing`, else None);
-    `ctx.kwargs` holds the `load_sharing` keywords.
+    `ctx.kwargs` holds the `load_sharing` keywords; `reads_ring_stress` says
+    whether it reads `jaxgear.ring_stress` (then `ctx.ring_stress`, when the
+    evaluation solved it once for several such terms).
     """
 
     dynamic: ClassVar[bool] = False
@@ -195,6 +197,8 @@ class SleeveStress(Term):
     peak and usually far less.
     """
 
+    reads_ring_stress: ClassVar[bool] = True
+
     @property
     def name(self):
         return "sleeve stress"
@@ -202,8 +206,6 @@ class SleeveStress(Term):
     @property
     def unit(self):
         return "Pa"
-
-    reads_ring_stress: ClassVar[bool] = True
 
     def value(self, system, ctx):
         return _ring_stress(system, ctx).sleeve
@@ -219,6 +221,8 @@ class SleeveStress(Term):
 class RimStress(Term):
     """Peak von Mises stress in the rim (Pa) under the nominal mesh force mid-way between bolts (smooth stand-in as `SleeveStress`)."""
 
+    reads_ring_stress: ClassVar[bool] = True
+
     @property
     def name(self):
         return "rim stress"
@@ -226,8 +230,6 @@ class RimStress(Term):
     @property
     def unit(self):
         return "Pa"
-
-    reads_ring_stress: ClassVar[bool] = True
 
     def value(self, system, ctx):
         return _ring_stress(system, ctx).rim
