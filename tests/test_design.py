@@ -37,7 +37,7 @@ def test_optimiser_matches_brute_force_sweep():
     assert res.objective == pytest.approx(float(ref.internal), rel=1e-10)
 
 
-@pytest.mark.slow  # ~110 s: L-BFGS iterations with forward-mode gradients
+@pytest.mark.slow  # ~25 s: L-BFGS iterations with forward-mode gradients (one compiled solve)
 def test_calibration_recovers_a_known_error(monkeypatch):
     # Synthetic targets from a known pin-hole error of 45 um; start at 20 um.
     from jaxgear._analysis import design
