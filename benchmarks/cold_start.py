@@ -16,6 +16,10 @@ The CLI main job (`jaxgear`) is timed as a whole process, as a user runs it
 (no `EQX_ON_ERROR` in its environment): cold with `--no-cache`, warm cache
 with a filled cache folder (`--only cli` runs this row alone).
 
+jaxgear compiles its programs with its own XLA options (`jaxgear/_core/program.py`);
+each entry point is also run cold with XLA's defaults (`JAXGEAR_XLA_DEFAULTS=1`), in
+the same run, for the cold and warm times both ways.
+
     .venv/bin/python benchmarks/cold_start.py --json benchmarks/cold_start.json
 
 Writes the JSON and prints a Markdown table (pasted into benchmarks/README.md).
@@ -73,8 +77,11 @@ print("RESULT", json.dumps({{"first": first, "warm": min(again) if again else No
 """
 
 
-def _env(cache: str | None) -> dict:
+def _env(cache: str | None, xla_defaults: bool = False) -> dict:
     env = dict(os.environ)
+    env.pop("JAXGEAR_XLA_DEFAULTS", None)
+    if xla_defaults:
+        env["JAXGEAR_XLA_DEFAULTS"] = "1"
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
     # As the CLI does: equinox's runtime checks as NaN, not host callbacks, so that JAX
     # stores the solves in its persistent cache (see `jaxgear.enable_compilation_cache`).
@@ -86,10 +93,11 @@ def _env(cache: str | None) -> dict:
     return env
 
 
-def _call(name: str, call: str, cache: str | None, repeats: int) -> dict:
+def _call(name: str, call: str, cache: str | None, repeats: int, xla_defaults: bool = False) -> dict:
     code = SETUP + BODY.format(call=call, repeats=repeats)
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(cache))
+    env = _env(cache, xla_defaults)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
     lines = [line for line in out.stdout.splitlines() if line.startswith("RESULT ")]
     if out.returncode != 0 or not lines:
@@ -97,10 +105,10 @@ def _call(name: str, call: str, cache: str | None, repeats: int) -> dict:
     return dict(json.loads(lines[-1][7:]), process=wall)
 
 
-def _cli(cache: str | None) -> float:
+def _cli(cache: str | None, xla_defaults: bool = False) -> float:
     exe = pathlib.Path(sys.executable).with_name("jaxgear")
     args = [str(exe), "--out", tempfile.mkdtemp()]
-    env = _env(None)
+    env = _env(None, xla_defaults)
     # As a user runs it: the command line sets equinox's error mode itself.
     env.pop("EQX_ON_ERROR", None)
     if cache is None:
@@ -131,6 +139,7 @@ def main() -> None:
             cold = _call(name, call, None, args.repeats)
             _call(name, call, cache, 0)  # fill the cache
             warm_cache = _call(name, call, cache, 0)
+        defaults = _call(name, call, None, args.repeats, xla_defaults=True)
         row = {
             "entry point": name,
             "cold first call (s)": cold["first"],
@@ -138,6 +147,8 @@ def main() -> None:
             "warm-cache first call (s)": warm_cache["first"],
             "warm-cache process (s)": warm_cache["process"],
             "warm in-process (s)": cold["warm"],
+            "XLA defaults: cold first call (s)": defaults["first"],
+            "XLA defaults: warm in-process (s)": defaults["warm"],
         }
         rows.append(row)
         print(json.dumps(row), flush=True)
@@ -151,6 +162,7 @@ def main() -> None:
                 "entry point": "CLI main job (jaxgear)",
                 "cold process (s)": cold,
                 "warm-cache process (s)": warm,
+                "XLA defaults: cold process (s)": _cli(None, xla_defaults=True),
             }
         )
         print(json.dumps(rows[-1]), flush=True)
@@ -169,6 +181,9 @@ def main() -> None:
         "warm-cache first call (s)",
         "warm-cache process (s)",
         "warm in-process (s)",
+        "XLA defaults: cold first call (s)",
+        "XLA defaults: cold process (s)",
+        "XLA defaults: warm in-process (s)",
     ]
     print("\n| entry point | " + " | ".join(cols) + " |")
     print("|---" * (len(cols) + 1) + "|")

@@ -62,6 +62,7 @@ from ._analysis.tolerance import harrell_davis as harrell_davis
 from ._analysis.tolerance import robust_coefficient as robust_coefficient
 from ._analysis.tolerance import tolerance_study as tolerance_study
 from ._core.cache import enable_compilation_cache as enable_compilation_cache
+from ._core.program import compiler_options as compiler_options
 from ._core.status import STATUS as STATUS
 from ._dynamics.campbell import Campbell as Campbell
 from ._dynamics.campbell import Crossing as Crossing

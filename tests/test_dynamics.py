@@ -194,7 +194,11 @@ def test_model_takes_precomputed_stiffness_tables():
     tables = stiffness_tables(system, rigid_ring=True)
     inline = eqx.filter_jit(lambda s: PlanetaryModel(s, rigid_ring=True))(system)
     given = eqx.filter_jit(lambda s, t: PlanetaryModel(s, rigid_ring=True, tables=t))(system, tables)
+    # To rounding of each leaf's largest entry: the tables' program is compiled with jaxgear's
+    # XLA options, this test's with XLA's defaults, and the Chebyshev coefficients past
+    # convergence are rounding noise (~1e-16 of the leading ones).
     for a, b in zip(jax.tree_util.tree_leaves(inline), jax.tree_util.tree_leaves(given)):
-        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=0)
+        a, b = np.asarray(a), np.asarray(b)
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13 * float(np.max(np.abs(b), initial=0.0)))
     with pytest.raises(ValueError, match="tables are invalid.*rigid_ring=False"):
         PlanetaryModel(system, tables=tables)

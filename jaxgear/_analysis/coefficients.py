@@ -19,6 +19,7 @@ import jax.numpy as jnp
 from jax.scipy.special import logsumexp
 from jaxtyping import Array, Bool, Float
 
+from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.simulate import simulate
 from .._dynamics.simulation import Simulation
@@ -74,7 +75,7 @@ class LoadSharing(eqx.Module):
         return STATUS[self.status]
 
 
-@eqx.filter_jit  # one XLA call instead of ~30 eager ops
+@program  # one XLA call instead of ~30 eager ops
 def coefficients(sim: Simulation) -> LoadSharing:
     """Load-sharing coefficients from a `Simulation`'s steady-state window."""
     n_p = sim.mesh_forces_sun.shape[-1]

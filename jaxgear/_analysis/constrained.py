@@ -41,6 +41,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
 from .._system.registry import check_value, get_parameter, replace_values
@@ -133,7 +134,7 @@ def _evaluate(system, x, params, terms, kwargs):
     return smooth, (exact, ok)
 
 
-@eqx.filter_jit  # one program per problem: every evaluation of every optimise call on it
+@program  # one program per problem: every evaluation of every optimise call on it
 def _value_and_jacobian(system, s, problem):
     params, lo, hi, terms, kwargs = problem
     lo, hi = jnp.asarray(lo), jnp.asarray(hi)
@@ -166,7 +167,7 @@ def problem_of(system, variables, objective, constraints, **load_sharing_kwargs)
     return params, lo, hi, terms, tuple(sorted(kwargs.items()))
 
 
-@eqx.filter_jit  # several problems' designs in one vmapped call (pareto)
+@program  # several problems' designs in one vmapped call (pareto)
 def _batched_value_and_jacobian(system, s, problem):
     return jax.vmap(lambda s: _value_and_jacobian(system, s, problem))(s)
 
@@ -434,8 +435,8 @@ _LBFGS = optax.scale_by_lbfgs()
 #: optax's L-BFGS directions (`scale_by_lbfgs`, memory 10), compiled once per number of
 #: variables (here and in `calibrate`): called eagerly, the update's two-loop recursion (a
 #: scan) was traced and lowered again at every step (about 0.1 s a step).
-lbfgs_init = jax.jit(_LBFGS.init)
-lbfgs_update = jax.jit(_LBFGS.update)
+lbfgs_init = program(_LBFGS.init)
+lbfgs_update = program(_LBFGS.update)
 
 
 def drive(steps, evaluate_raw):

@@ -31,6 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
 from .._system.registry import check_value, get_parameter, replace_value
@@ -249,7 +250,7 @@ def _design_loss(system, u, speeds, problem):
     )
 
 
-@eqx.filter_jit  # module level: one compiled program for every optimise call on the same problem
+@program  # module level: one compiled program for every optimise call on the same problem
 def _design_value_and_grad(system, u, speeds, problem):
     return _forward_value_and_grad(lambda u: _design_loss(system, u, speeds, problem))(u)
 
@@ -339,7 +340,7 @@ def _misfit(system, z, scale, target, params, outputs, kwargs):
     return jnp.mean(((c - target) / target) ** 2), (c, status)
 
 
-@eqx.filter_jit  # module level: compiled once for every calibrate call on the same problem
+@program  # module level: compiled once for every calibrate call on the same problem
 def _misfit_value_and_grad(system, z, scale, target, params, outputs, kwargs):
     return _forward_value_and_grad(lambda z: _misfit(system, z, scale, target, params, outputs, kwargs))(z)
 

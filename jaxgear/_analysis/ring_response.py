@@ -13,6 +13,7 @@ import dataclasses
 import equinox as eqx
 import jax.numpy as jnp
 
+from .._core.program import program
 from .._dynamics.model import nominal_mesh_force
 from .._ring.stress import RingStress, solid_stress, solid_stress_at
 from .._system.registry import replace_value
@@ -59,7 +60,7 @@ def ring_stress(system: PlanetarySystem, angle=None, force=None) -> RingStress:
     return _ring_stress(_solid(system), angle, force)
 
 
-@eqx.filter_jit
+@program
 def _ring_stress(system, angle, force):
     return solid_stress(system.gears.ring, system.material, system.ring_structure, angle, force)
 
@@ -84,7 +85,7 @@ def ring_stress_at(system: PlanetarySystem, points, angle=None, force=None):
     return _ring_stress_at(_solid(system), points, angle, force)
 
 
-@eqx.filter_jit
+@program
 def _ring_stress_at(system, points, angle, force):
     r = system.ring_structure
     return solid_stress_at(system.gears.ring, system.material, r, angle, force, points)
@@ -109,6 +110,6 @@ def ring_mesh_stiffness(system: PlanetarySystem, param: str = "sleeve_thickness"
     return _ring_mesh_mean(system)
 
 
-@eqx.filter_jit  # one compiled program for every value (eager: ~0.2 s a call op by op)
+@program  # one compiled program for every value (eager: ~0.2 s a call op by op)
 def _ring_mesh_mean(system):
     return mean_mesh_stiffness(system, "ring", jnp.pi / system.ring_structure.n_bolts)

@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, get_parameter, replace_value
@@ -54,7 +55,7 @@ def coefficient_function(
     return lambda values: evaluate(system, values, params, outputs, kwargs)
 
 
-@eqx.filter_jit
+@program
 def _jacobian(system, values, params, outputs, kwargs, mode):
     def with_aux(v):
         c, status = evaluate(system, v, params, outputs, kwargs)

@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from .._core.program import program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, check_value, get_parameter
@@ -125,7 +126,7 @@ def batch_kind(batch: str, devices) -> str:
     return batch
 
 
-@eqx.filter_jit
+@program
 def _chunk(system, values, params, outputs, kwargs, batch, mesh):
     def one(v):
         c, status = evaluate(system, v, params, outputs, kwargs)

@@ -34,6 +34,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._core.program import program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
 from .._system.errors import AMPLITUDES, MESH_ERRORS, ErrorModel, table_shape
@@ -161,7 +162,7 @@ def _one(system, values, outputs, kwargs):
     return jnp.where(ok & jnp.isfinite(c), c, jnp.nan), status_code_array(status)
 
 
-@eqx.filter_jit
+@program
 def _chunk(system, values, outputs, kwargs):
     return jax.vmap(lambda v: _one(system, v, outputs, kwargs))(values)
 

@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from .._core.program import program
 from .._system.lumped_stage import LumpedStage
 from .._system.system import PlanetarySystem
 from .matrices import rotating_frame_matrices, stage_layout, stage_matrices, stage_mesh_rows
@@ -149,7 +150,7 @@ def phasing_excites(order: int, n_planets: int, kind: str) -> bool:
     return True
 
 
-@eqx.filter_jit
+@program
 def _rotating_matrices(stage: LumpedStage, carrier_speeds):
     # M (ndof,); per speed the gyroscopic Omega G and stiffness K - Omega^2 K_Omega; the elastic K;
     # the mesh rows scaled by sqrt(k) (sun, ring), for the meshes' share of the strain energy.

@@ -26,6 +26,7 @@ import jax.numpy as jnp
 from .._core.chebyshev import Chebyshev
 from .._core.custom_types import Array, MeshName
 from .._core.linalg import solve
+from .._core.program import program
 from .._gears.mesh import cycle_mean
 from .._gears.pair_table import PairTable
 from .._gears.phasing import mesh_phases
@@ -389,7 +390,7 @@ def lumped_stage(
     return _lumped_stage(system, tables.sun, tables.ring, k_fr, carrier_at_rest)
 
 
-@eqx.filter_jit
+@program
 def _lumped_stage(system, sun, ring, k_fr, carrier_at_rest) -> LumpedStage:
     g, order = system.gears, system.quadrature_order
     return LumpedStage(

@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core.custom_types import Array
+from .._core.program import program
 from .._system.lumped_stage import LumpedStage
 from .._system.system import PlanetarySystem
 from .matrices import stage_layout, stage_matrices
@@ -72,7 +73,7 @@ def lumped_modes(stage: LumpedStage) -> Modes:
 mean_stage = lumped_stage
 
 
-@eqx.filter_jit
+@program
 def _eigen(stage: LumpedStage):
     m, k = stage_matrices(stage)
     s = 1.0 / jnp.sqrt(m)

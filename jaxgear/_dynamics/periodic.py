@@ -63,6 +63,7 @@ import numpy as np
 
 from .._core.checks import require_int
 from .._core.linalg import solve
+from .._core.program import program
 from .._core.status import STATUS
 from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
@@ -126,7 +127,7 @@ class Periodic(AbstractMethod):
         return _periodic(system, settings, stiffness_tables(system, rigid_ring=settings.rigid_ring))
 
 
-@eqx.filter_jit
+@program
 def _periodic(system: PlanetarySystem, settings: SolveSettings, tables: StiffnessTables) -> Simulation:
     window, saves_per_period, steps_per_period = (
         settings.window,

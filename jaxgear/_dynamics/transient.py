@@ -16,6 +16,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.checks import require_int
+from .._core.program import program
 from .._core.status import STATUS
 from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
@@ -48,7 +49,7 @@ class Transient(AbstractMethod):
         return _transient(system, tf * math.ceil(self.periods / tf), settings, tables)
 
 
-@eqx.filter_jit
+@program
 def _transient(
     system: PlanetarySystem, transient: int, settings: SolveSettings, tables: StiffnessTables
 ) -> Simulation:

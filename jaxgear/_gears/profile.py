@@ -41,6 +41,7 @@ import jax
 import jax.numpy as jnp
 
 from .._core.custom_types import Array
+from .._core.program import program
 from .cutters import ShaperCutter, rack_undercut
 from .gear import SpurGear
 
@@ -213,7 +214,7 @@ class ToothProfile(eqx.Module):
         return self.radius * jnp.sin(self.half_angle), self.radius * jnp.cos(self.half_angle)
 
 
-@eqx.filter_jit  # one compiled program per tooth count: op-by-op, the cutter's Newton steps cost seconds
+@program  # one compiled program per tooth count: op-by-op, the cutter's Newton steps cost seconds
 def tooth_profile(gear: SpurGear, n: int = 64) -> ToothProfile:
     """Sample the generated profile of one flank of `gear` (`n` points per segment, static).
 

@@ -29,10 +29,10 @@ through the floating members, are not in it (the dynamic model has them).
 import math
 from typing import NamedTuple
 
-import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.custom_types import Array
+from .._core.program import program
 from .._gears.pair_table import PairTable
 from .stiffness import ring_structural_stiffness, stiffness_tables, table_mean
 from .system import PlanetarySystem
@@ -81,7 +81,7 @@ def compliance_budget(system: PlanetarySystem) -> ComplianceBudget:
     return _budget(system, tables.sun, tables.ring, k_fr)
 
 
-@eqx.filter_jit
+@program
 def _budget(system: PlanetarySystem, sun: PairTable, ring: PairTable, k_fr) -> ComplianceBudget:
     d, g, order = system.dynamics, system.gears, system.quadrature_order
     cos2 = jnp.cos(g.sun.pressure_angle) ** 2

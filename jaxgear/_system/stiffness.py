@@ -28,6 +28,7 @@ import jax.numpy as jnp
 from .._core.chebyshev import Chebyshev, chebyshev_from_values, chebyshev_points
 from .._core.checks import concrete_values
 from .._core.custom_types import Array, MeshName, Scalar
+from .._core.program import program
 from .._gears.contact import check_mesh_name
 from .._gears.mesh import cycle_mean, pair_positions, rigid_mesh_stiffness_at
 from .._gears.pair_table import PairTable, pair_table
@@ -63,7 +64,7 @@ def ring_structural_stiffness(
     return _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve, None)
 
 
-@eqx.filter_jit
+@program
 def _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve, scale):
     c = ring_structural_compliance(
         system.gears.ring,
@@ -89,7 +90,7 @@ def pair_table_of(system: PlanetarySystem, mesh: MeshName) -> PairTable:
     return _pair_table(system.gears, system.material, mesh, system.quadrature_order, system.tooth_model)
 
 
-_pair_table = eqx.filter_jit(pair_table)
+_pair_table = program(pair_table)
 
 
 class StiffnessTables(eqx.Module):
@@ -120,7 +121,7 @@ def stiffness_tables(system: PlanetarySystem, *, rigid_ring: bool = False) -> St
     return StiffnessTables(sun, ring, _fit(ring_structural_stiffness(system, angles), span))
 
 
-@eqx.filter_jit
+@program
 def _fit(values, span):
     return chebyshev_from_values(values, 0.0, span)
 
@@ -190,7 +191,7 @@ def mean_mesh_stiffness(
     return table_mean(system.gears, mesh, table, k_fr, system.quadrature_order if order is None else order)
 
 
-@eqx.filter_jit
+@program
 def table_mean(gears, mesh: MeshName, table: PairTable, k_fr, order: int) -> Scalar:
     """Cycle mean (N/m) of the `table`'s mesh stiffness, in series with `k_fr` (N/m, or None).
 
@@ -254,7 +255,7 @@ def mesh_stiffness(
     )
 
 
-@eqx.filter_jit
+@program
 def _mesh_stiffness(gears, mesh, n, bolt_angle, table, k_fr, rigid_ring, order) -> MeshStiffness:
     phase = jnp.arange(n) / n
     k = _in_series(table(phase), k_fr)
@@ -335,7 +336,7 @@ def sleeve_study(
     )
 
 
-@eqx.filter_jit
+@program
 def _sleeve_rows(gears, table, n, kfr, k_fr_rigid_sleeve, order):
     # Every thickness's stiffness over the cycle and its mean, and the means with a rigid
     # ring and with a rigid sleeve (the flexible rim only).

@@ -1,0 +1,124 @@
+"""How jaxgear compiles its programs: `program`, `eqx.filter_jit` with jaxgear's XLA options.
+
+On the CPU, XLA's MLIR fusion emitters (jaxlib's default since 0.9) spend
+far longer generating code for jaxgear's programs (hundreds of small
+fusions: the Runge-Kutta stages, the pair tables, the ring's banded solves)
+than its elemental loop emitters, for the same kernels' speed. Measured on
+two cores, float64, the paper's stage, fresh process, no cache (jaxlib
+0.10.2): the first periodic `load_sharing` 16.1 s -> 9.8 s, the transient
+14.3 s -> 9.4 s, a 1-parameter `sensitivity` 20.9 s -> 15.3 s, a 16-design
+`sweep` 21.2 s -> 15.4 s; warm, the same calls within -10 ... +13 % (see
+`benchmarks/cold_start.py`, which times both).
+
+So every jaxgear program is compiled with `COMPILER_OPTIONS`
+(`xla_cpu_use_fusion_emitters=False`), given to that program alone
+(`jax.jit(..., compiler_options=...)`): no global JAX or XLA setting is
+touched, and the user's own programs are compiled as XLA chooses. XLA's
+defaults are kept:
+
+- under a trace that stages the program into a larger one (the caller's
+  `jax.jit`, `jax.grad`'s linearisation, `lax.map`, ...): JAX takes compile
+  options on the top-level program only, and that program is the caller's;
+- off the CPU (the options are the CPU code generator's);
+- where the installed jaxlib does not know the options (probed once per
+  process by compiling an identity);
+- where the environment has `JAXGEAR_XLA_DEFAULTS=1`.
+
+The numbers agree either way to rounding (the same operations in the same
+order; coefficients within 1e-14).
+"""
+
+import functools
+import os
+from typing import Any
+
+import equinox as eqx
+import jax
+import numpy as np
+
+try:  # JAX's trace context: no public API says whether a jit is staged into a larger program
+    from jax._src.core import trace_ctx as _trace_ctx
+except ImportError:  # pragma: no cover - a JAX without it: XLA's defaults everywhere
+    _trace_ctx = None
+
+#: XLA options of every top-level jaxgear program on the CPU.
+COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+
+#: Set to 1 to compile jaxgear's programs with XLA's default options.
+XLA_DEFAULTS_ENV = "JAXGEAR_XLA_DEFAULTS"
+
+# Traces under which a jit is called and run as its own program, not staged into another.
+_EAGER_TRACES = ("EvalTrace", "JVPTrace", "BatchTrace")
+
+
+@functools.cache
+def compiler_options() -> dict[str, Any]:
+    """The XLA options jaxgear compiles its own programs with in this process (`{}`: XLA's defaults).
+
+    `jax.jit(f, compiler_options=jaxgear.compiler_options())` gives a program of
+    your own that calls jaxgear (a design loss under `jax.jit`, say) the same
+    compile-time saving; jaxgear's programs inside it are then compiled as part of it.
+    """
+    if os.environ.get(XLA_DEFAULTS_ENV, "") not in ("", "0"):
+        return {}
+    if jax.default_backend() != "cpu":
+        return {}
+    try:
+        jax.jit(lambda x: x, compiler_options=COMPILER_OPTIONS).lower(np.float32(0.0)).compile()
+    except Exception:  # an option this jaxlib does not know: XLA's defaults
+        return {}
+    return dict(COMPILER_OPTIONS)
+
+
+def _runs_on_its_own() -> bool:
+    # True unless some trace in the current stack stages a jit into a larger program. Reads
+    # JAX's trace context; if that ever fails, the defaults are used.
+    if _trace_ctx is None:
+        return False
+    try:
+        trace = _trace_ctx.trace
+        while trace is not None:
+            if type(trace).__name__ not in _EAGER_TRACES:
+                return False
+            trace = getattr(trace, "parent_trace", None)
+        return True
+    except Exception:
+        return False
+
+
+class Program:
+    """A jaxgear function compiled as `eqx.filter_jit` does, with `compiler_options()` where JAX takes them.
+
+    Calls and `lower` go to one of two `eqx.filter_jit` wrappers of the same
+    function, with and without the options; each keeps its own compiled programs.
+    """
+
+    def __init__(self, fun, **jit_kwargs):
+        functools.update_wrapper(self, fun)
+        self._fun = fun
+        self._jit_kwargs = jit_kwargs
+        self._default = eqx.filter_jit(fun, **jit_kwargs)
+        self._tuned = None
+
+    def _jit(self):
+        options = compiler_options()
+        if not options or not _runs_on_its_own():
+            return self._default
+        if self._tuned is None:
+            # eqx.filter_jit passes unknown keywords on to jax.jit (its overloads do not list them).
+            self._tuned = eqx.filter_jit(self._fun, compiler_options=options, **self._jit_kwargs)  # pyright: ignore[reportCallIssue]
+        return self._tuned
+
+    def __call__(self, *args, **kwargs):
+        __tracebackhide__ = True
+        return self._jit()(*args, **kwargs)
+
+    def lower(self, *args, **kwargs):
+        return self._jit().lower(*args, **kwargs)
+
+
+def program(fun=None, **jit_kwargs):
+    """Decorator: `fun` as a `Program` (`eqx.filter_jit` with jaxgear's XLA options); keywords as `eqx.filter_jit`'s."""
+    if fun is None:
+        return functools.partial(program, **jit_kwargs)
+    return Program(fun, **jit_kwargs)

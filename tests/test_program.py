@@ -1,0 +1,94 @@
+"""jaxgear's compiled programs and their XLA options (`jaxgear/_core/program.py`)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+from jaxgear._core import program as P
+
+
+@pytest.fixture
+def fresh_options():
+    # compiler_options() is decided once per process; each test here decides it again.
+    P.compiler_options.cache_clear()
+    yield
+    P.compiler_options.cache_clear()
+
+
+def _toy():
+    return P.program(lambda x: jnp.sin(x) * x)
+
+
+def test_options_on_the_cpu(fresh_options):
+    # This jaxlib (CI's and the pinned range's) knows the option; on the CPU it is used.
+    assert jax.default_backend() == "cpu"
+    assert P.compiler_options() == P.COMPILER_OPTIONS
+
+
+def test_environment_keeps_xla_defaults(fresh_options, monkeypatch):
+    monkeypatch.setenv(P.XLA_DEFAULTS_ENV, "1")
+    assert P.compiler_options() == {}
+    f = _toy()
+    assert float(f(0.5)) == pytest.approx(np.sin(0.5) * 0.5, rel=1e-15)
+    assert f._tuned is None  # never built
+
+
+def test_unknown_option_falls_back_to_xla_defaults(fresh_options, monkeypatch):
+    # A jaxlib without the option: the probe's compile fails, and every program uses XLA's defaults.
+    monkeypatch.setattr(P, "COMPILER_OPTIONS", {"xla_cpu_no_such_option": False})
+    assert P.compiler_options() == {}
+    assert float(_toy()(0.5)) == pytest.approx(np.sin(0.5) * 0.5, rel=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("name", "call", "tuned"),
+    [
+        ("eager", lambda f: f(0.7), True),
+        ("vmap", lambda f: jax.vmap(f)(jnp.full(3, 0.7))[0], True),
+        ("jvp", lambda f: jax.jvp(f, (0.7,), (1.0,))[0], True),
+        ("jit", lambda f: jax.jit(f)(0.7), False),
+        ("grad", lambda f: jax.grad(f)(0.7), False),
+        ("jacrev", lambda f: jax.jacrev(f)(jnp.full(2, 0.7))[0, 0], False),
+        ("jit of grad", lambda f: jax.jit(jax.grad(f))(0.7), False),
+        ("vmap of grad", lambda f: jax.vmap(jax.grad(f))(jnp.full(2, 0.7))[0], False),
+        ("lax.map", lambda f: jax.lax.map(f, jnp.full(2, 0.7))[0], False),
+        ("checkpoint", lambda f: jax.grad(jax.checkpoint(f))(0.7), False),
+    ],
+)
+def test_options_only_where_jax_takes_them(fresh_options, name, call, tuned):
+    # JAX accepts compile options on a top-level program only (a staged one raises
+    # ValueError); under eager vmap / jvp the program still runs on its own.
+    f = _toy()
+    seen = []
+    pick = f._jit
+
+    def spy():
+        chosen = pick()
+        seen.append(chosen is f._tuned)
+        return chosen
+
+    f._jit = spy
+    plain = lambda x: jnp.sin(x) * x  # noqa: E731
+    expected = {
+        "grad": jax.grad(plain)(0.7),
+        "jacrev": jax.grad(plain)(0.7),
+        "jit of grad": jax.grad(plain)(0.7),
+        "vmap of grad": jax.grad(plain)(0.7),
+        "checkpoint": jax.grad(plain)(0.7),
+    }.get(name, plain(0.7))
+    assert float(call(f)) == pytest.approx(float(expected), rel=1e-14)
+    assert seen and all(s == tuned for s in seen), (name, seen)
+
+
+def test_a_jaxgear_program_gives_the_same_numbers_either_way(fresh_options, monkeypatch, paper):
+    # The ring mesh's stiffness over the cycle (its pair table's program, ~1 s to compile):
+    # the two code generators agree to rounding.
+    tuned = np.asarray(jg.mesh_stiffness(paper, "ring", n=64, bolt_angle=0.1).stiffness)
+    jax.clear_caches()
+    P.compiler_options.cache_clear()
+    monkeypatch.setenv(P.XLA_DEFAULTS_ENV, "1")
+    default = np.asarray(jg.mesh_stiffness(paper, "ring", n=64, bolt_angle=0.1).stiffness)
+    np.testing.assert_allclose(tuned, default, rtol=1e-13, atol=0)
+    assert not np.array_equal(tuned, np.zeros_like(tuned))
