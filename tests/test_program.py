@@ -1,11 +1,13 @@
 """jaxgear's compiled programs and their XLA options (`jaxgear/_core/program.py`)."""
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._analysis import sensitivity
 from jaxgear._core import program as P
 
 
@@ -85,10 +87,25 @@ def test_options_only_where_jax_takes_them(fresh_options, name, call, tuned):
 def test_a_jaxgear_program_gives_the_same_numbers_either_way(fresh_options, monkeypatch, paper):
     # The ring mesh's stiffness over the cycle (its pair table's program, ~1 s to compile):
     # the two code generators agree to rounding.
-    tuned = np.asarray(jg.mesh_stiffness(paper, "ring", n=64, bolt_angle=0.1).stiffness)
+    def stiffness(system):
+        return jg.mesh_stiffness(system, "ring", n=64, bolt_angle=0.1).stiffness
+
+    tuned = np.asarray(stiffness(paper))
+    # In a program of the user's own with jaxgear's options (the README's advice), jaxgear's
+    # programs inside are compiled as part of it.
+    inside = np.asarray(eqx.filter_jit(stiffness, compiler_options=jg.compiler_options())(paper))
+    np.testing.assert_allclose(inside, tuned, rtol=1e-13, atol=0)
     jax.clear_caches()
     P.compiler_options.cache_clear()
     monkeypatch.setenv(P.XLA_DEFAULTS_ENV, "1")
     default = np.asarray(jg.mesh_stiffness(paper, "ring", n=64, bolt_angle=0.1).stiffness)
     np.testing.assert_allclose(tuned, default, rtol=1e-13, atol=0)
     assert not np.array_equal(tuned, np.zeros_like(tuned))
+
+
+def test_a_program_may_keep_xla_defaults(fresh_options):
+    # `sensitivity` with several tangents runs faster warm with XLA's defaults (program.py).
+    f = P.program(lambda x: jnp.sin(x) * x, xla_defaults=True)
+    assert float(f(0.5)) == pytest.approx(np.sin(0.5) * 0.5, rel=1e-15)
+    assert f._tuned is None and P.compiler_options() == P.COMPILER_OPTIONS
+    assert sensitivity._batched_jacobian._xla_defaults and not sensitivity._tangent_jacobian._xla_defaults

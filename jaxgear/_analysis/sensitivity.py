@@ -55,7 +55,6 @@ def coefficient_function(
     return lambda values: evaluate(system, values, params, outputs, kwargs)
 
 
-@program
 def _jacobian(system, values, params, outputs, kwargs, mode):
     def with_aux(v):
         c, status = evaluate(system, v, params, outputs, kwargs)
@@ -72,6 +71,13 @@ def _jacobian(system, values, params, outputs, kwargs, mode):
     jac = jax.jacfwd if mode == "forward" else jax.jacrev
     d, (c, status) = jac(with_aux, has_aux=True)(values)
     return c, d, status
+
+
+# One forward tangent with jaxgear's XLA options (paper stage, 2 cores: 20.9 -> 15.3 s cold,
+# warm 0.34 s against 0.30 s). Several tangents (`jacfwd`, `jacrev`: vmapped over them) keep
+# XLA's defaults: with the options, 5 forward tangents ran 1.53 s warm against 1.24 s.
+_tangent_jacobian = program(_jacobian)
+_batched_jacobian = program(_jacobian, xla_defaults=True)
 
 
 class Sensitivity(eqx.Module):
@@ -142,7 +148,9 @@ def sensitivity(
     values = jnp.stack([jnp.asarray(get_parameter(system, p), dtype=jnp.result_type(float)) for p in params])
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     kwargs = tuple(sorted(dict(load_sharing_kwargs, adjoint=mode).items()))
-    coef, deriv, status = _jacobian(system, values, params, outputs, kwargs, mode)
+    one_tangent = mode == "forward" and len(params) == 1
+    jacobian = _tangent_jacobian if one_tangent else _batched_jacobian
+    coef, deriv, status = jacobian(system, values, params, outputs, kwargs, mode)
     elasticity = deriv * values[None, :] / coef[:, None]
     units = tuple(PARAMETERS[p].unit for p in params)
     return Sensitivity(params, units, outputs, values, coef, deriv, elasticity, status)

@@ -1,14 +1,21 @@
 """How jaxgear compiles its programs: `program`, `eqx.filter_jit` with jaxgear's XLA options.
 
-On the CPU, XLA's MLIR fusion emitters (jaxlib's default since 0.9) spend
+On the CPU, XLA's MLIR fusion emitters (jaxlib 0.10's default) spend
 far longer generating code for jaxgear's programs (hundreds of small
 fusions: the Runge-Kutta stages, the pair tables, the ring's banded solves)
-than its elemental loop emitters, for the same kernels' speed. Measured on
+than its elemental loop emitters, for kernels about as fast. Measured on
 two cores, float64, the paper's stage, fresh process, no cache (jaxlib
-0.10.2): the first periodic `load_sharing` 16.1 s -> 9.8 s, the transient
-14.3 s -> 9.4 s, a 1-parameter `sensitivity` 20.9 s -> 15.3 s, a 16-design
-`sweep` 21.2 s -> 15.4 s; warm, the same calls within -10 ... +13 % (see
-`benchmarks/cold_start.py`, which times both).
+0.10.2), the options against XLA's defaults in the same run: the first
+periodic `load_sharing` 9.8 s against 16.1 s, the transient 9.4 against
+14.3 s, a 1-parameter `sensitivity` 15.3 against 20.9 s, a 16-design
+`sweep` 15.4 against 21.2 s (`benchmarks/cold_start.py` times both ways).
+Warm, interleaved in one process (min of 3 x 3-7 calls), with the options
+over without: ring stiffness 0.98, `mesh_stiffness` 0.87, `modes` 0.97,
+periodic 0.90, transient 1.02, 1-parameter `sensitivity` 1.14, `sweep` 0.98,
+`tolerance_study` (64 vmapped samples) 0.92, `speed_sweep` 1.05, `optimise`
+1.10, the constrained design's evaluation 1.05 (1 variable) and 1.14 (2).
+A 5-parameter `sensitivity` (`jacfwd`, 5 tangents vmapped) ran 1.23x, so it
+keeps XLA's defaults (`program(..., xla_defaults=True)`).
 
 So every jaxgear program is compiled with `COMPILER_OPTIONS`
 (`xla_cpu_use_fusion_emitters=False`), given to that program alone
@@ -24,8 +31,9 @@ defaults are kept:
   process by compiling an identity);
 - where the environment has `JAXGEAR_XLA_DEFAULTS=1`.
 
-The numbers agree either way to rounding (the same operations in the same
-order; coefficients within 1e-14).
+The two code generators round differently, nothing more: the paper stage's
+coefficients agree within 1e-14, a sleeve-thickness derivative within 1e-9
+relative (`tests/test_program.py` compares a pair table's program both ways).
 """
 
 import functools
@@ -91,16 +99,21 @@ class Program:
 
     Calls and `lower` go to one of two `eqx.filter_jit` wrappers of the same
     function, with and without the options; each keeps its own compiled programs.
+    `xla_defaults=True`: always XLA's defaults (a program that runs measurably
+    slower with the options).
     """
 
-    def __init__(self, fun, **jit_kwargs):
+    def __init__(self, fun, *, xla_defaults: bool = False, **jit_kwargs):
         functools.update_wrapper(self, fun)
         self._fun = fun
+        self._xla_defaults = xla_defaults
         self._jit_kwargs = jit_kwargs
         self._default = eqx.filter_jit(fun, **jit_kwargs)
         self._tuned = None
 
     def _jit(self):
+        if self._xla_defaults:
+            return self._default
         options = compiler_options()
         if not options or not _runs_on_its_own():
             return self._default
@@ -117,8 +130,8 @@ class Program:
         return self._jit().lower(*args, **kwargs)
 
 
-def program(fun=None, **jit_kwargs):
+def program(fun=None, *, xla_defaults: bool = False, **jit_kwargs):
     """Decorator: `fun` as a `Program` (`eqx.filter_jit` with jaxgear's XLA options); keywords as `eqx.filter_jit`'s."""
     if fun is None:
-        return functools.partial(program, **jit_kwargs)
-    return Program(fun, **jit_kwargs)
+        return functools.partial(program, xla_defaults=xla_defaults, **jit_kwargs)
+    return Program(fun, xla_defaults=xla_defaults, **jit_kwargs)
