@@ -13,10 +13,10 @@ from jaxgear._core import program as P
 
 @pytest.fixture
 def fresh_options():
-    # compiler_options() is decided once per process; each test here decides it again.
-    P.compiler_options.cache_clear()
+    # The options are decided once per process; each test here decides them again.
+    P._compiler_options.cache_clear()
     yield
-    P.compiler_options.cache_clear()
+    P._compiler_options.cache_clear()
 
 
 def _toy():
@@ -96,7 +96,7 @@ def test_a_jaxgear_program_gives_the_same_numbers_either_way(fresh_options, monk
     inside = np.asarray(eqx.filter_jit(stiffness, compiler_options=jg.compiler_options())(paper))
     np.testing.assert_allclose(inside, tuned, rtol=1e-13, atol=0)
     jax.clear_caches()
-    P.compiler_options.cache_clear()
+    P._compiler_options.cache_clear()
     monkeypatch.setenv(P.XLA_DEFAULTS_ENV, "1")
     default = np.asarray(jg.mesh_stiffness(paper, "ring", n=64, bolt_angle=0.1).stiffness)
     np.testing.assert_allclose(tuned, default, rtol=1e-13, atol=0)

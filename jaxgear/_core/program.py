@@ -29,7 +29,8 @@ defaults are kept:
 - off the CPU (the options are the CPU code generator's);
 - where the installed jaxlib does not know the options (probed once per
   process by compiling an identity);
-- where the environment has `JAXGEAR_XLA_DEFAULTS=1`.
+- where the environment has `JAXGEAR_XLA_DEFAULTS=1` (read once, at the first
+  compiled call).
 
 The two code generators round differently, nothing more: the paper stage's
 coefficients agree within 1e-14, a sleeve-thickness derivative within 1e-9
@@ -59,14 +60,20 @@ XLA_DEFAULTS_ENV = "JAXGEAR_XLA_DEFAULTS"
 _EAGER_TRACES = ("EvalTrace", "JVPTrace", "BatchTrace")
 
 
-@functools.cache
 def compiler_options() -> dict[str, Any]:
     """The XLA options jaxgear compiles its own programs with in this process (`{}`: XLA's defaults).
 
     `jax.jit(f, compiler_options=jaxgear.compiler_options())` gives a program of
     your own that calls jaxgear (a design loss under `jax.jit`, say) the same
     compile-time saving; jaxgear's programs inside it are then compiled as part of it.
+    Returns a new dict each call.
     """
+    return dict(_compiler_options())
+
+
+@functools.cache
+def _compiler_options() -> dict[str, Any]:
+    # Decided once per process, at the first compiled call.
     if os.environ.get(XLA_DEFAULTS_ENV, "") not in ("", "0"):
         return {}
     if jax.default_backend() != "cpu":
@@ -114,7 +121,7 @@ class Program:
     def _jit(self):
         if self._xla_defaults:
             return self._default
-        options = compiler_options()
+        options = _compiler_options()
         if not options or not _runs_on_its_own():
             return self._default
         if self._tuned is None:
