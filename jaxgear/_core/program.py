@@ -5,10 +5,13 @@ far longer generating code for jaxgear's programs (hundreds of small
 fusions: the Runge-Kutta stages, the pair tables, the ring's banded solves)
 than its elemental loop emitters, for kernels about as fast. Measured on
 two cores, float64, the paper's stage, fresh process, no cache (jaxlib
-0.10.2), the options against XLA's defaults in the same run: the first
-periodic `load_sharing` 9.8 s against 16.1 s, the transient 9.4 against
-14.3 s, a 1-parameter `sensitivity` 15.3 against 20.9 s, a 16-design
-`sweep` 15.4 against 21.2 s (`benchmarks/cold_start.py` times both ways).
+0.10.2), the option against XLA's defaults in the same run (set for the
+whole process through `XLA_FLAGS`): the first periodic `load_sharing` 9.8 s
+against 16.1 s, the transient 9.4 against 14.3 s, a 1-parameter
+`sensitivity` 15.3 against 20.9 s, a 16-design `sweep` 15.4 against 21.2 s.
+Per program, as here, `benchmarks/cold_start.py` (which times both ways)
+gave the periodic 9.8 against 17.8 s and 15.1 against 21.2 s in two phases
+of the machine, and the command line's main job 21.3 against 27.6 s.
 Warm, interleaved in one process (min of 3 x 3-7 calls), with the options
 over without: ring stiffness 0.98, `mesh_stiffness` 0.87, `modes` 0.97,
 periodic 0.90, transient 1.02, 1-parameter `sensitivity` 1.14, `sweep` 0.98,
