@@ -78,6 +78,20 @@ def test_solid_model_is_periodic_in_the_bolt_angle(paper):
     assert 0 < abs(k[2] / k[0] - 1) < 5e-3
 
 
+def test_compliance_path_equals_the_full_solve(paper):
+    # The compliance reads only B^T K_n^-1 B of each harmonic (`harmonic_gram`, no fields);
+    # the stress path forms the same products from the displacement fields (`gram_of`).
+    from jaxgear._ring import solid, structure
+
+    ring = _with_model(paper, n_harmonics=8).ring_structure
+    args = structure._solid_system(paper.gears.ring, paper.material, ring, False, False, None)
+    fused = solid.harmonic_gram(*args)
+    full = solid.gram_of(solid.solve_harmonics(*args))
+    for name, a, b in zip(fused._fields, fused, full):
+        scale = float(np.max(np.abs(np.asarray(b))))
+        assert_close(a, b, atol=1e-12 * scale, name=f"HarmonicGram.{name}")
+
+
 @pytest.mark.slow  # ~15 s: a 256-harmonic compile
 def test_harmonic_truncation():
     # The default 96 harmonics against 256: the truncation error is under 2 % (stiffer, from above).

@@ -96,17 +96,14 @@ def banded_matvec(band, x):
     return lower + upper
 
 
-def banded_cholesky(band, block: int = _BAND_BLOCK):
-    """Cholesky factor of SPD $A$ from its lower `band` (n, p + 1) (`band_of`).
+def _sweep(band, b, block: int, keep_factor: bool):
+    """The blocked right-looking Cholesky sweep of `banded_cholesky`, with the forward
+    substitution of `b` (n, k) fused in where `b` is given.
 
-    Right-looking by blocks of `block` = $m$ columns (`lax.fori_loop`): the
-    state is the $(p + m)$-square window of the partly reduced matrix; each
-    step factorises and inverts its $m \\times m$ diagonal block (short
-    loops), computes the $p \\times m$ panel below it and the rank-$m$ update
-    as matrix products, then slides the window by $m$, reading the new rows
-    from the band. $O(n p^2)$ work, $O(n p)$ memory, $n/m$ steps. Returns the
-    inverse diagonal blocks (n_b, m, m) and the panels (n_b, p, m) for
-    `banded_cholesky_solve`.
+    Returns `(inverses, panels, gram)`: the factor's blocks if `keep_factor`
+    (else None) and, with `b`, $b^\\top A^{-1} b = y^\\top y$ for $y = L^{-1} b$
+    (else None). The rows each step adds to the window are gathered from the
+    band before the loop, all steps at once.
     """
     n, q1 = band.shape
     p, m = q1 - 1, block
@@ -116,23 +113,56 @@ def banded_cholesky(band, block: int = _BAND_BLOCK):
     extra = nb * m + q - n
     pad = jnp.zeros((extra, q1), band.dtype).at[:, 0].set(1.0)
     padded = jnp.concatenate([band, pad])
-    a_, b_ = _index((q, q), 0), _index((q, q), 1)
-    lo, diff = jnp.minimum(a_, b_), jnp.abs(a_ - b_)
 
-    def window(j):  # A[j:j+q, j:j+q] from the band
-        rows = jax.lax.dynamic_slice_in_dim(padded, j, q)
-        return jnp.where(diff <= p, rows[lo, jnp.minimum(diff, p)], 0.0)
+    def entries(rows, cols):  # A[rows, cols] from the band (symmetric), zero off the band
+        lo, diff = jnp.minimum(rows, cols), jnp.abs(rows - cols)
+        return jnp.where(diff <= p, padded[lo, jnp.minimum(diff, p)], 0.0)
+
+    first = entries(_index((q, q), 0), _index((q, q), 1))  # A[0:q, 0:q]
+    # Step i's new rows: A[j + p : j + q, j : j + q] for the next window's start j = (i + 1) m.
+    start = (_index((nb, m, q), 0) + 1) * m
+    new_rows = entries(start + p + _index((nb, m, q), 1), start + _index((nb, m, q), 2))
 
     def step(i, state):
-        w, inverses, panels = state
+        w, inverses, panels, r, gram = state
         inv = _lower_inverse(_unblocked_cholesky(w[:m, :m]))
         panel = w[m:, :m] @ inv.T
         reduced = w[m:, m:] - panel @ panel.T
-        w = window((i + 1) * m).at[:p, :p].set(reduced)
-        return w, inverses.at[i].set(inv), panels.at[i].set(panel)
+        new = new_rows[i]
+        w = jnp.concatenate([jnp.concatenate([reduced, new[:, :p].T], axis=1), new])
+        if keep_factor:
+            inverses, panels = inverses.at[i].set(inv), panels.at[i].set(panel)
+        if b is not None:
+            y = inv @ jax.lax.dynamic_slice_in_dim(r, i * m, m)
+            below = jax.lax.dynamic_slice_in_dim(r, i * m + m, p) - panel @ y
+            r = jax.lax.dynamic_update_slice_in_dim(r, below, i * m + m, 0)
+            gram = gram + y.T @ y
+        return w, inverses, panels, r, gram
 
-    state = (window(0), jnp.zeros((nb, m, m), band.dtype), jnp.zeros((nb, p, m), band.dtype))
-    _, inverses, panels = jax.lax.fori_loop(0, nb, step, state)
+    dtype = band.dtype
+    factor = (jnp.zeros((nb, m, m), dtype), jnp.zeros((nb, p, m), dtype)) if keep_factor else (None, None)
+    if b is None:
+        r = gram = None
+    else:
+        r = jnp.zeros((nb * m + p, b.shape[1]), dtype).at[:n].set(b)
+        gram = jnp.zeros((b.shape[1], b.shape[1]), dtype)
+    _, inverses, panels, _, gram = jax.lax.fori_loop(0, nb, step, (first, *factor, r, gram))
+    return inverses, panels, gram
+
+
+def banded_cholesky(band, block: int = _BAND_BLOCK):
+    """Cholesky factor of SPD $A$ from its lower `band` (n, p + 1) (`band_of`).
+
+    Right-looking by blocks of `block` = $m$ columns (`lax.fori_loop`): the
+    state is the $(p + m)$-square window of the partly reduced matrix; each
+    step factorises and inverts its $m \\times m$ diagonal block (short
+    loops), computes the $p \\times m$ panel below it and the rank-$m$ update
+    as matrix products, then slides the window by $m$, adding the new rows
+    from the band. $O(n p^2)$ work, $O(n p)$ memory, $n/m$ steps. Returns the
+    inverse diagonal blocks (n_b, m, m) and the panels (n_b, p, m) for
+    `banded_cholesky_solve`.
+    """
+    inverses, panels, _ = _sweep(band, None, block, keep_factor=True)
     return inverses, panels
 
 
@@ -200,3 +230,29 @@ def factored_solve(factor: SPDFactor, b):
 def banded_spd_solve(band, b):
     """Solve $A x = b$ for SPD $A$ given by its lower `band` (n, p + 1); `b` is (n, k)."""
     return factored_solve(spd_factor(band), b)
+
+
+@jax.custom_jvp
+def banded_spd_gram(band, b):
+    """$b^\\top A^{-1} b$ (k, k) for SPD $A$ given by its lower `band` (n, p + 1) and `b` (n, k).
+
+    The work-conjugate quantities of a linear elastic solve (compliances,
+    flexibility matrices) need only this, not $A^{-1} b$ itself: computed as
+    $y^\\top y$, $y = L^{-1} b$, the forward substitution fused into the
+    Cholesky sweep, no factor stored and no back substitution (the solid
+    ring's 97 harmonic systems, 285 unknowns, half-bandwidth 50, 11
+    right-hand sides: 45-48 ms against 66 ms for factor, solve and product;
+    2 cores, float64). Its derivative,
+    $\\dot b^\\top x + x^\\top \\dot b - x^\\top \\dot A x$ with $x = A^{-1} b$,
+    takes the solve `banded_spd_solve` (differentiable again, in both modes).
+    """
+    return _sweep(band, b, _BAND_BLOCK, keep_factor=False)[2]
+
+
+@banded_spd_gram.defjvp
+def _banded_spd_gram_jvp(primals, tangents):
+    band, b = primals
+    d_band, d_b = tangents
+    x = banded_spd_solve(band, b)
+    d_x_b = d_b.T @ x
+    return b.T @ x, d_x_b + d_x_b.T - x.T @ banded_matvec(d_band, x)

@@ -60,7 +60,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .._core.custom_types import Array
-from .._core.linalg import SPDFactor, band_of, banded_spd_solve, factored_solve, spd_factor
+from .._core.linalg import SPDFactor, band_of, banded_spd_gram, banded_spd_solve, factored_solve, spd_factor
 from .._core.linalg import solve as small_solve
 
 # Gauss–Legendre, 3 points on [-1, 1]: exact for the biquadratic element's stiffness on a rectangle
@@ -416,7 +416,7 @@ def rigid_modes(mesh: SectionMesh, geom: SectionGeometry) -> Array:
     )
 
 
-def solve_harmonics(
+def _harmonic_systems(
     mesh: SectionMesh,
     geom: SectionGeometry,
     youngs_modulus,
@@ -425,20 +425,10 @@ def solve_harmonics(
     half_angle,
     n_harmonics: int,
     scale: Array,
-) -> Harmonics:
-    """Every harmonic's response to one unit mesh force at $\\theta = 0$ and to unit bolt-strip loads.
-
-    **Arguments:** the section `mesh` and `geom`; `youngs_modulus` (Pa),
-    `poisson_ratio`; `unit_load` $(F_r, F_t, M)$ per N at the root point;
-    `half_angle` of the load patch (rad); `n_harmonics` $N$ (static);
-    `scale`, each element's modulus factor.
-
-    The harmonics 0 and 1 hold the six rigid-body modes; there a statically
-    determinate support (the middle strip node's $W, V$ at $n = 0$, its
-    $U, W$ at $n = 1$) makes the harmonic solvable. `bolted` adds the
-    rigid-body amplitudes as unknowns with the equilibrium of all loads as
-    their equations, so the support carries nothing and the result is exact.
-    """
+):
+    """Every harmonic's supported stiffness band (N + 1, dofs, p + 1) and right-hand sides
+    (N + 1, dofs, 11: the two sets' mesh loads, then a unit load on each bolt-strip dof),
+    with the loads (N + 1, 2, dofs) and the strip dofs; arguments as `solve_harmonics`'s."""
     f = element_fields(mesh, geom)
     d = elasticity(youngs_modulus, poisson_ratio)
     k0, k1, k2 = stiffness_parts(mesh, f, d, scale)
@@ -480,10 +470,97 @@ def solve_harmonics(
         cut = hold[:, None] | hold[band_rows]
         band = jnp.where(cut, 0.0, band) + (hold[:, None] & diagonal).astype(dtype)
         rhs = jnp.where(hold[:, None], 0.0, jnp.concatenate([rhs_load.T, unit_strip], axis=1))
-        return banded_spd_solve(band, rhs)  # (dofs, 11)
+        return band, rhs  # (dofs, p + 1), (dofs, 11)
 
-    x = jax.vmap(one)(n.astype(dtype), wn, loads, jnp.asarray(held))
+    bands, rhs = jax.vmap(one)(n.astype(dtype), wn, loads, jnp.asarray(held))
+    return loads, bands, rhs, strip_dofs
+
+
+def solve_harmonics(
+    mesh: SectionMesh,
+    geom: SectionGeometry,
+    youngs_modulus,
+    poisson_ratio,
+    unit_load: Array,
+    half_angle,
+    n_harmonics: int,
+    scale: Array,
+) -> Harmonics:
+    """Every harmonic's response to one unit mesh force at $\\theta = 0$ and to unit bolt-strip loads.
+
+    **Arguments:** the section `mesh` and `geom`; `youngs_modulus` (Pa),
+    `poisson_ratio`; `unit_load` $(F_r, F_t, M)$ per N at the root point;
+    `half_angle` of the load patch (rad); `n_harmonics` $N$ (static);
+    `scale`, each element's modulus factor.
+
+    The harmonics 0 and 1 hold the six rigid-body modes; there a statically
+    determinate support (the middle strip node's $W, V$ at $n = 0$, its
+    $U, W$ at $n = 1$) makes the harmonic solvable. `bolted` adds the
+    rigid-body amplitudes as unknowns with the equilibrium of all loads as
+    their equations, so the support carries nothing and the result is exact.
+    """
+    loads, bands, rhs, strip_dofs = _harmonic_systems(
+        mesh, geom, youngs_modulus, poisson_ratio, unit_load, half_angle, n_harmonics, scale
+    )
+    x = jax.vmap(banded_spd_solve)(bands, rhs)
     return Harmonics(loads, jnp.swapaxes(x[:, :, :2], 1, 2), x[:, :, 2:], rigid_modes(mesh, geom), strip_dofs)
+
+
+class HarmonicGram(NamedTuple):
+    """What the bolted ring's compliance needs of the harmonic solves: their work-conjugate products.
+
+    Per harmonic $n = 0 \\dots N$, with $u$ the responses of `Harmonics`:
+
+    - `load_work`: (N + 1, 2), each set's mesh load times its response (m/N).
+    - `strip_load`: (N + 1, 2, 9), the mesh loads' response at the bolt-strip dofs.
+    - `strip_strip`: (N + 1, 9, 9), the strip dofs' response to unit loads on them.
+    - `load_modes`: (6,), the mesh loads' work on the rigid-body modes (`Harmonics.modes`).
+    - `strip_modes`: (6, 9), the rigid-body modes at the strip dofs.
+    """
+
+    load_work: Array
+    strip_load: Array
+    strip_strip: Array
+    load_modes: Array
+    strip_modes: Array
+
+
+def _gram(loads, modes, strip_dofs, load_work, strip_load, strip_strip) -> HarmonicGram:
+    load_modes = jnp.einsum("kd,kd->k", loads[MODE_HARMONIC, MODE_SET], modes)
+    return HarmonicGram(load_work, strip_load, strip_strip, load_modes, modes[:, strip_dofs])
+
+
+def harmonic_gram(
+    mesh: SectionMesh,
+    geom: SectionGeometry,
+    youngs_modulus,
+    poisson_ratio,
+    unit_load: Array,
+    half_angle,
+    n_harmonics: int,
+    scale: Array,
+) -> HarmonicGram:
+    """`gram_of(solve_harmonics(...))`, computed without the displacement fields.
+
+    Each harmonic's $B^\\top K_n^{-1} B$ for its 11 right-hand sides $B$
+    (`jaxgear._core.linalg.banded_spd_gram`: the forward substitution fused
+    into the Cholesky sweep, no back substitution); the compliance and the
+    bolt flexibility need nothing else. The same arguments as `solve_harmonics`.
+    """
+    loads, bands, rhs, strip_dofs = _harmonic_systems(
+        mesh, geom, youngs_modulus, poisson_ratio, unit_load, half_angle, n_harmonics, scale
+    )
+    g = jax.vmap(banded_spd_gram)(bands, rhs)  # (N + 1, 11, 11)
+    load_work = jnp.stack([g[:, 0, 0], g[:, 1, 1]], axis=1)
+    return _gram(loads, rigid_modes(mesh, geom), strip_dofs, load_work, g[:, :2, 2:], g[:, 2:, 2:])
+
+
+def gram_of(h: Harmonics) -> HarmonicGram:
+    """The `HarmonicGram` of the full solve `h` (the stress path, which keeps the fields)."""
+    sd = h.strip_dofs
+    return _gram(
+        h.load, h.modes, sd, jnp.sum(h.load * h.u_load, axis=-1), h.u_load[:, :, sd], h.u_strip[:, sd, :]
+    )
 
 
 def _bolt_operators(n_harmonics: int, bolt_angles: Array, half_angle) -> Array:
@@ -521,19 +598,18 @@ class Bolted(NamedTuple):
     rigid: Array
 
 
-def bolt_flexibility(h: Harmonics, n_bolts: int, bolt_half_angle) -> SPDFactor:
+def bolt_flexibility(g: HarmonicGram, n_bolts: int, bolt_half_angle) -> SPDFactor:
     """$H$, factorised: the patch-mean strip displacement at each bolt per unit force at each bolt, (9 n_b)^2.
 
     It depends on the bolts' angle differences only, so one factor serves every mesh-point angle.
     """
-    n_harmonics = h.load.shape[0] - 1
+    n_harmonics = g.load_work.shape[0] - 1
     ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts, bolt_half_angle)
-    g = h.u_strip[:, h.strip_dofs, :]  # (N+1, 9, 9)
-    matrix = jnp.einsum("nsja,nab,nsib->jaib", ops, g, ops).reshape(9 * n_bolts, 9 * n_bolts)
+    matrix = jnp.einsum("nsja,nab,nsib->jaib", ops, g.strip_strip, ops).reshape(9 * n_bolts, 9 * n_bolts)
     return spd_factor(band_of(matrix, 9 * n_bolts - 1))
 
 
-def bolted(h: Harmonics, flexibility: SPDFactor, angle, n_bolts: int, bolt_half_angle) -> Bolted:
+def bolted(g: HarmonicGram, flexibility: SPDFactor, angle, n_bolts: int, bolt_half_angle) -> Bolted:
     """Hold each bolt patch's mean strip displacement at zero, the bolts at $2\\pi j/n_b$ - `angle`.
 
     `flexibility` is `bolt_flexibility(h, n_bolts, bolt_half_angle)`. The bolt
@@ -542,21 +618,20 @@ def bolted(h: Harmonics, flexibility: SPDFactor, angle, n_bolts: int, bolt_half_
     $\\begin{pmatrix} H & \\Phi \\\\ \\Phi^\\top & 0 \\end{pmatrix}\\binom{\\rho}{\\alpha} = -\\binom{\\bar u_L}{r_L}$,
     by the Schur complement ($H$ is positive definite).
     """
-    n_harmonics = h.load.shape[0] - 1
-    sd = h.strip_dofs
+    n_harmonics = g.load_work.shape[0] - 1
     ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts - angle, bolt_half_angle)
-    u_bar = jnp.einsum("nsja,nsa->ja", ops, h.u_load[:, :, sd])  # (n_b, 9)
+    u_bar = jnp.einsum("nsja,nsa->ja", ops, g.strip_load)  # (n_b, 9)
     phi = jnp.stack(
-        [(ops[m, s_] * h.modes[k, sd]).ravel() for k, (m, s_) in enumerate(zip(MODE_HARMONIC, MODE_SET))],
+        [(ops[m, s_] * g.strip_modes[k]).ravel() for k, (m, s_) in enumerate(zip(MODE_HARMONIC, MODE_SET))],
         axis=1,
     )  # (9 n_b, 6)
-    r_load = jnp.einsum("kd,kd->k", h.load[MODE_HARMONIC, MODE_SET], h.modes)
+    r_load = g.load_modes
     # H is SPD: eliminate rho, then the 6 x 6 Schur complement gives alpha.
     x = factored_solve(flexibility, jnp.concatenate([u_bar.reshape(-1, 1), phi], axis=1))
     h_u, h_phi = x[:, 0], x[:, 1:]
     alpha = small_solve(phi.T @ h_phi, r_load - phi.T @ h_u)
     rho = (-(h_u + h_phi @ alpha)).reshape(n_bolts, 9)
-    comp = jnp.sum(h.load * h.u_load) + jnp.sum(u_bar * rho) + r_load @ alpha
+    comp = jnp.sum(g.load_work) + jnp.sum(u_bar * rho) + r_load @ alpha
     return Bolted(comp, rho.reshape(n_bolts, 3, 3), alpha)
 
 

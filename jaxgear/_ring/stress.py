@@ -87,7 +87,8 @@ def _solved(ring_gear: SpurGear, material: Material, structure: RingStructure, a
     mesh, geom = section_mesh(), section_geometry(ring_gear, structure)
     h = solid_harmonics(ring_gear, material, structure)
     beta = bolt_half_angle(ring_gear, structure)
-    b = solid.bolted(h, solid.bolt_flexibility(h, structure.n_bolts, beta), angle, structure.n_bolts, beta)
+    g = solid.gram_of(h)
+    b = solid.bolted(g, solid.bolt_flexibility(g, structure.n_bolts, beta), angle, structure.n_bolts, beta)
     u = solid.displacement(h, b, angle, structure.n_bolts, beta)
     return mesh, geom, u, solid.elasticity(material.youngs_modulus, material.poisson_ratio)
 

@@ -262,6 +262,24 @@ def element_scale(rigid_rim: bool, rigid_sleeve: bool) -> np.ndarray:
     return np.where(rigid, RIGID_FACTOR, 1.0)
 
 
+def _solid_system(
+    ring_gear: SpurGear, material: Material, structure: RingStructure, rigid_rim, rigid_sleeve, scale
+):
+    # The positional arguments of `solid.solve_harmonics` and `solid.harmonic_gram`.
+    if scale is None:
+        scale = jnp.asarray(element_scale(rigid_rim, rigid_sleeve))
+    return (
+        section_mesh(),
+        section_geometry(ring_gear, structure),
+        material.youngs_modulus,
+        material.poisson_ratio,
+        root_point_load(ring_gear),
+        jnp.pi / ring_gear.n_teeth,
+        structure.n_harmonics,
+        scale,
+    )
+
+
 def solid_harmonics(
     ring_gear: SpurGear,
     material: Material,
@@ -275,18 +293,22 @@ def solid_harmonics(
 
     `scale`, each element's modulus factor, if given, replaces `element_scale(rigid_rim, rigid_sleeve)`.
     """
-    if scale is None:
-        scale = jnp.asarray(element_scale(rigid_rim, rigid_sleeve))
     return solid.solve_harmonics(
-        section_mesh(),
-        section_geometry(ring_gear, structure),
-        material.youngs_modulus,
-        material.poisson_ratio,
-        root_point_load(ring_gear),
-        jnp.pi / ring_gear.n_teeth,
-        structure.n_harmonics,
-        scale,
+        *_solid_system(ring_gear, material, structure, rigid_rim, rigid_sleeve, scale)
     )
+
+
+def solid_gram(
+    ring_gear: SpurGear,
+    material: Material,
+    structure: RingStructure,
+    *,
+    rigid_rim=False,
+    rigid_sleeve=False,
+    scale: Array | None = None,
+) -> solid.HarmonicGram:
+    """What the compliance needs of `solid_harmonics` (`solid.harmonic_gram`: no displacement fields)."""
+    return solid.harmonic_gram(*_solid_system(ring_gear, material, structure, rigid_rim, rigid_sleeve, scale))
 
 
 def bolt_half_angle(ring_gear: SpurGear, structure: RingStructure) -> Array:
@@ -313,11 +335,11 @@ def solid_compliance(
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
     if rigid_rim and rigid_sleeve:
         return jnp.zeros_like(angle)
-    h = solid_harmonics(
+    g = solid_gram(
         ring_gear, material, structure, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve, scale=scale
     )
     beta = bolt_half_angle(ring_gear, structure)
-    flex = solid.bolt_flexibility(h, structure.n_bolts, beta)
+    flex = solid.bolt_flexibility(g, structure.n_bolts, beta)
     flat = jnp.ravel(angle)
-    c = jax.vmap(lambda a: solid.bolted(h, flex, a, structure.n_bolts, beta).compliance)(flat)
+    c = jax.vmap(lambda a: solid.bolted(g, flex, a, structure.n_bolts, beta).compliance)(flat)
     return c.reshape(angle.shape)
