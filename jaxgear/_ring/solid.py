@@ -48,6 +48,10 @@ the root surface over one tooth pitch and the face width, with the force's
 resultant and its moment about the root point (radial pressure linear across
 the patch), as in the 3-D reference; the line-of-action compliance is the
 work-conjugate $f^\\top K^{-1} f / F^2$.
+The compliance and the bolt flexibility need only the work-conjugate
+products $B^\\top K_n^{-1} B$ of each harmonic's right-hand sides
+(`harmonic_gram`, no displacement fields); the stresses keep the fields
+(`solve_harmonics`, `gram_of`).
 """
 
 import math
