@@ -84,9 +84,13 @@ def test_compliance_path_equals_the_full_solve(paper):
     from jaxgear._ring import solid, structure
 
     ring = _with_model(paper, n_harmonics=8).ring_structure
-    args = structure._solid_system(paper.gears.ring, paper.material, ring, False, False, None)
-    fused = solid.harmonic_gram(*args)
-    full = solid.gram_of(solid.solve_harmonics(*args))
+
+    @jax.jit  # op by op this test took 17.6 s in a fresh CI run; as one program, 2.2 s cold
+    def both():
+        problem = structure.solid_problem(paper.gears.ring, paper.material, ring)
+        return solid.harmonic_gram(problem), solid.gram_of(solid.solve_harmonics(problem))
+
+    fused, full = both()
     for name, a, b in zip(fused._fields, fused, full):
         scale = float(np.max(np.abs(np.asarray(b))))
         assert_close(a, b, atol=1e-12 * scale, name=f"HarmonicGram.{name}")

@@ -63,7 +63,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .._core.custom_types import Array
+from .._core.custom_types import Array, ScalarLike
 from .._core.linalg import SPDFactor, band_of, banded_spd_gram, banded_spd_solve, factored_solve, spd_factor
 from .._core.linalg import solve as small_solve
 
@@ -420,19 +420,32 @@ def rigid_modes(mesh: SectionMesh, geom: SectionGeometry) -> Array:
     )
 
 
-def _harmonic_systems(
-    mesh: SectionMesh,
-    geom: SectionGeometry,
-    youngs_modulus,
-    poisson_ratio,
-    unit_load: Array,
-    half_angle,
-    n_harmonics: int,
-    scale: Array,
-):
+class SolidProblem(NamedTuple):
+    """The solid model's inputs for one unit mesh force: what `solve_harmonics` and `harmonic_gram` solve.
+
+    - `mesh`, `geom`: the section mesh (static) and its breakpoints (m).
+    - `youngs_modulus` (Pa), `poisson_ratio` (-).
+    - `unit_load`: $(F_r, F_t, M)$ per N at the root point.
+    - `half_angle`: of the load patch (rad).
+    - `n_harmonics`: $N$ (static).
+    - `scale`: each element's modulus factor.
+    """
+
+    mesh: SectionMesh
+    geom: SectionGeometry
+    youngs_modulus: ScalarLike
+    poisson_ratio: ScalarLike
+    unit_load: Array
+    half_angle: ScalarLike
+    n_harmonics: int
+    scale: Array
+
+
+def _harmonic_systems(problem: SolidProblem):
     """Every harmonic's supported stiffness band (N + 1, dofs, p + 1) and right-hand sides
     (N + 1, dofs, 11: the two sets' mesh loads, then a unit load on each bolt-strip dof),
-    with the loads (N + 1, 2, dofs) and the strip dofs; arguments as `solve_harmonics`'s."""
+    with the loads (N + 1, 2, dofs) and the strip dofs."""
+    mesh, geom, youngs_modulus, poisson_ratio, unit_load, half_angle, n_harmonics, scale = problem
     f = element_fields(mesh, geom)
     d = elasticity(youngs_modulus, poisson_ratio)
     k0, k1, k2 = stiffness_parts(mesh, f, d, scale)
@@ -480,22 +493,8 @@ def _harmonic_systems(
     return loads, bands, rhs, strip_dofs
 
 
-def solve_harmonics(
-    mesh: SectionMesh,
-    geom: SectionGeometry,
-    youngs_modulus,
-    poisson_ratio,
-    unit_load: Array,
-    half_angle,
-    n_harmonics: int,
-    scale: Array,
-) -> Harmonics:
+def solve_harmonics(problem: SolidProblem) -> Harmonics:
     """Every harmonic's response to one unit mesh force at $\\theta = 0$ and to unit bolt-strip loads.
-
-    **Arguments:** the section `mesh` and `geom`; `youngs_modulus` (Pa),
-    `poisson_ratio`; `unit_load` $(F_r, F_t, M)$ per N at the root point;
-    `half_angle` of the load patch (rad); `n_harmonics` $N$ (static);
-    `scale`, each element's modulus factor.
 
     The harmonics 0 and 1 hold the six rigid-body modes; there a statically
     determinate support (the middle strip node's $W, V$ at $n = 0$, its
@@ -503,11 +502,15 @@ def solve_harmonics(
     rigid-body amplitudes as unknowns with the equilibrium of all loads as
     their equations, so the support carries nothing and the result is exact.
     """
-    loads, bands, rhs, strip_dofs = _harmonic_systems(
-        mesh, geom, youngs_modulus, poisson_ratio, unit_load, half_angle, n_harmonics, scale
-    )
+    loads, bands, rhs, strip_dofs = _harmonic_systems(problem)
     x = jax.vmap(banded_spd_solve)(bands, rhs)
-    return Harmonics(loads, jnp.swapaxes(x[:, :, :2], 1, 2), x[:, :, 2:], rigid_modes(mesh, geom), strip_dofs)
+    return Harmonics(
+        loads,
+        jnp.swapaxes(x[:, :, :2], 1, 2),
+        x[:, :, 2:],
+        rigid_modes(problem.mesh, problem.geom),
+        strip_dofs,
+    )
 
 
 class HarmonicGram(NamedTuple):
@@ -534,29 +537,20 @@ def _gram(loads, modes, strip_dofs, load_work, strip_load, strip_strip) -> Harmo
     return HarmonicGram(load_work, strip_load, strip_strip, load_modes, modes[:, strip_dofs])
 
 
-def harmonic_gram(
-    mesh: SectionMesh,
-    geom: SectionGeometry,
-    youngs_modulus,
-    poisson_ratio,
-    unit_load: Array,
-    half_angle,
-    n_harmonics: int,
-    scale: Array,
-) -> HarmonicGram:
+def harmonic_gram(problem: SolidProblem) -> HarmonicGram:
     """`gram_of(solve_harmonics(...))`, computed without the displacement fields.
 
     Each harmonic's $B^\\top K_n^{-1} B$ for its 11 right-hand sides $B$
     (`jaxgear._core.linalg.banded_spd_gram`: the forward substitution fused
     into the Cholesky sweep, no back substitution); the compliance and the
-    bolt flexibility need nothing else. The same arguments as `solve_harmonics`.
+    bolt flexibility need nothing else.
     """
-    loads, bands, rhs, strip_dofs = _harmonic_systems(
-        mesh, geom, youngs_modulus, poisson_ratio, unit_load, half_angle, n_harmonics, scale
-    )
+    loads, bands, rhs, strip_dofs = _harmonic_systems(problem)
     g = jax.vmap(banded_spd_gram)(bands, rhs)  # (N + 1, 11, 11)
     load_work = jnp.stack([g[:, 0, 0], g[:, 1, 1]], axis=1)
-    return _gram(loads, rigid_modes(mesh, geom), strip_dofs, load_work, g[:, :2, 2:], g[:, 2:, 2:])
+    return _gram(
+        loads, rigid_modes(problem.mesh, problem.geom), strip_dofs, load_work, g[:, :2, 2:], g[:, 2:, 2:]
+    )
 
 
 def gram_of(h: Harmonics) -> HarmonicGram:

@@ -33,7 +33,7 @@ from .structure import (
     bolt_half_angle,
     section_geometry,
     section_mesh,
-    solid_harmonics,
+    solid_problem,
 )
 
 SAMPLE_POINTS = solid.local_points(np.linspace(-1.0, 1.0, 5))
@@ -85,7 +85,7 @@ def _solved(ring_gear: SpurGear, material: Material, structure: RingStructure, a
     # The section mesh and geometry, the displacement's harmonics under a unit mesh force at
     # `angle` (with the bolts) and the elasticity matrix.
     mesh, geom = section_mesh(), section_geometry(ring_gear, structure)
-    h = solid_harmonics(ring_gear, material, structure)
+    h = solid.solve_harmonics(solid_problem(ring_gear, material, structure))
     beta = bolt_half_angle(ring_gear, structure)
     g = solid.gram_of(h)
     b = solid.bolted(g, solid.bolt_flexibility(g, structure.n_bolts, beta), angle, structure.n_bolts, beta)

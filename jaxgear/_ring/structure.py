@@ -262,13 +262,22 @@ def element_scale(rigid_rim: bool, rigid_sleeve: bool) -> np.ndarray:
     return np.where(rigid, RIGID_FACTOR, 1.0)
 
 
-def _solid_system(
-    ring_gear: SpurGear, material: Material, structure: RingStructure, rigid_rim, rigid_sleeve, scale
-):
-    # The positional arguments of `solid.solve_harmonics` and `solid.harmonic_gram`.
+def solid_problem(
+    ring_gear: SpurGear,
+    material: Material,
+    structure: RingStructure,
+    *,
+    rigid_rim=False,
+    rigid_sleeve=False,
+    scale: Array | None = None,
+) -> solid.SolidProblem:
+    """The solid model's problem for the unit mesh force (`solid.solve_harmonics`, `solid.harmonic_gram`).
+
+    `scale`, each element's modulus factor, if given, replaces `element_scale(rigid_rim, rigid_sleeve)`.
+    """
     if scale is None:
         scale = jnp.asarray(element_scale(rigid_rim, rigid_sleeve))
-    return (
+    return solid.SolidProblem(
         section_mesh(),
         section_geometry(ring_gear, structure),
         material.youngs_modulus,
@@ -278,37 +287,6 @@ def _solid_system(
         structure.n_harmonics,
         scale,
     )
-
-
-def solid_harmonics(
-    ring_gear: SpurGear,
-    material: Material,
-    structure: RingStructure,
-    *,
-    rigid_rim=False,
-    rigid_sleeve=False,
-    scale: Array | None = None,
-) -> solid.Harmonics:
-    """The solid model's per-harmonic solve (bolt-free part) for the unit mesh force.
-
-    `scale`, each element's modulus factor, if given, replaces `element_scale(rigid_rim, rigid_sleeve)`.
-    """
-    return solid.solve_harmonics(
-        *_solid_system(ring_gear, material, structure, rigid_rim, rigid_sleeve, scale)
-    )
-
-
-def solid_gram(
-    ring_gear: SpurGear,
-    material: Material,
-    structure: RingStructure,
-    *,
-    rigid_rim=False,
-    rigid_sleeve=False,
-    scale: Array | None = None,
-) -> solid.HarmonicGram:
-    """What the compliance needs of `solid_harmonics` (`solid.harmonic_gram`: no displacement fields)."""
-    return solid.harmonic_gram(*_solid_system(ring_gear, material, structure, rigid_rim, rigid_sleeve, scale))
 
 
 def bolt_half_angle(ring_gear: SpurGear, structure: RingStructure) -> Array:
@@ -335,9 +313,10 @@ def solid_compliance(
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
     if rigid_rim and rigid_sleeve:
         return jnp.zeros_like(angle)
-    g = solid_gram(
+    problem = solid_problem(
         ring_gear, material, structure, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve, scale=scale
     )
+    g = solid.harmonic_gram(problem)
     beta = bolt_half_angle(ring_gear, structure)
     flex = solid.bolt_flexibility(g, structure.n_bolts, beta)
     flat = jnp.ravel(angle)
