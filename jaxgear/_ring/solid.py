@@ -610,7 +610,7 @@ def bolt_flexibility(g: HarmonicGram, n_bolts: int, bolt_half_angle) -> SPDFacto
 def bolted(g: HarmonicGram, flexibility: SPDFactor, angle, n_bolts: int, bolt_half_angle) -> Bolted:
     """Hold each bolt patch's mean strip displacement at zero, the bolts at $2\\pi j/n_b$ - `angle`.
 
-    `flexibility` is `bolt_flexibility(h, n_bolts, bolt_half_angle)`. The bolt
+    `flexibility` is `bolt_flexibility(g, n_bolts, bolt_half_angle)`. The bolt
     forces are Lagrange multipliers; with the six rigid-body amplitudes
     $\\alpha$ and the equilibrium of all loads they solve
     $\\begin{pmatrix} H & \\Phi \\\\ \\Phi^\\top & 0 \\end{pmatrix}\\binom{\\rho}{\\alpha} = -\\binom{\\bar u_L}{r_L}$,

@@ -31,8 +31,6 @@ from . import solid
 from .structure import (
     RingStructure,
     bolt_half_angle,
-    section_geometry,
-    section_mesh,
     solid_problem,
 )
 
@@ -84,8 +82,9 @@ def _peak(vm: Array, mask: Array, r: Array, theta: Array, z: Array) -> tuple[Arr
 def _solved(ring_gear: SpurGear, material: Material, structure: RingStructure, angle):
     # The section mesh and geometry, the displacement's harmonics under a unit mesh force at
     # `angle` (with the bolts) and the elasticity matrix.
-    mesh, geom = section_mesh(), section_geometry(ring_gear, structure)
-    h = solid.solve_harmonics(solid_problem(ring_gear, material, structure))
+    problem = solid_problem(ring_gear, material, structure)
+    mesh, geom = problem.mesh, problem.geom
+    h = solid.solve_harmonics(problem)
     beta = bolt_half_angle(ring_gear, structure)
     g = solid.gram_of(h)
     b = solid.bolted(g, solid.bolt_flexibility(g, structure.n_bolts, beta), angle, structure.n_bolts, beta)
