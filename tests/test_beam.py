@@ -128,7 +128,9 @@ def test_beam_is_differentiable_in_thickness():
         return jg.bolted_ring_compliance(jg.RingSection(0.3, h, 0.088, MAT), 12, 0.2)[0, 0]
 
     h0 = 0.02
-    g = float(jax.grad(f)(h0))
+    # Compiled, as a design loop would call it (op by op the gradient took 17 s on CI's cores).
+    g = float(jax.jit(jax.grad(f))(h0))
+    f = jax.jit(f)
     fd = (float(f(h0 * (1 + 1e-5))) - float(f(h0 * (1 - 1e-5)))) / (2e-5 * h0)
     assert g == pytest.approx(fd, rel=1e-6)
 

@@ -85,10 +85,11 @@ def test_options_only_where_jax_takes_them(fresh_options, name, call, tuned):
 
 
 def test_a_jaxgear_program_gives_the_same_numbers_either_way(fresh_options, monkeypatch, paper):
-    # The ring mesh's stiffness over the cycle (its pair table's program, ~1 s to compile):
-    # the two code generators agree to rounding.
+    # The ring mesh's stiffness over the cycle on a rigid ring (its pair table's program, ~1 s
+    # to compile; the solid ring's solve would add ~3 s in each of the three ways): the two
+    # code generators agree to rounding.
     def stiffness(system):
-        return jg.mesh_stiffness(system, "ring", n=64, bolt_angle=0.1).stiffness
+        return jg.mesh_stiffness(system, "ring", n=64, rigid_ring=True).stiffness
 
     tuned = np.asarray(stiffness(paper))
     # In a program of the user's own with jaxgear's options (the README's advice), jaxgear's
@@ -98,7 +99,7 @@ def test_a_jaxgear_program_gives_the_same_numbers_either_way(fresh_options, monk
     jax.clear_caches()
     P._compiler_options.cache_clear()
     monkeypatch.setenv(P.XLA_DEFAULTS_ENV, "1")
-    default = np.asarray(jg.mesh_stiffness(paper, "ring", n=64, bolt_angle=0.1).stiffness)
+    default = np.asarray(stiffness(paper))
     np.testing.assert_allclose(tuned, default, rtol=1e-13, atol=0)
     assert not np.array_equal(tuned, np.zeros_like(tuned))
 

@@ -181,7 +181,7 @@ def test_ring_stress_gradient_matches_finite_differences():
         return jg.ring_stress(jg.paper_system(sleeve_thickness=t)).sleeve
 
     t0, h = 6e-3, 1e-7
-    g = float(jax.grad(sleeve)(t0))
+    g = float(jax.jit(jax.grad(sleeve))(t0))
     fd = (float(sleeve(t0 + h)) - float(sleeve(t0 - h))) / (2 * h)
     assert_close(g, fd, rtol=1e-5, name="d sleeve stress / dt (Pa/m)")
     assert g < 0  # a thicker sleeve is less stressed

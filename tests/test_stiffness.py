@@ -55,8 +55,11 @@ def test_linear_in_face_width():
     # docs/validation.md E: every energy-method term scales as 1/B.
     phase = jnp.linspace(0.0, 0.99, 37)
     for mesh in ("sun", "ring"):
-        k1 = jg.mesh_stiffness_at(paper_ring_system(face_width=0.05), mesh, phase, rigid_ring=True)
-        k2 = jg.mesh_stiffness_at(paper_ring_system(face_width=0.15), mesh, phase, rigid_ring=True)
+        # Compiled once per mesh (the face width is a leaf): op by op this took 10 s.
+        k = jax.jit(
+            lambda b: jg.mesh_stiffness_at(paper_ring_system(face_width=b), mesh, phase, rigid_ring=True)
+        )
+        k1, k2 = k(0.05), k(0.15)
         np.testing.assert_allclose(np.asarray(k2), 3.0 * np.asarray(k1), rtol=1e-12)
 
 
@@ -91,12 +94,17 @@ def test_double_contact_fraction(paper):
         assert set(np.unique(np.asarray(res.pairs_in_contact))) == {1, 2}
         # Jumps exactly where geometry puts them: stiffness steps up at phase 0
         # (pair enters) and down at eps - 1 (pair leaves).
-        # The jump phase from the same (eager) evaluation mode as the probes:
-        # jit and eager may differ in the last bits of eps.
         f = float(jg.mesh_geometry(paper.gears, mesh).double_contact_fraction)
         assert f == pytest.approx(float(res.jump_phases[1]), abs=1e-14)
-        below = jg.mesh_stiffness_at(paper, mesh, f - 1e-9, rigid_ring=True)
-        above = jg.mesh_stiffness_at(paper, mesh, f, rigid_ring=True)
+
+        # The probes read the jump phase in the same (compiled) evaluation as the
+        # stiffness: jit and eager may differ in the last bits of eps.
+        @jax.jit
+        def at(offset):
+            jump = jg.mesh_geometry(paper.gears, mesh).double_contact_fraction
+            return jg.mesh_stiffness_at(paper, mesh, jump + offset, rigid_ring=True)
+
+        below, above = at(-1e-9), at(0.0)
         assert float(below) > 1.3 * float(above)
 
 
