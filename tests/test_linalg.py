@@ -28,6 +28,20 @@ def _system(seed: int = 0):
     return a, b
 
 
+@pytest.mark.parametrize(
+    "n, p",
+    [(N, P), (N, 0), (N, N - 1), (300, 50), (300, 100)],  # sliced diagonals, and a wide band rebuilt
+    ids=["narrow", "diagonal", "dense", "ring-sized", "wide"],
+)
+def test_banded_matvec_equals_the_dense_product(n, p):
+    rng = np.random.default_rng(n + p)
+    a = rng.standard_normal((n, n))
+    a = np.triu(np.tril(a + a.T, p), -p)
+    x = rng.standard_normal((n, K))
+    got = jax.jit(L.banded_matvec)(L.band_of(jnp.asarray(a), p), jnp.asarray(x))
+    assert_close(got, a @ x, rtol=1e-13, atol=1e-13 * np.abs(a @ x).max(), name="A x")
+
+
 def test_banded_solve_and_gram_equal_dense_algebra():
     a, b = _system()
     band = L.band_of(jnp.asarray(a), P)

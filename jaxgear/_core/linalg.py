@@ -84,16 +84,36 @@ def band_of(a, bandwidth: int):
     return jnp.where(rows < n, a[jnp.minimum(rows, n - 1), col], 0.0)
 
 
+_SLICED_DIAGONALS = 64  # banded_matvec: up to this many diagonals a loop over them, past it a dense product
+
+
 def banded_matvec(band, x):
     """$A x$ for symmetric $A$ given by its lower `band` (`band_of`); `x` is (n, k)."""
+    # Row j: sum_r A[j, j + r] x[j + r] + sum_{r >= 1} A[j, j - r] x[j - r], with
+    # A[j, j + r] = band[j, r] and A[j, j - r] = band[j - r, r]: one loop over the diagonals,
+    # each a shifted slice of x and of its products, no gather or scatter. The solid ring's
+    # 97 systems (285 unknowns, half-bandwidth 50, 11 right-hand sides; 2 cores): 9.6 ms, and
+    # its reverse mode compiles in 0.46 s; a scatter-add of the lower part took 126 ms (the
+    # tangent of every solve: `factored_solve`, `banded_spd_gram`), gathers of every
+    # x[j +- r] 117 ms, the loop unrolled 11 ms but 7.5 s to compile in reverse mode.
     n, q = band.shape
-    rows = _index((n, q), 0) + _index((n, q), 1)  # row j + r of column j
-    inside = (rows < n)[..., None]
-    xr = jnp.where(inside, x[jnp.minimum(rows, n - 1)], 0.0)  # x[j + r]
-    upper = jnp.einsum("jr,jrk->jk", band[:, 1:], xr[:, 1:])  # row j: sum_r A[j, j + r] x[j + r]
-    spread = jnp.where(inside, band[..., None] * x[:, None, :], 0.0)  # A[j + r, j] x[j]
-    lower = jnp.zeros_like(x).at[rows.ravel()].add(spread.reshape(-1, x.shape[1]), mode="drop")
-    return lower + upper
+    if q > _SLICED_DIAGONALS:  # a wide band (a dense matrix's): rebuild A, one product
+        i, j = _index((n, n), 0), _index((n, n), 1)
+        diff = jnp.abs(i - j)
+        dense = jnp.where(diff < q, band[jnp.minimum(i, j), jnp.minimum(diff, q - 1)], 0.0)
+        return dense @ x
+    k = x.shape[1]
+    zeros = jnp.zeros((q, k), x.dtype)
+    x_pad = jnp.concatenate([x, zeros])  # x[j + r] = x_pad[j + r], zero past the end
+    diagonals = band.T[:, :, None]  # (q, n, 1)
+
+    def add_diagonal(r, y):
+        d = diagonals[r]
+        y = y + d * jax.lax.dynamic_slice_in_dim(x_pad, r, n)  # A[j, j + r] x[j + r]
+        below = jnp.concatenate([zeros, d * x])  # row c + q: A[c + r, c] x[c]
+        return y + jax.lax.dynamic_slice_in_dim(below, q - r, n)  # A[j, j - r] x[j - r]
+
+    return jax.lax.fori_loop(1, q, add_diagonal, diagonals[0] * x)
 
 
 def _sweep(band, b, block: int, keep_factor: bool):
