@@ -84,6 +84,13 @@ def band_of(a, bandwidth: int):
     return jnp.where(rows < n, a[jnp.minimum(rows, n - 1), col], 0.0)
 
 
+def _band_entries(band, rows, cols):
+    """$A$[`rows`, `cols`] (index arrays of one shape) of symmetric $A$ from its lower `band`, zero off the band."""
+    p = band.shape[1] - 1
+    lo, diff = jnp.minimum(rows, cols), jnp.abs(rows - cols)
+    return jnp.where(diff <= p, band[lo, jnp.minimum(diff, p)], 0.0)
+
+
 _SLICED_DIAGONALS = 64  # banded_matvec: up to this many diagonals a loop over them, past it a dense product
 
 
@@ -98,10 +105,7 @@ def banded_matvec(band, x):
     # x[j +- r] 117 ms, the loop unrolled 11 ms but 7.5 s to compile in reverse mode.
     n, q = band.shape
     if q > _SLICED_DIAGONALS:  # a wide band (a dense matrix's): rebuild A, one product
-        i, j = _index((n, n), 0), _index((n, n), 1)
-        diff = jnp.abs(i - j)
-        dense = jnp.where(diff < q, band[jnp.minimum(i, j), jnp.minimum(diff, q - 1)], 0.0)
-        return dense @ x
+        return _band_entries(band, _index((n, n), 0), _index((n, n), 1)) @ x
     k = x.shape[1]
     zeros = jnp.zeros((q, k), x.dtype)
     x_pad = jnp.concatenate([x, zeros])  # x[j + r] = x_pad[j + r], zero past the end
@@ -134,9 +138,8 @@ def _sweep(band, b, block: int, keep_factor: bool):
     pad = jnp.zeros((extra, q1), band.dtype).at[:, 0].set(1.0)
     padded = jnp.concatenate([band, pad])
 
-    def entries(rows, cols):  # A[rows, cols] from the band (symmetric), zero off the band
-        lo, diff = jnp.minimum(rows, cols), jnp.abs(rows - cols)
-        return jnp.where(diff <= p, padded[lo, jnp.minimum(diff, p)], 0.0)
+    def entries(rows, cols):  # A[rows, cols], the padded rows included
+        return _band_entries(padded, rows, cols)
 
     first = entries(_index((q, q), 0), _index((q, q), 1))  # A[0:q, 0:q]
     # Step i's new rows: A[j + p : j + q, j : j + q] for the next window's start j = (i + 1) m.
