@@ -251,7 +251,7 @@ def test_bad_design_problems_are_rejected(system, call, match, name, value):
 SETTINGS = dict(steps_per_period=64, saves_per_period=8)
 
 
-@pytest.mark.slow  # ~25 s for the design (37 forward-mode solves), ~15 s for the grid
+@pytest.mark.slow  # ~25 s for the design (35 forward-mode solves), ~15 s for the grid
 def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     # The best-sharing sleeve (internal coefficient, smooth stand-in for the gradient) whose peak
     # sleeve stress under the nominal mesh force stays below 40 MPa (a nominal-stress limit;
@@ -269,6 +269,9 @@ def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     )
     assert r.status == "converged", r.message
     assert r.kkt <= r.tol and r.solves == r.evaluations
+    # 35 solves; 63-70 before the line search stopped at the evaluations' rounding (it halved its
+    # step 27 times at the inner minimum, one solve each: LINE_SEARCH_RESOLUTION, docs/validation.md M).
+    assert r.evaluations <= 45
     assert list(r.active) == [True, False, False]
     assert r.multipliers[0] > 0 and np.all(r.multipliers[1:] == 0.0)
 

@@ -555,10 +555,16 @@ def al_steps(
                 state = lbfgs_init(jnp.asarray(v))
                 direction, slope = -grad, -float(grad @ grad)
                 fresh = True
+            # The least decrease a comparison of two evaluations can resolve: the inner
+            # minimum is reached where even a full step predicts less (halving the step
+            # would only compare rounding).
+            resolution = LINE_SEARCH_RESOLUTION * max(abs(float(value)), 1.0)
+            if -slope <= resolution:
+                break
             # A bare gradient has no length scale: its first trial moves v by at most 0.25 rad.
             step = min(1.0, 0.25 / max(float(np.max(np.abs(direction))), 1e-300)) if fresh else 1.0
             fresh = False
-            accepted = False
+            accepted = unresolved = False
             trial, t_value, t_grad = v, value, grad
             while len(cache) < max_evals:
                 trial = v + step * direction
@@ -567,10 +573,11 @@ def al_steps(
                     accepted = True
                     break
                 step *= 0.5
-                if step < 1e-8:
+                unresolved = -step * slope <= resolution
+                if step < 1e-8 or unresolved:
                     break
             if not accepted:
-                stalls += 1
+                stalls += 0 if unresolved else 1  # at the rounding: the inner minimum, not a failure
                 break
             v, value, grad = trial, t_value, t_grad
         s = s_of(v)
@@ -624,6 +631,13 @@ def al_steps(
 
 
 INFEASIBLE_PENALTY = 1e3  # from this penalty on, a stationary point of the violation ends the search
+
+# The line search's resolution, relative to the augmented Lagrangian's value: it stops where
+# a step predicts less decrease than this (about 4500 float64 rounding units). The 1-D dynamic
+# design (tests/test_constrained.py) ended its inner loop at a value of 264 whose trials 1e-12 m
+# apart differed by up to 2.4e-11 (9e-14 relative) against a predicted decrease of 1e-12: the
+# search halved its step 27 times, one load-sharing solve each, on rounding alone.
+LINE_SEARCH_RESOLUTION = 1e-12
 
 
 def _residual_gradient(limit: Limit, grad):
