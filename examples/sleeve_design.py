@@ -15,7 +15,7 @@ distribution: pin-hole tangential positions uniform within +-20 um, ring-mesh er
 +-2 um, planet tooth thickness normal with 5 um standard deviation (common random numbers).
 The dynamics use the paper's own in-plane ring model (the stress always comes from the solid
 model of the ring structure); the p95 is over 8 draws; 4 front points, each anchor from 3
-starts (the coefficient is not convex in the sleeve's dimensions). 23-28 minutes on two CPU cores
+starts (the coefficient is not convex in the sleeve's dimensions). 21-28 minutes on two CPU cores
 (each evaluation is 8 forward-mode solves and a solid-ring stress). The result (examples/sleeve_design.json): the
 lightest design under the stress limit is also the best in p95; the p95 anchor's starts
 stopped at a local minimum that design beats, so `pareto` solved it again from there
