@@ -150,25 +150,40 @@ def test_root_below_base_circle_includes_radial_flank():
         assert float(c[k]) == pytest.approx(float(c_more[k]), rel=1e-6)
 
 
-@pytest.mark.parametrize(
-    "name, mesh",
-    # The ring mesh for the module: with the bores scaled, the teeth alone are
-    # size-invariant (see the next test); the ring's rim and sleeve are not.
-    [
-        pytest.param("module", "ring", marks=pytest.mark.extended),
-        ("face_width", "sun"),
-        ("pressure_angle", "sun"),
-        pytest.param("pressure_angle", "ring", marks=pytest.mark.extended),
-    ],  # ring variants ~50 s each
-)
-def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
-    x0 = {"module": 3.5e-3, "face_width": 88e-3, "pressure_angle": math.radians(20.0)}[name]
+SUN_DESIGN = {"module": 3.5e-3, "face_width": 88e-3, "pressure_angle": math.radians(20.0)}
+
+
+@pytest.fixture(scope="module")
+def sun_mean_and_gradient():
+    # The sun mesh's mean stiffness and its gradient in the module, face width and pressure
+    # angle: one compiled program (one reverse pass gives all three; eager, jax.grad would
+    # compile the tables' JVP and its transpose as programs of their own), shared below.
+    def f(design):
+        return jg.mean_mesh_stiffness(paper_ring_system(**design), "sun")
+
+    program = jax.jit(jax.value_and_grad(f))
+    return lambda **changes: program({k: jnp.asarray(changes.get(k, v)) for k, v in SUN_DESIGN.items()})
+
+
+@pytest.mark.parametrize("name", ["face_width", "pressure_angle"])
+def test_grad_of_sun_mean_stiffness_matches_finite_difference(sun_mean_and_gradient, name):
+    x0 = SUN_DESIGN[name]
+    g = float(sun_mean_and_gradient()[1][name])
+    h = 1e-4 * x0  # truncation ~1e-8
+    up, down = (float(sun_mean_and_gradient(**{name: x0 + d})[0]) for d in (h, -h))
+    assert g == pytest.approx((up - down) / (2 * h), rel=1e-6)
+
+
+@pytest.mark.extended  # ~50 s each
+@pytest.mark.parametrize("name", ["module", "pressure_angle"])
+def test_grad_of_ring_mean_stiffness_matches_finite_difference(name):
+    # The ring mesh for the module: with the bores scaled, the teeth alone are size-invariant
+    # (see the next test); the ring's rim and sleeve are not.
+    x0 = SUN_DESIGN[name]
 
     def f(x):
-        return jg.mean_mesh_stiffness(paper_ring_system(**{name: x}), mesh, bolt_angle=0.05)
+        return jg.mean_mesh_stiffness(paper_ring_system(**{name: x}), "ring", bolt_angle=0.05)
 
-    # One compiled program for the values and the gradient (eager, jax.grad would compile
-    # the tables' JVP and its transpose as programs of their own).
     value_and_grad = jax.jit(jax.value_and_grad(f))
     g = float(value_and_grad(jnp.asarray(x0))[1])
     # Step 1e-4: truncation ~1e-8; smaller steps meet round-off of the bolted-ring
@@ -178,13 +193,11 @@ def test_grad_of_mean_stiffness_matches_finite_difference(name, mesh):
     assert g == pytest.approx(fd, rel=1e-6)
 
 
-def test_tooth_stiffness_is_size_invariant():
+def test_tooth_stiffness_is_size_invariant(sun_mean_and_gradient):
     # k/B depends on the tooth shape only: scaling the module (bores scale with
     # it in the preset) leaves the sun mesh unchanged, d ln k / d ln m = 0.
-    f = lambda m: jg.mean_mesh_stiffness(paper_ring_system(module=m), "sun")  # noqa: E731
-    m0 = 3.5e-3
-    k, dk = jax.jit(jax.value_and_grad(f))(m0)
-    elasticity = float(dk) * m0 / float(k)
+    k, grads = sun_mean_and_gradient()
+    elasticity = float(grads["module"]) * SUN_DESIGN["module"] / float(k)
     assert abs(elasticity) < 1e-9
 
 
