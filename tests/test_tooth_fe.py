@@ -29,8 +29,15 @@ def _pe(gear, radii):
     )
 
 
-@pytest.mark.slow  # ~7 s (z = 48 and 100 and the ring: benchmarks/tooth_fe.py, docs/validation.md N)
-@pytest.mark.parametrize("name", ["external z=20"])
+@pytest.mark.parametrize(
+    "name",
+    # ~6 s each; z = 100 ~22 s (400k unknowns); the ring: benchmarks/tooth_fe.py, docs/validation.md N.
+    [
+        pytest.param("external z=20", marks=pytest.mark.slow),
+        pytest.param("external z=48", marks=pytest.mark.slow),
+        pytest.param("external z=100", marks=pytest.mark.extended),
+    ],
+)
 def test_energy_method_tooth_within_ten_percent_of_fe(name):
     # Issue 18 acceptance: the PE single-tooth compliance (generated profile, plane strain) within
     # 10 % of the 2-D FE tooth at five load positions; the FE's own mesh change below 1 %.
