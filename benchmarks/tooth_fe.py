@@ -9,7 +9,8 @@ Delaunay point sets differ from mesh to mesh, so the sequence is not monotone at
 level and no extrapolation is made); the displacement of the point where the force's line
 crosses the tooth's centre line (`jaxgear.fe.tooth_compliance`).
 PE: `jaxgear.tooth_compliances(..., ToothModel("generated", "strain"), at="axis")`, the same
-point. Each gear once more with its loaded tooth made rigid (`rigid_tooth=True`): that solve is
+point; for the ring `ToothModel("generated", "strain", ring_root="rim")`, its root on the rim
+held at the rim's outer radius as in the FE (`pe_axis_no_root_m_per_N`: without that term). Each gear once more with its loaded tooth made rigid (`rigid_tooth=True`): that solve is
 the body's (or the ring's rim's) share, the difference the tooth's own compliance on its body,
 to set beside the energy method's foundation and beam terms. docs/validation.md N.
 
@@ -35,6 +36,12 @@ ALPHA = math.radians(20.0)
 SIZES = (1 / 9, 1 / 13.5, 1 / 20)  # tooth mesh sizes, in modules
 FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
 STRAIN = jg.ToothModel("generated", "strain")
+RIM_ROOT = jg.ToothModel("generated", "strain", ring_root="rim")
+
+
+def model_for(gear):
+    """The PE tooth the FE gear represents: the ring's rim is held at its outer radius in both."""
+    return RIM_ROOT if gear.internal else STRAIN
 
 
 def gears():
@@ -83,17 +90,18 @@ def main():
         best = c[-1]
         spread = (c.max(axis=0) - c.min(axis=0)) / best
         rigid = fe.tooth_compliance(gear, mat, radii, SIZES[-1] * M, rigid_tooth=True).compliance
-        parts = [jg.tooth_compliances(gear, mat, r, 16, STRAIN, at="axis") for r in radii]
+        model = model_for(gear)
+        parts = [jg.tooth_compliances(gear, mat, r, 16, model, at="axis") for r in radii]
         pe_beam = np.array([float(p["bending"] + p["shear"] + p["axial"]) for p in parts])
         pe_foundation = np.array([float(p["foundation"]) for p in parts])
         pe_axis = np.array(
             [
-                sum(float(v) for v in jg.tooth_compliances(gear, mat, r, 16, STRAIN, at="axis").values())
+                sum(float(v) for v in jg.tooth_compliances(gear, mat, r, 16, model, at="axis").values())
                 for r in radii
             ]
         )
         pe_contact = np.array(
-            [sum(float(v) for v in jg.tooth_compliances(gear, mat, r, 16, STRAIN).values()) for r in radii]
+            [sum(float(v) for v in jg.tooth_compliances(gear, mat, r, 16, model).values()) for r in radii]
         )
         row = {
             "gear": name,
@@ -109,6 +117,8 @@ def main():
             "pe_over_fe": (pe_axis / best).tolist(),
             "n_dofs": [r.n_dofs for r in runs],
         }
+        if gear.internal:
+            row["pe_axis_no_root_m_per_N"] = (pe_axis - pe_foundation).tolist()
         results.append(row)
         for i, r in enumerate(radii):
             print(

@@ -5,7 +5,8 @@ Three external pairs (48/57 m3.5 b88, 20/40 m4 b40, 30/30 m2 b20) and the paper'
 (`ToothModel("involute", "stress")`, the paper's sources) and the generated tooth (the default
 `ToothModel()`, i.e. `("generated", "auto")`: trochoidal fillet, plane strain for faces of 5
 modules and more) for ISO 53 profiles A (rho_fP = 0.38 m) and
-C (0.25 m). Bores r_f / 2 (h_f = 2). ISO: method B, x = 0, solid blanks, C_B = 0.975, internal
+C (0.25 m), and the generated tooth with the ring tooth's root on its rim held at the rim's
+outer radius (`ToothModel(ring_root="rim")`; the external pairs as the generated tooth). Bores r_f / 2 (h_f = 2). ISO: method B, x = 0, solid blanks, C_B = 0.975, internal
 gears with z_n2 -> infinity (docs/validation.md B and N).
 
     .venv/bin/python benchmarks/tooth_iso.py --json benchmarks/tooth_iso.json
@@ -24,7 +25,12 @@ from jaxgear._gears.mesh import cycle_mean, rigid_mesh_stiffness_at  # noqa: E40
 
 ALPHA = math.radians(20.0)
 PAIRS = ((48, 57, 3.5e-3, 88e-3), (20, 40, 4e-3, 40e-3), (30, 30, 2e-3, 20e-3))
-MODELS = {"involute, plane stress": jg.ToothModel("involute", "stress"), "generated, auto": jg.ToothModel()}
+MODELS = {
+    "involute, plane stress": jg.ToothModel("involute", "stress"),
+    "generated, auto": jg.ToothModel(),
+    # The ring tooth's root on its rim held at the rim's outer radius (external pairs: as above).
+    "generated, auto, ring root on its rim": jg.ToothModel(ring_root="rim"),
+}
 
 
 def iso_c_gamma_alpha(z1, z2, eps):

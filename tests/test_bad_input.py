@@ -411,6 +411,18 @@ CATALOGUE = [
         r"plane='membrane' is invalid: it must be one of \('auto', 'strain', 'stress'\)",
     ),
     Case(
+        "tooth_ring_root",
+        "an unknown ring-tooth root",
+        lambda: jg.ToothModel(ring_root="hub"),
+        r"ring_root='hub' is invalid: it must be one of \('structure', 'rim'\)",
+    ),
+    Case(
+        "ring_root_with_flexible_ring",
+        "the ring tooth's root on its rim beside a flexible ring",
+        lambda: jg.mesh_stiffness(jg.paper_system(tooth_model=jg.ToothModel(ring_root="rim")), "ring"),
+        r"tooth_model.ring_root='rim' is invalid with a flexible ring: .* \(rule: use it with rigid_ring=True",
+    ),
+    Case(
         "cutter_too_large",
         "a pinion-type cutter too large for its internal gear",
         lambda: _gear(60, True, cutter_teeth=55),

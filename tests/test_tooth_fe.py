@@ -14,7 +14,7 @@ import jaxgear as jg  # noqa: E402
 import jaxgear.fe as fe  # noqa: E402
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent / "benchmarks"))
-from tooth_fe import STRAIN, gears, load_radii  # noqa: E402
+from tooth_fe import gears, load_radii, model_for  # noqa: E402
 
 M = 3.5e-3
 
@@ -23,7 +23,7 @@ def _pe(gear, radii):
     mat = jg.steel()
     return np.array(
         [
-            sum(float(v) for v in jg.tooth_compliances(gear, mat, r, 16, STRAIN, at="axis").values())
+            sum(float(v) for v in jg.tooth_compliances(gear, mat, r, 16, model_for(gear), at="axis").values())
             for r in radii
         ]
     )
@@ -31,16 +31,19 @@ def _pe(gear, radii):
 
 @pytest.mark.parametrize(
     "name",
-    # ~6 s each; z = 100 ~22 s (400k unknowns); the ring: benchmarks/tooth_fe.py, docs/validation.md N.
+    # ~6 s each; the ring ~15 s (254k unknowns); z = 100 ~22 s (400k); docs/validation.md N.
     [
         pytest.param("external z=20", marks=pytest.mark.slow),
         pytest.param("external z=48", marks=pytest.mark.slow),
+        pytest.param("ring z=162", marks=pytest.mark.slow),
         pytest.param("external z=100", marks=pytest.mark.extended),
     ],
 )
 def test_energy_method_tooth_within_ten_percent_of_fe(name):
     # Issue 18 acceptance: the PE single-tooth compliance (generated profile, plane strain) within
-    # 10 % of the 2-D FE tooth at five load positions; the FE's own mesh change below 1 %.
+    # 10 % of the 2-D FE tooth at five load positions; the FE's own mesh change below 1 %. The
+    # ring's rim is held at its outer radius in the FE, so its PE tooth has its root on that rim
+    # (ToothModel(ring_root="rim"); 0.950-1.060 of the FE at m/20, benchmarks/tooth_fe.json).
     gear = gears()[name]
     radii = load_radii(gear)
     fine = fe.tooth_compliance(gear, jg.steel(), radii, M / 13.5)
@@ -49,9 +52,13 @@ def test_energy_method_tooth_within_ten_percent_of_fe(name):
         assert np.max(np.abs(fine.compliance / coarse.compliance - 1)) < 0.01
     ratio = _pe(gear, radii) / fine.compliance
     assert np.all(np.abs(ratio - 1) < 0.10), ratio
-    # The force's line crosses the centre line inside the tooth, below the contact point.
+    # The force's line crosses the centre line inside the tooth, between the contact point and the
+    # root (an internal tooth's root is outside it).
     assert np.allclose(fine.axis_point[:, 0], 0.0, atol=1e-12)
-    assert np.all(fine.axis_point[:, 1] < radii)
+    if gear.internal:
+        assert np.all((radii < fine.axis_point[:, 1]) & (fine.axis_point[:, 1] < float(gear.root_radius)))
+    else:
+        assert np.all(fine.axis_point[:, 1] < radii)
     assert fine.min_angle_deg > 15
 
 

@@ -15,7 +15,9 @@ $$\\frac{1}{k} = \\frac{1}{k_h} + \\sum_{\\text{gears}} \\Big(\\frac{1}{k_b} + \
   with $I = (2h)^3B/12$ and $A = 2hB$, $h(\\xi)$ the half-thickness.
 - Fillet foundation of external gears: Sainsot, Velex & Duverger (2004).
   The ring's foundation is its flexible rim (`jaxgear.ring_structural_stiffness`),
-  not this term.
+  not this term; with `ToothModel(ring_root="rim")` (a ring held at its rim's
+  outer radius, `rigid_ring=True`) it is the rim's own root compliance, an
+  annulus under Sainsot's root stresses solved exactly (`rim.py`).
 
 Tooth shape (`ToothModel.profile`):
 
@@ -58,10 +60,12 @@ from .._core.quadrature import integrate
 from .gear import SpurGear
 from .material import Material
 from .profile import fillet
+from .rim import rim_root_compliances
 
 WIDE_FACE = 5.0  # plane strain from B = 5 m up ("auto")
 PROFILES = ("generated", "involute")
 PLANES = ("auto", "strain", "stress")
+RING_ROOTS = ("structure", "rim")
 
 
 class ToothModel(eqx.Module):
@@ -73,16 +77,26 @@ class ToothModel(eqx.Module):
       `"involute"` (the involute or a radial flank carried to the root circle).
     - `plane`: `"auto"` (default; plane strain for faces of at least `WIDE_FACE`
       modules), `"strain"` or `"stress"`.
+    - `ring_root`: an internal tooth's root. `"structure"` (default): the
+      ring's structure model carries its rim (`RingStructure`, in series with
+      the teeth); with `rigid_ring=True` the rim is rigid. `"rim"`: the tooth's
+      root compliance on its rim held at the rim's outer radius (`rim.py`: an
+      annulus under Sainsot's root stresses), for a ring gear in a rigid
+      housing; only with `rigid_ring=True` (beside a flexible ring structure the
+      rim would count twice).
     """
 
     profile: str = eqx.field(static=True, default="generated")
     plane: str = eqx.field(static=True, default="auto")
+    ring_root: str = eqx.field(static=True, default="structure")
 
     def __check_init__(self):
         if self.profile not in PROFILES:
             raise ValueError(f"profile={self.profile!r} is invalid: it must be one of {PROFILES}.")
         if self.plane not in PLANES:
             raise ValueError(f"plane={self.plane!r} is invalid: it must be one of {PLANES}.")
+        if self.ring_root not in RING_ROOTS:
+            raise ValueError(f"ring_root={self.ring_root!r} is invalid: it must be one of {RING_ROOTS}.")
 
     def bending_modulus(self, gear: SpurGear, material: Material):
         """$E$ or $E/(1-\\nu^2)$ (Pa) for the bending and axial terms of `gear`."""
@@ -93,6 +107,16 @@ class ToothModel(eqx.Module):
         if self.plane == "stress":
             return e
         return jnp.where(gear.face_width >= WIDE_FACE * gear.module, strain, e)
+
+    def kolosov(self, gear: SpurGear, material: Material):
+        """Kolosov's $\\kappa$ (-): $3 - 4\\nu$ in plane strain, $(3 - \\nu)/(1 + \\nu)$ in plane stress."""
+        nu = material.poisson_ratio
+        strain, stress = 3.0 - 4.0 * nu, (3.0 - nu) / (1.0 + nu)
+        if self.plane == "strain":
+            return strain
+        if self.plane == "stress":
+            return stress
+        return jnp.where(gear.face_width >= WIDE_FACE * gear.module, strain, stress)
 
 
 # Sainsot, Velex & Duverger (2004), Table: X* = A/θf² + B hf² + C hf/θf + D/θf + E hf + F.
@@ -201,7 +225,7 @@ def tooth_compliances(
       bisection).
 
     **Returns:** a dict of compliances (m/N) `bending`, `shear`, `axial`,
-    `foundation` (zero for an internal gear), each for a unit normal force.
+    `foundation` (for an internal gear zero, or with `ring_root="rim"` its rim's; `rim.py`), each for a unit normal force.
     """
     if at not in ("contact", "axis"):
         raise ValueError(f"at={at!r} is invalid: it must be 'contact' or 'axis'.")
@@ -225,6 +249,7 @@ def tooth_compliances(
     elif gear.internal:
         alpha1 = alpha_c + beta_c
         alpha_f = gear.pressure_angle_at(rf)
+        theta_root = gear.half_tooth_angle(alpha_f)
         x_root = _involute_point(gear, alpha_f)[2]
         xi_c = x_root - xc_abs
         # Involute from the contact point (xi = xi_c) to the root (xi = 0).
@@ -300,7 +325,16 @@ def tooth_compliances(
 
         parts = parts + segment(on_fillet, xi_fillet, t_deep, 1.0, t_deep, 1.0)
 
-    if gear.internal:
+    if gear.internal and model.ring_root == "rim":
+        # The rim held at its outer radius under the root section's stresses (rim.py); u_f from the
+        # root circle to where the force's line meets the tooth axis, towards the tip.
+        u_f = rf - xc_abs - hc * jnp.tan(alpha1)
+        c_rr, c_tt, c_tm, c_mm = rim_root_compliances(
+            gear.rim_radius / rf, theta_root, model.kolosov(gear, material)
+        )
+        lever = u_f / rf
+        foundation = (sa**2 * c_rr + ca**2 * (c_tt + 2.0 * c_tm * lever + c_mm * lever**2)) / (g * b)
+    elif gear.internal:
         foundation = jnp.zeros_like(parts[0])
     else:
         theta_f = theta_root

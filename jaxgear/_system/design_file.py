@@ -268,6 +268,14 @@ PLANETARY_SECTIONS: dict[str, tuple[Key, ...]] = {
             attr="plane",
             description='"auto" (plane strain for faces of at least 5 modules), "strain" or "stress"',
         ),
+        _k(
+            "tooth_ring_root",
+            "tooth",
+            "str",
+            default="structure",
+            attr="ring_root",
+            description='"structure" (the ring\'s structure model carries its rim) or "rim" (the ring tooth\'s root on its rim held at its outer radius; rigid ring only)',
+        ),
         *_DAMPING,
     ),
     "material": (
@@ -600,7 +608,7 @@ def _build(kind: str, v: dict[str, dict[str, Any]], path: str):
         gears=gears,
         material=make(Material, "material", "[material]"),
         ring_structure=make(RingStructure, "structure", "[ring_structure]"),
-        tooth_model=make(ToothModel, "tooth", "[stage] tooth_profile, tooth_plane"),
+        tooth_model=make(ToothModel, "tooth", "[stage] tooth_profile, tooth_plane, tooth_ring_root"),
         dynamics=dynamics,
         operating=make(OperatingPoint, "operating", "[operating]"),
         errors=make(ErrorModel, "errors", "[errors]"),

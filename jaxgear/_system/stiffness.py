@@ -116,6 +116,7 @@ def stiffness_tables(system: PlanetarySystem, *, rigid_ring: bool = False) -> St
     sun, ring = pair_table_of(system, "sun"), pair_table_of(system, "ring")
     if rigid_ring:
         return StiffnessTables(sun, ring, None)
+    _check_ring_root(system)
     span = 2 * math.pi / system.ring_structure.n_bolts
     angles = chebyshev_points(0.0, span, RING_DEGREE)
     return StiffnessTables(sun, ring, _fit(ring_structural_stiffness(system, angles), span))
@@ -126,10 +127,22 @@ def _fit(values, span):
     return chebyshev_from_values(values, 0.0, span)
 
 
+def _check_ring_root(system: PlanetarySystem):
+    # The ring's rim once: held at its outer radius under the tooth (ring_root="rim") or in the
+    # ring's structure model, not both.
+    if system.tooth_model.ring_root == "rim":
+        raise ValueError(
+            "tooth_model.ring_root='rim' is invalid with a flexible ring: it holds the ring's rim at its "
+            "outer radius, and the ring's structure model carries the rim too (rule: use it with "
+            "rigid_ring=True, or ring_root='structure' with the flexible ring)."
+        )
+
+
 def _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve):
     """$K_{fr}$ at `bolt_angle`, or None where the mesh has no ring compliance."""
     if mesh == "sun" or rigid_ring or (rigid_rim and rigid_sleeve):
         return None
+    _check_ring_root(system)
     return ring_structural_stiffness(system, bolt_angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve)
 
 

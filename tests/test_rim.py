@@ -1,0 +1,173 @@
+"""The ring tooth's root on its rim (`ToothModel(ring_root="rim")`, `jaxgear/_gears/rim.py`;
+docs/validation.md N): the annulus under Sainsot's root stresses, against its thin-layer limit,
+the 2-D finite-element gear with the loaded tooth rigid, and finite differences."""
+
+import json
+import math
+import pathlib
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxgear as jg
+from jaxgear._gears.tooth import _involute_point
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from tooth_fe import gears  # noqa: E402
+
+RIM = jg.ToothModel("generated", "strain", ring_root="rim")
+FE = {row["gear"]: row for row in json.loads((ROOT / "benchmarks" / "tooth_fe.json").read_text())["results"]}
+_compliances = jax.jit(jg.rim_root_compliances, static_argnums=3)
+
+
+@jax.jit
+def _ring_parts(radii):
+    # The ring tooth's compliances along the force at its axis point (as the FE measures), per load
+    # radius, with and without the root on its rim: one program.
+    ring, mat = gears()["ring z=162"], jg.steel()
+
+    def parts(model):
+        return jax.vmap(lambda r: jg.tooth_compliances(ring, mat, r, 16, model, at="axis"))(radii)
+
+    return parts(RIM), parts(jg.ToothModel("generated", "strain"))
+
+
+def test_thin_rim_is_a_confined_layer():
+    # Exact limit: a rim of thickness t << s_f held on its far face compresses and shears as a layer,
+    # u_r = p t / (lambda + 2 mu), u_theta = q t / mu; the moment's linear pressure likewise, so in
+    # rim.py's units (mu = 1, r_f = 1, s_f = 2 theta_p): c_rr = t / ((lambda + 2) s_f),
+    # c_tt = t / s_f, c_mm = 12 t / ((lambda + 2) s_f^3), c_tm = 0. Edge effects are O(t / s_f) = 1e-3,
+    # the harmonic tail O(1 / (theta_p N)): 0.5 %.
+    theta_p, t, nu = 0.05, 1e-4, 0.3
+    kappa = 3.0 - 4.0 * nu
+    lam = (3.0 - kappa) / (kappa - 1.0)
+    s_f = 2.0 * theta_p
+    for rho in (1.0 + t, 1.0 - t):  # held outside (a ring gear) and inside (an external gear)
+        c_rr, c_tt, c_tm, c_mm = (float(c) for c in _compliances(rho, theta_p, kappa, 16384))
+        assert c_rr == pytest.approx(t / ((lam + 2.0) * s_f), rel=5e-3)
+        assert c_tt == pytest.approx(t / s_f, rel=5e-3)
+        assert c_mm == pytest.approx(12.0 * t / ((lam + 2.0) * s_f**3), rel=5e-3)
+        assert abs(c_tm) < 5e-3 * math.sqrt(c_tt * c_mm)
+
+
+def test_rim_compliance_converges_in_its_harmonics():
+    # The linear stress's series converges as 1/N^2 (rim.py): on the paper's ring 4096 harmonics
+    # are within 2e-4 of 16384.
+    ring = jg.paper_system().gears.ring
+    args = (ring.rim_radius / ring.root_radius, jg.fillet(ring).root_half_angle, 3.0 - 4.0 * 0.3)
+    a = np.array(_compliances(*args, 4096))
+    b = np.array(_compliances(*args, 16384))
+    assert np.max(np.abs(a / b - 1)) < 2e-4
+
+
+def _foundation_of_annulus(gear, radii):
+    # An external gear's rim held at its bore, by the same annulus (rho < 1), for the derivation's check:
+    # the lever's sign is the external tooth's (its tip points outwards).
+    mat = jg.steel()
+    rf = float(gear.root_radius)
+    c = [
+        float(x)
+        for x in _compliances(float(gear.rim_radius) / rf, jg.fillet(gear).root_half_angle, 1.8, 4096)
+    ]
+    out = []
+    for r in radii:
+        alpha_c = gear.pressure_angle_at(r)
+        _, beta, x, h, _ = _involute_point(gear, alpha_c)
+        a1 = float(alpha_c - beta)
+        lever = -(float(x) - float(h) * math.tan(a1) - rf) / rf
+        ca, sa = math.cos(a1), math.sin(a1)
+        out.append(
+            (sa**2 * c[0] + ca**2 * (c[1] + 2 * c[2] * lever + c[3] * lever**2))
+            / float(mat.shear_modulus * gear.face_width)
+        )
+    return np.array(out)
+
+
+def test_rim_root_matches_the_fe_rigid_tooth_share():
+    # Anchor: docs/validation.md N, benchmarks/tooth_fe.json (2-D FE, plane strain, m/20 mesh, the
+    # loaded tooth 1e4 times stiffer: the body's share). The ring (rim held at its outer radius):
+    # 1.06-1.11 of the FE at five load positions; the same annulus held at an external gear's bore
+    # r_f/2: 0.88-1.05 (z = 20, 48, 100). Asserted: within 12 %.
+    g = gears()
+    found = _ring_parts(np.array(FE["ring z=162"]["contact_radius_mm"]) * 1e-3)[0]["foundation"]
+    ratio = np.asarray(found) / np.array(FE["ring z=162"]["fe_rigid_tooth_m_per_N"])
+    assert np.all(np.abs(ratio - 1) < 0.12), ratio
+    assert np.all(np.diff(np.asarray(found)) > 0)  # the lever, and the moment, grow towards the tip
+    for name in ("external z=20", "external z=48", "external z=100"):
+        radii = np.array(FE[name]["contact_radius_mm"]) * 1e-3
+        ratio = _foundation_of_annulus(g[name], radii) / np.array(FE[name]["fe_rigid_tooth_m_per_N"])
+        assert np.all(np.abs(ratio - 1) < 0.12), (name, ratio)
+
+
+def test_ring_tooth_on_its_rim_within_ten_percent_of_fe():
+    # Issue 18 acceptance for the ring tooth: the PE compliance (beam + root on its rim) within 10 %
+    # of the 2-D FE gear (rim held at its outer radius; benchmarks/tooth_fe.json, m/20) at every
+    # load position: 0.950-1.060. Without the root term the PE is 0.044-0.643 of it.
+    fe_total = np.array(FE["ring z=162"]["fe_m_per_N"][-1])
+    rim, structure = _ring_parts(np.array(FE["ring z=162"]["contact_radius_mm"]) * 1e-3)
+    for parts, band in ((rim, (0.9, 1.1)), (structure, (0.0, 0.7))):
+        pe = np.asarray(sum(parts.values()))
+        assert np.all((band[0] < pe / fe_total) & (pe / fe_total < band[1])), pe / fe_total
+
+
+@pytest.mark.slow  # ~14 s: a reverse-mode compilation of the generated ring tooth
+def test_ring_root_gradients_match_finite_differences():
+    # d(root compliance)/d(module, pressure angle, shift, tip radius, rim radius), float64, central
+    # differences, 1e-5 relative (issue 18's gradient acceptance; the rim radius is the rim thickness).
+    mat = jg.steel()
+    base = {
+        "module": 3.5e-3,
+        "pressure_angle": math.radians(20.0),
+        "profile_shift": 0.1,
+        "fillet_radius_coefficient": 0.3,
+        "rim_radius": 0.31,
+    }
+
+    def foundation(p):
+        g = jg.SpurGear(
+            162,
+            module=p["module"],
+            pressure_angle=p["pressure_angle"],
+            face_width=88e-3,
+            rim_radius=p["rim_radius"],
+            internal=True,
+            profile_shift=p["profile_shift"],
+            fillet_radius_coefficient=p["fillet_radius_coefficient"],
+        )
+        return jg.tooth_compliances(g, mat, g.pitch_radius, 16, RIM)["foundation"] * 1e10
+
+    p0 = {k: jnp.asarray(v) for k, v in base.items()}
+    value, grad = jax.jit(jax.value_and_grad(foundation))(p0)
+    assert 0.5 < float(value) < 2.0
+    for name, v in base.items():
+        h = 1e-5 * abs(v)
+        fd = (
+            float(foundation(dict(p0, **{name: p0[name] + h})))
+            - float(foundation(dict(p0, **{name: p0[name] - h})))
+        ) / (2 * h)
+        assert float(grad[name]) == pytest.approx(fd, rel=1e-5), name
+
+
+def test_ring_root_on_its_rim_needs_a_rigid_ring():
+    # The rim once: ring_root="rim" beside a flexible ring structure would count it twice.
+    s = jg.paper_system(tooth_model=RIM)
+    with pytest.raises(ValueError, match=r"ring_root='rim' is invalid with a flexible ring.*rigid_ring=True"):
+        jg.mesh_stiffness(s, "ring")
+    with pytest.raises(ValueError, match=r"ring_root='rim'"):
+        jg.load_sharing(s)
+    with pytest.raises(ValueError, match=r"ring_root='x' is invalid: it must be one of"):
+        jg.ToothModel(ring_root="x")
+    rigid = float(jg.mesh_stiffness(s, "ring", rigid_ring=True).mean)
+    structure = float(jg.mesh_stiffness(jg.paper_system(), "ring", rigid_ring=True).mean)
+    # The paper's ring mesh with its rim held outside: 3.402 -> 2.764 GN/m (docs/validation.md N).
+    assert 0.75 < rigid / structure < 0.88
+    # Against ISO 6336-1's theoretical stiffness (docs/validation.md B and N: method B, x = 0,
+    # C_B = 0.975, C_M = 1, the internal gear as z_n2 -> infinity): within 0.85-1.15 with the root
+    # on its rim (0.948), 1.167 without it. Against c_gamma_alpha (C_M = 0.8): 1.185 and 1.458.
+    eps = float(jg.contact_ratio(s.gears, "ring"))
+    iso = (1 / (0.04723 + 0.15551 / 57)) * 0.975 * (0.75 * eps + 0.25) * 88.0 * 1e6  # N/m
+    assert 0.85 < rigid / iso < 1.0 < 1.15 < structure / iso
