@@ -176,38 +176,47 @@ GRAD_PARAMS = ("module", "pressure_angle", "profile_shift", "fillet_radius_coeff
 @pytest.mark.parametrize("internal", [False, True])
 def test_generated_compliance_gradients_match_finite_differences(internal):
     # Issue 18 acceptance: d(compliance)/d(module, pressure angle, shift, tip radius), float64,
-    # against central differences, 1e-5 relative.
+    # against central differences, 1e-5 relative. The internal tooth with its root on its rim
+    # (ToothModel(ring_root="rim"), jaxgear/_gears/rim.py), so the rim radius (the rim's
+    # thickness) is a parameter too.
     mat = jg.steel()
     base = {"module": 3.5e-3, "pressure_angle": ALPHA, "profile_shift": 0.1, "fillet_radius_coefficient": 0.3}
+    if internal:
+        base["rim_radius"] = 0.31
     z = 162 if internal else 40
 
-    def total(p):
-        g = jg.SpurGear(
+    def gear(p):
+        return jg.SpurGear(
             z,
             module=p["module"],
             pressure_angle=p["pressure_angle"],
             face_width=88e-3,
-            rim_radius=0.33 if internal else 0.03,
+            rim_radius=p["rim_radius"] if internal else 0.03,
             internal=internal,
             profile_shift=p["profile_shift"],
             fillet_radius_coefficient=p["fillet_radius_coefficient"],
         )
-        c = jg.tooth_compliances(g, mat, g.pitch_radius, 16, GENERATED)
+
+    def total(p, model=jg.ToothModel(ring_root="rim") if internal else GENERATED):
+        g = gear(p)
+        c = jg.tooth_compliances(g, mat, g.pitch_radius, 16, model)
         return (c["bending"] + c["shear"] + c["axial"] + c["foundation"]) * 1e9
 
     p0 = {k: jnp.asarray(v) for k, v in base.items()}
-    grad = jax.jit(jax.grad(total))(p0)
-    for name in GRAD_PARAMS:
+    value, grad = jax.jit(jax.value_and_grad(total))(p0)
+    at = jax.jit(total)
+    if internal:
+        # A plane tooth's compliance per unit face width is scale-free: with no root term the
+        # internal tooth's (the beam's) does not depend on the module at all.
+        beam = jax.jit(lambda p: total(p, GENERATED))
+        scaled = dict(p0, module=p0["module"] * 1.5)
+        assert float(beam(scaled)) == pytest.approx(float(beam(p0)), rel=1e-10)
+        assert float(value) > 1.5 * float(beam(p0))  # the root on its rim: 0.49 of the total at the pitch point
+    for name in base:
         h = 1e-5 * max(abs(base[name]), 0.1)
         up = dict(p0, **{name: p0[name] + h})
         down = dict(p0, **{name: p0[name] - h})
-        fd = (float(total(up)) - float(total(down))) / (2 * h)
-        if internal and name == "module":
-            # A plane tooth's compliance per unit face width is scale-free: with no rim term the
-            # internal tooth's does not depend on the module at all (d/dm = 0 exactly).
-            scale = float(total(p0)) / base["module"]
-            assert abs(float(grad[name])) < 1e-9 * scale and abs(fd) < 1e-6 * scale
-            continue
+        fd = (float(at(up)) - float(at(down))) / (2 * h)
         assert float(grad[name]) == pytest.approx(fd, rel=1e-5), name
 
 

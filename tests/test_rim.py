@@ -1,6 +1,6 @@
 """The ring tooth's root on its rim (`ToothModel(ring_root="rim")`, `jaxgear/_gears/rim.py`;
 docs/validation.md N): the annulus under Sainsot's root stresses, against its thin-layer limit,
-the 2-D finite-element gear with the loaded tooth rigid, and finite differences."""
+and the 2-D finite-element gear with the loaded tooth rigid (its gradients: tests/test_profile.py)."""
 
 import json
 import math
@@ -8,7 +8,6 @@ import pathlib
 import sys
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -54,6 +53,7 @@ def test_thin_rim_is_a_confined_layer():
         assert abs(c_tm) < 5e-3 * math.sqrt(c_tt * c_mm)
 
 
+@pytest.mark.slow  # ~4 s: 16384 harmonics
 def test_rim_compliance_converges_in_its_harmonics():
     # The linear stress's series converges as 1/N^2 (rim.py): on the paper's ring 4096 harmonics
     # are within 2e-4 of 16384.
@@ -114,44 +114,6 @@ def test_ring_tooth_on_its_rim_within_ten_percent_of_fe():
         assert np.all((band[0] < pe / fe_total) & (pe / fe_total < band[1])), pe / fe_total
 
 
-@pytest.mark.slow  # ~14 s: a reverse-mode compilation of the generated ring tooth
-def test_ring_root_gradients_match_finite_differences():
-    # d(root compliance)/d(module, pressure angle, shift, tip radius, rim radius), float64, central
-    # differences, 1e-5 relative (issue 18's gradient acceptance; the rim radius is the rim thickness).
-    mat = jg.steel()
-    base = {
-        "module": 3.5e-3,
-        "pressure_angle": math.radians(20.0),
-        "profile_shift": 0.1,
-        "fillet_radius_coefficient": 0.3,
-        "rim_radius": 0.31,
-    }
-
-    def foundation(p):
-        g = jg.SpurGear(
-            162,
-            module=p["module"],
-            pressure_angle=p["pressure_angle"],
-            face_width=88e-3,
-            rim_radius=p["rim_radius"],
-            internal=True,
-            profile_shift=p["profile_shift"],
-            fillet_radius_coefficient=p["fillet_radius_coefficient"],
-        )
-        return jg.tooth_compliances(g, mat, g.pitch_radius, 16, RIM)["foundation"] * 1e10
-
-    p0 = {k: jnp.asarray(v) for k, v in base.items()}
-    value, grad = jax.jit(jax.value_and_grad(foundation))(p0)
-    assert 0.5 < float(value) < 2.0
-    for name, v in base.items():
-        h = 1e-5 * abs(v)
-        fd = (
-            float(foundation(dict(p0, **{name: p0[name] + h})))
-            - float(foundation(dict(p0, **{name: p0[name] - h})))
-        ) / (2 * h)
-        assert float(grad[name]) == pytest.approx(fd, rel=1e-5), name
-
-
 def test_ring_root_on_its_rim_needs_a_rigid_ring():
     # The rim once: ring_root="rim" beside a flexible ring structure would count it twice.
     s = jg.paper_system(tooth_model=RIM)
@@ -161,6 +123,11 @@ def test_ring_root_on_its_rim_needs_a_rigid_ring():
         jg.load_sharing(s)
     with pytest.raises(ValueError, match=r"ring_root='x' is invalid: it must be one of"):
         jg.ToothModel(ring_root="x")
+
+
+@pytest.mark.slow  # ~7 s: the ring's pair table with the root term
+def test_ring_mesh_with_its_root_on_its_rim_against_iso():
+    s = jg.paper_system(tooth_model=RIM)
     rigid = float(jg.mesh_stiffness(s, "ring", rigid_ring=True).mean)
     structure = float(jg.mesh_stiffness(jg.paper_system(), "ring", rigid_ring=True).mean)
     # The paper's ring mesh with its rim held outside: 3.402 -> 2.764 GN/m (docs/validation.md N).

@@ -31,11 +31,11 @@ def _pe(gear, radii):
 
 @pytest.mark.parametrize(
     "name",
-    # ~6 s each; the ring ~15 s (254k unknowns); z = 100 ~22 s (400k); docs/validation.md N.
+    # ~6 s each; the ring ~15 s (254k unknowns) and z = 100 ~22 s (400k): extended; docs/validation.md N.
     [
         pytest.param("external z=20", marks=pytest.mark.slow),
         pytest.param("external z=48", marks=pytest.mark.slow),
-        pytest.param("ring z=162", marks=pytest.mark.slow),
+        pytest.param("ring z=162", marks=pytest.mark.extended),
         pytest.param("external z=100", marks=pytest.mark.extended),
     ],
 )

@@ -113,10 +113,11 @@ def stiffness_tables(system: PlanetarySystem, *, rigid_ring: bool = False) -> St
     $K_{fr}$ is sampled at the Chebyshev points of one bolt span by the
     shared ring program (`ring_structural_stiffness`); mid-span is one of them.
     """
+    if not rigid_ring:
+        _check_ring_root(system)
     sun, ring = pair_table_of(system, "sun"), pair_table_of(system, "ring")
     if rigid_ring:
         return StiffnessTables(sun, ring, None)
-    _check_ring_root(system)
     span = 2 * math.pi / system.ring_structure.n_bolts
     angles = chebyshev_points(0.0, span, RING_DEGREE)
     return StiffnessTables(sun, ring, _fit(ring_structural_stiffness(system, angles), span))
@@ -199,8 +200,8 @@ def mean_mesh_stiffness(
     default `system.quadrature_order`) over the mesh's `PairTable`.
     """
     check_mesh_name(mesh)
-    table = pair_table_of(system, mesh)
     k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve)
+    table = pair_table_of(system, mesh)
     return table_mean(system.gears, mesh, table, k_fr, system.quadrature_order if order is None else order)
 
 
@@ -261,8 +262,8 @@ def mesh_stiffness(
     bolt_angle = jnp.asarray(bolt_angle, dtype=jnp.result_type(float))
     # The tooth pairs' table and the ring solve are their own compiled programs, shared
     # with every other caller.
-    table = pair_table_of(system, mesh)
     k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, False, False)
+    table = pair_table_of(system, mesh)
     return _mesh_stiffness(
         system.gears, mesh, n, bolt_angle, table, k_fr, rigid_ring, system.quadrature_order
     )
