@@ -211,7 +211,9 @@ def test_generated_compliance_gradients_match_finite_differences(internal):
         beam = jax.jit(lambda p: total(p, GENERATED))
         scaled = dict(p0, module=p0["module"] * 1.5)
         assert float(beam(scaled)) == pytest.approx(float(beam(p0)), rel=1e-10)
-        assert float(value) > 1.5 * float(beam(p0))  # the root on its rim: 0.49 of the total at the pitch point
+        assert float(value) > 1.5 * float(
+            beam(p0)
+        )  # the root on its rim: 0.49 of the total at the pitch point
     for name in base:
         h = 1e-5 * max(abs(base[name]), 0.1)
         up = dict(p0, **{name: p0[name] + h})
