@@ -203,17 +203,20 @@ def test_generated_compliance_gradients_match_finite_differences(internal):
         return (c["bending"] + c["shear"] + c["axial"] + c["foundation"]) * 1e9
 
     p0 = {k: jnp.asarray(v) for k, v in base.items()}
-    value, grad = jax.jit(jax.value_and_grad(total))(p0)
-    at = jax.jit(total)
+    value_and_grad = jax.jit(jax.value_and_grad(total))  # one program: the gradient and the differences
+
+    def at(p):
+        return value_and_grad(p)[0]
+
+    value, grad = value_and_grad(p0)
     if internal:
         # A plane tooth's compliance per unit face width is scale-free: with no root term the
-        # internal tooth's (the beam's) does not depend on the module at all.
-        beam = jax.jit(lambda p: total(p, GENERATED))
-        scaled = dict(p0, module=p0["module"] * 1.5)
-        assert float(beam(scaled)) == pytest.approx(float(beam(p0)), rel=1e-10)
-        assert float(value) > 1.5 * float(
-            beam(p0)
-        )  # the root on its rim: 0.49 of the total at the pitch point
+        # internal tooth's (the beam's) does not depend on the module at all (eager: no program).
+        scaled = dict(p0, module=p0["module"] * 1.5, rim_radius=p0["rim_radius"] * 1.5)
+        beam = float(total(p0, GENERATED))
+        assert float(total(scaled, GENERATED)) == pytest.approx(beam, rel=1e-10)
+        # The root on its rim is 0.49 of the total at the pitch point.
+        assert float(value) > 1.5 * beam
     for name in base:
         h = 1e-5 * max(abs(base[name]), 0.1)
         up = dict(p0, **{name: p0[name] + h})

@@ -26,13 +26,9 @@ _compliances = jax.jit(jg.rim_root_compliances, static_argnums=3)
 @jax.jit
 def _ring_parts(radii):
     # The ring tooth's compliances along the force at its axis point (as the FE measures), per load
-    # radius, with and without the root on its rim: one program.
+    # radius, with its root on its rim (without it: the same beam terms, no foundation).
     ring, mat = gears()["ring z=162"], jg.steel()
-
-    def parts(model):
-        return jax.vmap(lambda r: jg.tooth_compliances(ring, mat, r, 16, model, at="axis"))(radii)
-
-    return parts(RIM), parts(jg.ToothModel("generated", "strain"))
+    return jax.vmap(lambda r: jg.tooth_compliances(ring, mat, r, 16, RIM, at="axis"))(radii)
 
 
 def test_thin_rim_is_a_confined_layer():
@@ -93,7 +89,7 @@ def test_rim_root_matches_the_fe_rigid_tooth_share():
     # 1.06-1.11 of the FE at five load positions; the same annulus held at an external gear's bore
     # r_f/2: 0.88-1.05 (z = 20, 48, 100). Asserted: within 12 %.
     g = gears()
-    found = _ring_parts(np.array(FE["ring z=162"]["contact_radius_mm"]) * 1e-3)[0]["foundation"]
+    found = _ring_parts(np.array(FE["ring z=162"]["contact_radius_mm"]) * 1e-3)["foundation"]
     ratio = np.asarray(found) / np.array(FE["ring z=162"]["fe_rigid_tooth_m_per_N"])
     assert np.all(np.abs(ratio - 1) < 0.12), ratio
     assert np.all(np.diff(np.asarray(found)) > 0)  # the lever, and the moment, grow towards the tip
@@ -108,9 +104,9 @@ def test_ring_tooth_on_its_rim_within_ten_percent_of_fe():
     # of the 2-D FE gear (rim held at its outer radius; benchmarks/tooth_fe.json, m/20) at every
     # load position: 0.950-1.060. Without the root term the PE is 0.044-0.643 of it.
     fe_total = np.array(FE["ring z=162"]["fe_m_per_N"][-1])
-    rim, structure = _ring_parts(np.array(FE["ring z=162"]["contact_radius_mm"]) * 1e-3)
-    for parts, band in ((rim, (0.9, 1.1)), (structure, (0.0, 0.7))):
-        pe = np.asarray(sum(parts.values()))
+    parts = _ring_parts(np.array(FE["ring z=162"]["contact_radius_mm"]) * 1e-3)
+    total = np.asarray(sum(parts.values()))
+    for pe, band in ((total, (0.9, 1.1)), (total - np.asarray(parts["foundation"]), (0.0, 0.7))):
         assert np.all((band[0] < pe / fe_total) & (pe / fe_total < band[1])), pe / fe_total
 
 

@@ -42,7 +42,7 @@ $r_f/2$: 0.88-1.05 (Sainsot's fit: 0.98-1.11).
 import jax
 import jax.numpy as jnp
 
-from .._core.linalg import solve
+from .._core.program import program
 
 RIM_HARMONICS = 4096  # harmonics summed (static); the tail falls as 1/N^2
 
@@ -56,12 +56,26 @@ def _power_rows(a, b, lam_power, n, kappa, r, ref):
     return jnp.stack([a * p, b * p, srr, srt])
 
 
-def _flexibility(columns_at_held, columns_at_load):
+def _inverse2(m):
+    # The inverse of a 2 x 2 matrix, written out.
+    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+    return jnp.stack([jnp.stack([m[1, 1], -m[0, 1]]), jnp.stack([-m[1, 0], m[0, 0]])]) / det
+
+
+def _flexibility(columns_at_held, columns_at_load, held_outside):
     # The (U, V) at the loaded radius per unit (sigma_rr, sigma_rtheta) there, the held radius fixed.
-    # Each argument: (4 rows U, V, srr, srt) x (4 solutions).
-    a = jnp.concatenate([columns_at_held[:2], columns_at_load[2:]], axis=0)
-    rhs = jnp.concatenate([jnp.zeros((2, 2), a.dtype), jnp.eye(2, dtype=a.dtype)], axis=0)
-    return columns_at_load[:2] @ solve(a, rhs)
+    # Each argument: (4 rows U, V, srr, srt) x (4 solutions: two referred to the outer radius, then
+    # two to the inner one, each of size 1 at its own radius). With A the pair referred to the held
+    # radius (well conditioned there: its 2 x 2 block's determinant is 2 kappa or 1/kappa) and B the
+    # other: c_A = -H_A^-1 H_B c_B from the held rows, then the loaded rows' stress. No pivoting
+    # needed, so the solve is elementwise arithmetic (no loop in the program).
+    def split(m):
+        outer, inner = m[:, :2], m[:, 2:]
+        return jnp.where(held_outside, outer, inner), jnp.where(held_outside, inner, outer)
+
+    (h_a, h_b), (l_a, l_b) = split(columns_at_held), split(columns_at_load)
+    x = _inverse2(h_a[:2]) @ h_b[:2]
+    return (l_b[:2] - l_a[:2] @ x) @ _inverse2(l_b[2:] - l_a[2:] @ x)
 
 
 def _harmonic_flexibility(n, rho, kappa):
@@ -80,7 +94,7 @@ def _harmonic_flexibility(n, rho, kappa):
             axis=1,
         )
 
-    return _flexibility(columns(rho), columns(1.0))
+    return _flexibility(columns(rho), columns(1.0), rho > 1.0)
 
 
 def _first_harmonic_flexibility(rho, kappa):
@@ -101,7 +115,7 @@ def _first_harmonic_flexibility(rho, kappa):
             axis=1,
         )
 
-    return _flexibility(columns(rho), columns(1.0))
+    return _flexibility(columns(rho), columns(1.0), rho > 1.0)
 
 
 def _mean_flexibilities(rho, kappa):
@@ -117,6 +131,7 @@ def _mean_flexibilities(rho, kappa):
     return radial, torsion
 
 
+@program  # one compiled program (called eagerly, its thousands of small ops cost seconds)
 def rim_root_compliances(rho, theta_p, kappa, harmonics: int = RIM_HARMONICS):
     """Dimensionless compliances of an annulus under a root section's three stress fields.
 
