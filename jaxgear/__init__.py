@@ -103,6 +103,7 @@ from ._gears.profile import Fillet as Fillet
 from ._gears.profile import ToothProfile as ToothProfile
 from ._gears.profile import fillet as fillet
 from ._gears.profile import tooth_profile as tooth_profile
+from ._gears.rim import rim_root_compliance as rim_root_compliance
 from ._gears.rim import rim_root_compliances as rim_root_compliances
 from ._gears.tooth import ToothModel as ToothModel
 from ._gears.tooth import hertz_compliance as hertz_compliance

@@ -75,11 +75,7 @@ def _foundation_of_annulus(gear, radii):
         _, beta, x, h, _ = _involute_point(gear, alpha_c)
         a1 = float(alpha_c - beta)
         lever = -(float(x) - float(h) * math.tan(a1) - rf) / rf
-        ca, sa = math.cos(a1), math.sin(a1)
-        out.append(
-            (sa**2 * c[0] + ca**2 * (c[1] + 2 * c[2] * lever + c[3] * lever**2))
-            / float(mat.shear_modulus * gear.face_width)
-        )
+        out.append(float(jg.rim_root_compliance(c, a1, lever, mat.shear_modulus, gear.face_width)))
     return np.array(out)
 
 

@@ -179,3 +179,18 @@ def rim_root_compliances(rho, theta_p, kappa, harmonics: int = RIM_HARMONICS):
     c_tt, c_mm = odd(1.0, 0.0), odd(0.0, 1.0)
     c_tm = 0.5 * (odd(1.0, 1.0) - c_tt - c_mm)
     return c_rr, c_tt, c_tm, c_mm
+
+
+def rim_root_compliance(coefficients, alpha1, lever, shear_modulus, face_width):
+    """The root section's motion along a unit normal force (m/N) from `rim_root_compliances`' coefficients.
+
+    `alpha1`: the force's angle to the normal of the tooth axis (rad); `lever`:
+    $M / (r_f T)$, the height over the root circle where the force's line meets
+    the axis, over $r_f$, signed as `rim_root_compliances` says; `shear_modulus`
+    (Pa); `face_width` (m).
+    """
+    c_rr, c_tt, c_tm, c_mm = coefficients
+    ca, sa = jnp.cos(alpha1), jnp.sin(alpha1)
+    return (sa**2 * c_rr + ca**2 * (c_tt + 2.0 * c_tm * lever + c_mm * lever**2)) / (
+        shear_modulus * face_width
+    )

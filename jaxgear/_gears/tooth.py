@@ -60,7 +60,7 @@ from .._core.quadrature import integrate
 from .gear import SpurGear
 from .material import Material
 from .profile import fillet
-from .rim import rim_root_compliances
+from .rim import rim_root_compliance, rim_root_compliances
 
 WIDE_FACE = 5.0  # plane strain from B = 5 m up ("auto")
 PROFILES = ("generated", "involute")
@@ -329,11 +329,8 @@ def tooth_compliances(
         # The rim held at its outer radius under the root section's stresses (rim.py); u_f from the
         # root circle to where the force's line meets the tooth axis, towards the tip.
         u_f = rf - xc_abs - hc * jnp.tan(alpha1)
-        c_rr, c_tt, c_tm, c_mm = rim_root_compliances(
-            gear.rim_radius / rf, theta_root, model.kolosov(gear, material)
-        )
-        lever = u_f / rf
-        foundation = (sa**2 * c_rr + ca**2 * (c_tt + 2.0 * c_tm * lever + c_mm * lever**2)) / (g * b)
+        coefficients = rim_root_compliances(gear.rim_radius / rf, theta_root, model.kolosov(gear, material))
+        foundation = rim_root_compliance(coefficients, alpha1, u_f / rf, g, b)
     elif gear.internal:
         foundation = jnp.zeros_like(parts[0])
     else:
