@@ -5,7 +5,10 @@ The paper's stage, sleeve thickness swept over 3–18 mm, the periodic orbit
 then timed: min of repeats), a Python loop of single solves over N designs,
 and `jaxgear.sweep` with a chunk of N designs (one jitted call), its designs
 side by side (`batch="vmap"`) or one after another in the program
-(`batch="map"`, the CPU default), for N in 1, 8, 64, 256. Each precision
+(`batch="map"`, the CPU default), for N in 1, 8, 64, 256, one call at a
+time (`workers=1`); past 8 designs also in the default chunks of 8, mapped,
+one call at a time and `jaxgear.host_cores()` calls at once (the default on
+one CPU device: each chunk from its own thread). Each precision
 runs in its own process with one CPU device, and float64 once more with one
 host device per core (`XLA_FLAGS=--xla_force_host_platform_device_count`,
 the chunk split over them by `jax.shard_map`). Compile time is excluded (a
@@ -30,6 +33,7 @@ import numpy as np
 
 SIZES = (1, 8, 64, 256)
 BATCHES = ("map", "vmap")
+DEFAULT_CHUNK = 8  # `jaxgear.sweep`'s chunk_size
 
 
 def _time(fn, repeats: int) -> float:
@@ -65,11 +69,22 @@ def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> lis
         t_loop = _time(loop, 1) if n <= 64 else t_single * n
         k = min(n, 16)  # the sweep against single solves, on its first designs
         ref = np.asarray([float(single(t)) for t in ts[:k]])
-        for batch in BATCHES:
+        # Each size as one chunk, one call at a time (the batch alone); past 8 designs also the
+        # default chunks of 8 mapped, one call at a time and `workers` at once (the default).
+        configs = [(batch, n, 1) for batch in BATCHES]
+        if n > DEFAULT_CHUNK:
+            configs += [("map", DEFAULT_CHUNK, 1), ("map", DEFAULT_CHUNK, jg.host_cores())]
+        for batch, chunk, workers in configs:
 
-            def sweep(ts=ts, n=n, batch=batch):
+            def sweep(ts=ts, chunk=chunk, batch=batch, workers=workers):
                 return jg.sweep(
-                    s, outputs=("internal",), chunk_size=n, batch=batch, progress=False, **{param: ts}
+                    s,
+                    outputs=("internal",),
+                    chunk_size=chunk,
+                    batch=batch,
+                    workers=workers,
+                    progress=False,
+                    **{param: ts},
                 )
 
             t_batch = _time(sweep, max(1, repeats // 2))
@@ -80,6 +95,8 @@ def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> lis
                     "parameter": param,
                     "devices": devices,
                     "batch": batch,
+                    "chunk": chunk,
+                    "workers": workers,
                     "designs": n,
                     "single solve (ms)": 1e3 * t_single,
                     "loop per design (ms)": 1e3 * t_loop / n,
@@ -132,12 +149,14 @@ def main() -> None:
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     cols = ["single solve (ms)", "loop per design (ms)", "sweep per design (ms)", "sweep / single"]
-    print("\n| dtype | parameter | devices | batch | designs | " + " | ".join(cols) + " | max abs diff |")
-    print("|---" * (len(cols) + 6) + "|")
+    head = "| dtype | parameter | devices | batch | chunk | workers | designs | "
+    print("\n" + head + " | ".join(cols) + " | max abs diff |")
+    print("|---" * (len(cols) + 8) + "|")
     for r in rows:
         r.setdefault("parameter", "sleeve_thickness")
         print(
-            f"| {r['dtype']} | {r['parameter']} | {r['devices']} | {r['batch']} | {r['designs']} | "
+            f"| {r['dtype']} | {r['parameter']} | {r['devices']} | {r['batch']} | {r.get('chunk', r['designs'])} | "
+            f"{r.get('workers', 1)} | {r['designs']} | "
             + " | ".join(f"{r[c]:.3g}" for c in cols)
             + f" | {r['max |sweep - loop|']:.1e} |"
         )

@@ -15,6 +15,7 @@ paper's table) → `cli`, `plots`. This module is the only public surface.
 
 import importlib.metadata
 
+from ._analysis.chunks import host_cores as host_cores
 from ._analysis.coefficients import LoadSharing as LoadSharing
 from ._analysis.coefficients import coefficients as coefficients
 from ._analysis.coefficients import load_sharing as load_sharing

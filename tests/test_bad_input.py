@@ -331,6 +331,12 @@ CATALOGUE = [
         r"batch='pmap' is invalid: it must be one of \['auto', 'map', 'vmap'\]",
     ),
     Case(
+        "sweep_workers",
+        "no chunk calls at once in a sweep",
+        lambda: jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], workers=0),
+        r"workers=0 is invalid: it must be an integer >= 1",
+    ),
+    Case(
         "tolerance_field",
         "a tolerance of a field the error model does not have",
         lambda: jg.Tolerance.uniform("backlash", 1e-6),

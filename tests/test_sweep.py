@@ -40,6 +40,17 @@ def test_vmap_sweep_equals_loop(table):
     assert np.all(table.coefficients > 1.004)
 
 
+def test_chunks_on_several_threads_equal_one_after_another_bit_for_bit(table):
+    # The table's four chunks ran `workers` at once (default: this host's cores on its one CPU
+    # device; chunks.py), each from its own thread; one after another in this thread, the same
+    # compiled chunk gives every coefficient and status bit for bit.
+    assert table.workers == jg.host_cores()
+    one = jg.sweep(paper_ring_system(), sleeve_thickness=THICKNESSES, chunk_size=8, workers=1, **SETTINGS)
+    assert one.workers == 1
+    np.testing.assert_array_equal(one.coefficients.view(np.uint64), table.coefficients.view(np.uint64))
+    np.testing.assert_array_equal(one.status_codes, table.status_codes)
+
+
 @pytest.mark.slow  # ~10 s: the vmapped chunk's own compile (on 4 devices: the sharded test)
 def test_vmapped_chunks_equal_the_mapped_ones(table):
     # The CPU's default batch (`batch="auto"`, the table's) maps the designs inside the
@@ -121,5 +132,7 @@ def test_grid_of_two_parameters_and_errors():
         jg.sweep(paper_ring_system())
     with pytest.raises(ValueError, match=r"chunk_size=0"):
         jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], chunk_size=0)
+    with pytest.raises(ValueError, match=r"workers=0 is invalid"):
+        jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], workers=0)
     with pytest.raises(ValueError, match=r"outputs: 'worst'"):
         jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], outputs=["worst"])

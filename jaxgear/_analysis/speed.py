@@ -99,6 +99,7 @@ def speed_sweep(
     min_mesh_energy: float = 0.1,
     lines: tuple[str, ...] = LINES,
     chunk_size: int = 8,
+    workers: int | None = None,
     progress: bool | None = None,
     **load_sharing_kwargs,
 ) -> SpeedSweep:
@@ -117,7 +118,7 @@ def speed_sweep(
       are not driven by the mesh excitation (Lin & Parker 1999's strain-energy
       criterion).
     - `lines`: the excitation lines searched, of `"mesh"`, `"bolt"`.
-    - `chunk_size`, `progress`: as in `sweep`.
+    - `chunk_size`, `workers`, `progress`: as in `sweep`.
     - other keywords go to `load_sharing` (e.g. `method=`, default the periodic orbit).
 
     **Returns:** a `SpeedSweep`.
@@ -144,6 +145,7 @@ def speed_sweep(
         input_speed=speeds,
         outputs=SPEED_OUTPUTS,
         chunk_size=chunk_size,
+        workers=workers,
         progress=progress,
         **load_sharing_kwargs,
     )

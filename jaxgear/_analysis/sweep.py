@@ -40,6 +40,7 @@ from .._core.status import STATUS, status_code_array, status_codes, status_from_
 from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, check_value, get_parameter
 from .._system.system import PlanetarySystem
+from .chunks import check_workers, run_chunks
 from .evaluate import check_names, evaluate
 from .processes import gather_rows, owned_chunks, process_layout
 
@@ -56,7 +57,7 @@ class SweepTable(eqx.Module):
     otherwise; empty for ok rows); `elapsed` (s), `devices` (local devices
     used by each process), `processes` (the `jax.distributed` processes that
     shared the chunks; 1 without it), `batch` (`"map"` or `"vmap"`: how each
-    chunk's designs were solved).
+    chunk's designs were solved), `workers` (chunk calls in flight at once).
     """
 
     params: tuple[str, ...] = eqx.field(static=True)
@@ -69,6 +70,7 @@ class SweepTable(eqx.Module):
     devices: int = eqx.field(static=True)
     processes: int = eqx.field(static=True, default=1)
     batch: str = eqx.field(static=True, default="vmap")
+    workers: int = eqx.field(static=True, default=1)
 
     def column(self, name: str) -> np.ndarray:
         """A parameter's values or an output's coefficients, by name."""
@@ -153,6 +155,7 @@ def sweep(
     chunk_size: int = 8,
     devices=None,
     batch: str = "auto",
+    workers: int | None = None,
     progress: bool | None = None,
     **values_and_kwargs,
 ) -> SweepTable:
@@ -174,6 +177,10 @@ def sweep(
       `"map"` one after another in one compiled program, `"auto"` (default)
       map on CPUs, vmap on GPUs (see the module notes; the coefficients are
       the same to rounding).
+    - `workers`: chunk calls in flight at once, each from its own host
+      thread (default: the host's cores on one CPU device, else 1; see
+      `chunks.py`). On a CPU the chunks then run side by side on the cores,
+      with the same numbers bit for bit; memory grows to `workers` chunks.
     - `progress`: print a line per chunk to stderr; default on when there are
       more than 4 chunks.
     - other keywords (not parameter names) go to `load_sharing` (e.g.
@@ -181,8 +188,8 @@ def sweep(
 
     **Returns:** a `SweepTable`.
 
-    **Raises:** `ValueError` for unknown names, empty value lists or a bad
-    `chunk_size` (invalid parameter values become rows with
+    **Raises:** `ValueError` for unknown names, empty value lists, a bad
+    `chunk_size` or `workers` (invalid parameter values become rows with
     `STATUS.invalid_input`, not errors).
     """
     axes = {k: v for k, v in values_and_kwargs.items() if k in PARAMETERS}
@@ -193,6 +200,7 @@ def sweep(
     if int(chunk_size) < 1:
         raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
     kind = batch_kind(batch, jax.local_devices() if devices is None else list(devices))
+    workers = check_workers(workers, jax.local_devices() if devices is None else list(devices))
     axis_values = {}
     for name, vals in axes.items():
         arr = np.atleast_1d(np.asarray(vals, dtype=np.float64))
@@ -233,7 +241,8 @@ def sweep(
     index, count = process_layout()
     who = f" (process {index + 1} of {count})" if count > 1 else ""
     done, mine = 0, int(np.sum((np.arange(n_designs) // chunk) % count == index))
-    for k in owned_chunks(n_chunks):
+
+    def inputs(k):
         lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
         block = compute[lo:hi]
         if block.shape[0] < chunk:  # pad the last chunk: one compiled shape
@@ -241,9 +250,17 @@ def sweep(
         block = jnp.asarray(block)
         if sharding is not None:
             block = jax.device_put(block, sharding)
-        c, st = _chunk(system, block, params, outputs, kwargs, kind, mesh)
-        coef[lo:hi] = np.asarray(c)[: hi - lo]
-        status[lo:hi] = np.asarray(st)[: hi - lo]
+        return (system, block, params, outputs, kwargs, kind, mesh)
+
+    def run(k):
+        c, st = _chunk(*inputs(k))
+        return k, np.asarray(c), np.asarray(st)
+
+    compile_first = lambda k: _chunk.lower(*inputs(k)).compile()  # noqa: E731
+    for k, c, st in run_chunks(run, owned_chunks(n_chunks), workers, compile_first):
+        lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
+        coef[lo:hi] = c[: hi - lo]
+        status[lo:hi] = st[: hi - lo]
         done += hi - lo
         if progress:
             el = time.perf_counter() - start
@@ -261,4 +278,6 @@ def sweep(
     words = {int(c): str(STATUS[status_from_codes(int(c))]) for c in set(status.tolist())}
     messages = [m if m else ("" if code == 0 else words[int(code)]) for m, code in zip(messages, status)]
     elapsed = time.perf_counter() - start
-    return SweepTable(params, outputs, grid, coef, item, tuple(messages), elapsed, n_dev, count, kind)
+    return SweepTable(
+        params, outputs, grid, coef, item, tuple(messages), elapsed, n_dev, count, kind, workers
+    )

@@ -39,6 +39,7 @@ from .._core.status import STATUS, status_code_array, status_codes, status_from_
 from .._dynamics.grid import fundamental_period
 from .._system.errors import AMPLITUDES, MESH_ERRORS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
+from .chunks import check_workers, run_chunks
 from .coefficients import load_sharing
 from .evaluate import check_names
 from .processes import gather_rows, owned_chunks, process_layout
@@ -211,6 +212,7 @@ def tolerance_study(
     *,
     outputs: str | Sequence[str] = ("external", "internal"),
     chunk_size: int = 64,
+    workers: int | None = None,
     progress: bool | None = None,
     **load_sharing_kwargs,
 ) -> ToleranceStudy:
@@ -224,6 +226,8 @@ def tolerance_study(
     - `key`: a `jax.random` key; the same key gives the same numbers.
     - `outputs`: `LoadSharing` coefficient names.
     - `chunk_size`: samples per vmapped call (memory bound); the last chunk is padded.
+    - `workers`: chunk calls in flight at once, as in `sweep` (default: the
+      host's cores on a one-device CPU, else 1); the same numbers bit for bit.
     - `progress`: a line per chunk on stderr (default: more than 4 chunks).
     - other keywords go to `load_sharing` (e.g. `steps_per_period`).
 
@@ -238,10 +242,11 @@ def tolerance_study(
     if int(chunk_size) < 1:
         raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
     chunk = min(int(chunk_size), n)
+    workers = check_workers(workers, jax.local_devices())
     kwargs = _settings(system, tolerances, load_sharing_kwargs)
     drawn = draw_tolerances(system, tolerances, n, key)
     progress = -(-n // chunk) > 4 if progress is None else progress
-    coef, codes = evaluate_draws(system, drawn, outputs, kwargs, chunk, progress, start)
+    coef, codes = evaluate_draws(system, drawn, outputs, kwargs, chunk, progress, start, workers)
     ok = codes == status_codes(STATUS.successful)
     good = coef[ok]
     if good.shape[0]:
@@ -270,12 +275,12 @@ def tolerance_study(
     )
 
 
-def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=None):
+def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=None, workers=1):
     """The coefficients `(n, outputs)` (NaN where a draw failed) and status codes `(n,)` of the draws `drawn`.
 
     Chunks of `chunk` draws (the last padded with the last draw), each one
-    vmapped, jitted call; under `jax.distributed` each process evaluates every
-    P-th chunk and the rows are gathered on every process (`processes.py`).
+    vmapped, jitted call, `workers` calls at once (`chunks.py`); under
+    `jax.distributed` each process evaluates every P-th chunk and the rows are gathered on every process (`processes.py`).
     """
     start = time.perf_counter() if start is None else start
     n = next(iter(drawn.values())).shape[0]
@@ -285,13 +290,20 @@ def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=
     coef = np.full((n, len(outputs)), np.nan)
     codes = np.zeros(n, dtype=np.int32)
     done, mine = 0, int(np.sum((np.arange(n) // chunk) % count == index))
-    for c in owned_chunks(n_chunks):
+
+    def inputs(c):
+        idx = np.minimum(np.arange(c * chunk, (c + 1) * chunk), n - 1)  # pad with the last sample
+        return (system, {k: v[idx] for k, v in drawn.items()}, outputs, kwargs)
+
+    def run(c):
+        part, status = _chunk(*inputs(c))
+        return c, np.asarray(part), np.asarray(status)
+
+    compile_first = lambda c: _chunk.lower(*inputs(c)).compile()  # noqa: E731
+    for c, part, status in run_chunks(run, owned_chunks(n_chunks), workers, compile_first):
         lo, hi = c * chunk, min((c + 1) * chunk, n)
-        idx = np.minimum(np.arange(lo, lo + chunk), n - 1)  # pad with the last sample
-        values = {k: v[idx] for k, v in drawn.items()}
-        part, status = _chunk(system, values, outputs, kwargs)
-        coef[lo:hi] = np.asarray(part)[: hi - lo]
-        codes[lo:hi] = np.asarray(status)[: hi - lo]
+        coef[lo:hi] = part[: hi - lo]
+        codes[lo:hi] = status[: hi - lo]
         done += hi - lo
         if progress:
             el = time.perf_counter() - start

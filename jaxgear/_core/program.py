@@ -42,7 +42,8 @@ relative (`tests/test_program.py` compares a pair table's program both ways).
 
 import functools
 import os
-from typing import Any
+from collections.abc import Callable
+from typing import Any, overload
 
 import equinox as eqx
 import jax
@@ -140,7 +141,17 @@ class Program:
         return self._jit().lower(*args, **kwargs)
 
 
-def program(fun=None, *, xla_defaults: bool = False, **jit_kwargs):
+@overload
+def program(fun: Callable, *, xla_defaults: bool = False, **jit_kwargs) -> Program: ...
+
+
+@overload
+def program(
+    fun: None = None, *, xla_defaults: bool = False, **jit_kwargs
+) -> Callable[[Callable], Program]: ...
+
+
+def program(fun: Callable | None = None, *, xla_defaults: bool = False, **jit_kwargs) -> Any:
     """Decorator: `fun` as a `Program` (`eqx.filter_jit` with jaxgear's XLA options); keywords as `eqx.filter_jit`'s."""
     if fun is None:
         return functools.partial(program, xla_defaults=xla_defaults, **jit_kwargs)

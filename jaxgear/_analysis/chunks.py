@@ -1,0 +1,82 @@
+"""A batch's chunks on the host's cores: several chunk calls in flight at once on one CPU device.
+
+On the CPU a compiled call runs its operations one after another, each on
+one core unless it is large (XLA's CPU backend splits only large operations
+over its thread pool): the periodic solve's small GEMMs keep one core busy
+and leave the others idle, and a batch of designs in one program (`map` or
+`vmap`) is no faster per design than the designs' arithmetic. Calls made
+from different host threads run at the same time, each on its own core. So
+`sweep` and `tolerance_study` compile their chunk program once (the first
+chunk's, ahead of time, in the calling thread) and then hand the chunks to
+`workers` threads; every chunk is the same compiled program on the same
+inputs as one after another, so the results are equal bit for bit.
+
+Measured on two cores, float64, the paper's stage, the chunks' designs
+mapped (`benchmarks/sweep_throughput.py`, `benchmarks/README.md`): see the
+sweep-throughput table there for the per-design cost with one and two
+workers.
+"""
+
+import os
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def host_cores() -> int:
+    """The CPU cores this process may run on (its affinity where the OS tells it, else `os.cpu_count()`)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - platforms without affinity
+        return max(1, os.cpu_count() or 1)
+
+
+def default_workers(devices: Sequence[Any]) -> int:
+    """Chunk calls in flight at once: the host's cores on one CPU device, else 1.
+
+    With several devices each chunk is already split over them (`shard_map`),
+    and on an accelerator the calls would queue on its one stream.
+    """
+    if len(devices) == 1 and devices[0].platform == "cpu":
+        return host_cores()
+    return 1
+
+
+def check_workers(workers: int | None, devices: Sequence[Any]) -> int:
+    """`workers` as an int >= 1 (None: `default_workers`); `ValueError` naming a bad value."""
+    if workers is None:
+        return default_workers(devices)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers={workers!r} is invalid: it must be an integer >= 1 (chunk calls at once).")
+    return workers
+
+
+def run_chunks(
+    run: Callable[[T], R], chunks: Iterable[T], workers: int, compile_first: Callable[[T], object]
+) -> Iterator[R]:
+    """`run(chunk)` for every chunk, up to `workers` at once; results yielded as the chunks finish.
+
+    With one worker (or one chunk) the chunks run in order in the calling
+    thread. Otherwise `compile_first(first chunk)` compiles the chunk program
+    in the calling thread (so the threads never compile it twice), then the
+    chunks go to a pool of `workers` threads. An error in any chunk is
+    raised here, and the chunks not yet started are dropped.
+    """
+    chunks = list(chunks)
+    if workers <= 1 or len(chunks) <= 1:
+        for c in chunks:
+            yield run(c)
+        return
+    compile_first(chunks[0])
+    pool = ThreadPoolExecutor(max_workers=min(workers, len(chunks)), thread_name_prefix="jaxgear-chunk")
+    try:
+        pending = {pool.submit(run, c) for c in chunks}
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                yield f.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
