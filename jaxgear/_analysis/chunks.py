@@ -9,7 +9,9 @@ from different host threads run at the same time, each on its own core. So
 `sweep` and `tolerance_study` compile their chunk program once (the first
 chunk's, ahead of time, in the calling thread) and then hand the chunks to
 `workers` threads; every chunk is the same compiled program on the same
-inputs as one after another, so the results are equal bit for bit.
+inputs as one after another, so the results are equal bit for bit. (From
+one thread the calls would not overlap: `eqx.filter_jit` waits for each
+call's result before it returns.)
 
 Measured on two cores, float64, the paper's stage, the chunks' designs
 mapped (`benchmarks/sweep_throughput.py`, `benchmarks/README.md`): see the
@@ -17,13 +19,14 @@ sweep-throughput table there for the per-design cost with one and two
 workers.
 """
 
+import functools
 import os
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-from typing import Any, TypeVar
+from typing import Any
 
-T = TypeVar("T")
-R = TypeVar("R")
+import jax
+import numpy as np
 
 
 def host_cores() -> int:
@@ -54,26 +57,32 @@ def check_workers(workers: int | None, devices: Sequence[Any]) -> int:
     return workers
 
 
-def run_chunks(
-    run: Callable[[T], R], chunks: Iterable[T], workers: int, compile_first: Callable[[T], object]
-) -> Iterator[R]:
-    """`run(chunk)` for every chunk, up to `workers` at once; results yielded as the chunks finish.
+def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[tuple[int, Any]]:
+    """`program(*args)` for every chunk's `args`, up to `workers` at once.
 
-    With one worker (or one chunk) the chunks run in order in the calling
-    thread. Otherwise `compile_first(first chunk)` compiles the chunk program
-    in the calling thread (so the threads never compile it twice), then the
-    chunks go to a pool of `workers` threads. An error in any chunk is
-    raised here, and the chunks not yet started are dropped.
+    Yields `(i, outputs)` as the chunks finish, `i` the chunk's place in
+    `chunk_args` and `outputs` the program's outputs as NumPy arrays. With
+    one worker (or one chunk) the chunks run in order in the calling thread.
+    Otherwise the program is compiled once in the calling thread, ahead of
+    time, for the first chunk's arguments, and that executable runs every
+    chunk in a pool of `workers` threads: the threads never trace or compile
+    (so JAX settings local to the caller's thread, `jax.enable_x64` say, hold
+    for every chunk), and a chunk whose arguments do not fit it is an error.
+    The arguments are built by the caller, in its thread. An error in any
+    chunk is raised here, and the chunks not yet started are dropped.
     """
-    chunks = list(chunks)
-    if workers <= 1 or len(chunks) <= 1:
-        for c in chunks:
-            yield run(c)
+    to_host = functools.partial(jax.tree_util.tree_map, np.asarray)
+    if workers <= 1 or len(chunk_args) <= 1:
+        for i, args in enumerate(chunk_args):
+            yield i, to_host(program(*args))
         return
-    compile_first(chunks[0])
-    pool = ThreadPoolExecutor(max_workers=min(workers, len(chunks)), thread_name_prefix="jaxgear-chunk")
+    compiled = program.lower(*chunk_args[0]).compile()
+    pool = ThreadPoolExecutor(max_workers=min(workers, len(chunk_args)), thread_name_prefix="jaxgear-chunk")
     try:
-        pending = {pool.submit(run, c) for c in chunks}
+        pending = {
+            pool.submit(lambda i, args: (i, to_host(compiled(*args))), i, args)
+            for i, args in enumerate(chunk_args)
+        }
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:

@@ -14,7 +14,10 @@ designs factorises all their harmonic systems at once, which leaves the
 caches: the batch costs more per design than one solve (64 designs, 2 cores:
 1.38x), while the designs one after another in one program save the
 dispatch of every call (0.85x). On a GPU the side-by-side batch is the point.
-`batch="auto"` (default) maps on CPUs and vmaps elsewhere.
+`batch="auto"` (default) maps on CPUs and vmaps elsewhere. On one CPU
+device the chunks themselves run side by side, `workers` calls at once from
+their own host threads (default: the host's cores; `chunks.py`): one call
+keeps one core busy, so that is where a CPU batch gains.
 Every value is checked first (`ValueError` rules of `PARAMETERS`): an
 invalid design is kept in the table with `STATUS.invalid_input` and its
 reason, and a design whose solve fails keeps its status and NaN
@@ -252,12 +255,9 @@ def sweep(
             block = jax.device_put(block, sharding)
         return (system, block, params, outputs, kwargs, kind, mesh)
 
-    def run(k):
-        c, st = _chunk(*inputs(k))
-        return k, np.asarray(c), np.asarray(st)
-
-    compile_first = lambda k: _chunk.lower(*inputs(k)).compile()  # noqa: E731
-    for k, c, st in run_chunks(run, owned_chunks(n_chunks), workers, compile_first):
+    mine_k = list(owned_chunks(n_chunks))
+    for i, (c, st) in run_chunks(_chunk, [inputs(k) for k in mine_k], workers):
+        k = mine_k[i]
         lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
         coef[lo:hi] = c[: hi - lo]
         status[lo:hi] = st[: hi - lo]

@@ -295,12 +295,9 @@ def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=
         idx = np.minimum(np.arange(c * chunk, (c + 1) * chunk), n - 1)  # pad with the last sample
         return (system, {k: v[idx] for k, v in drawn.items()}, outputs, kwargs)
 
-    def run(c):
-        part, status = _chunk(*inputs(c))
-        return c, np.asarray(part), np.asarray(status)
-
-    compile_first = lambda c: _chunk.lower(*inputs(c)).compile()  # noqa: E731
-    for c, part, status in run_chunks(run, owned_chunks(n_chunks), workers, compile_first):
+    mine_c = list(owned_chunks(n_chunks))
+    for i, (part, status) in run_chunks(_chunk, [inputs(c) for c in mine_c], workers):
+        c = mine_c[i]
         lo, hi = c * chunk, min((c + 1) * chunk, n)
         coef[lo:hi] = part[: hi - lo]
         codes[lo:hi] = status[: hi - lo]
