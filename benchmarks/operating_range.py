@@ -4,7 +4,7 @@
 The paper's stage, default (solid) ring model, the periodic orbit (the default method),
 default solver settings. For each precision (one process each):
 
-- `speed_sweep` over N speeds in 600–3000 rpm (N = 8, 64; chunks of 8), against a loop
+- `speed_sweep` over N speeds in 600–3000 rpm (N = 8, 64; `sweep`'s default chunks and workers), against a loop
   of single jitted `load_sharing` calls at the same speeds (the loop is timed up to 8
   speeds and projected past that from the single solve);
 - `tolerance_study` of N samples (N = 1, 64, 1024; chunks of min(N, 64)) under a

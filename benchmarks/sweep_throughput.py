@@ -6,9 +6,10 @@ then timed: min of repeats), a Python loop of single solves over N designs,
 and `jaxgear.sweep` with a chunk of N designs (one jitted call), its designs
 side by side (`batch="vmap"`) or one after another in the program
 (`batch="map"`, the CPU default), for N in 1, 8, 64, 256, one call at a
-time (`workers=1`); past 8 designs also in the default chunks of 8, mapped,
-one call at a time and `jaxgear.host_cores()` calls at once (the default on
-one CPU device: each chunk from its own thread). Each precision
+time (`workers=1`); past 8 designs also in chunks of 8, mapped, one call at
+a time and `jaxgear.host_cores()` calls at once (each chunk from its own
+thread), and with `sweep`'s defaults (on one CPU device: mapped, the chunk
+size of `default_chunk`, the host's cores as workers). Each precision
 runs in its own process with one CPU device, and float64 once more with one
 host device per core (`XLA_FLAGS=--xla_force_host_platform_device_count`,
 the chunk split over them by `jax.shard_map`). Compile time is excluded (a
@@ -33,7 +34,7 @@ import numpy as np
 
 SIZES = (1, 8, 64, 256)
 BATCHES = ("map", "vmap")
-DEFAULT_CHUNK = 8  # `jaxgear.sweep`'s chunk_size
+SMALL_CHUNK = 8  # the smallest of `jaxgear.sweep`'s default chunk sizes
 
 
 def _time(fn, repeats: int) -> float:
@@ -72,8 +73,9 @@ def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> lis
         # Each size as one chunk, one call at a time (the batch alone); past 8 designs also the
         # default chunks of 8 mapped, one call at a time and `workers` at once (the default).
         configs = [(batch, n, 1) for batch in BATCHES]
-        if n > DEFAULT_CHUNK:
-            configs += [("map", DEFAULT_CHUNK, 1), ("map", DEFAULT_CHUNK, jg.host_cores())]
+        if n > SMALL_CHUNK:
+            configs += [("map", SMALL_CHUNK, 1), ("map", SMALL_CHUNK, jg.host_cores())]
+            configs += [("auto", None, None)]  # `sweep`'s defaults: its chunk size and workers
         for batch, chunk, workers in configs:
 
             def sweep(ts=ts, chunk=chunk, batch=batch, workers=workers):
@@ -88,15 +90,17 @@ def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> lis
                 )
 
             t_batch = _time(sweep, max(1, repeats // 2))
-            diff = float(np.max(np.abs(sweep().coefficients[:k, 0] - ref)))
+            table = sweep()
+            diff = float(np.max(np.abs(table.coefficients[:k, 0] - ref)))
             rows.append(
                 {
                     "dtype": dtype,
                     "parameter": param,
                     "devices": devices,
-                    "batch": batch,
-                    "chunk": chunk,
-                    "workers": workers,
+                    "batch": table.batch if batch == "auto" else batch,
+                    "chunk": table.chunk_size,
+                    "workers": table.workers,
+                    "defaults": batch == "auto",
                     "designs": n,
                     "single solve (ms)": 1e3 * t_single,
                     "loop per design (ms)": 1e3 * t_loop / n,
@@ -155,7 +159,8 @@ def main() -> None:
     for r in rows:
         r.setdefault("parameter", "sleeve_thickness")
         print(
-            f"| {r['dtype']} | {r['parameter']} | {r['devices']} | {r['batch']} | {r.get('chunk', r['designs'])} | "
+            f"| {r['dtype']} | {r['parameter']} | {r['devices']} | {r['batch']}{' (defaults)' if r.get('defaults') else ''} | "
+            f"{r.get('chunk', r['designs'])} | "
             f"{r.get('workers', 1)} | {r['designs']} | "
             + " | ".join(f"{r[c]:.3g}" for c in cols)
             + f" | {r['max |sweep - loop|']:.1e} |"

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._analysis.chunks import default_chunk
 
 from helpers import paper_ring_system
 
@@ -44,11 +45,29 @@ def test_chunks_on_several_threads_equal_one_after_another_bit_for_bit(table):
     # The table's four chunks ran `workers` at once (default: this host's cores on its one CPU
     # device; chunks.py), each from its own thread; one after another in this thread, the same
     # compiled chunk gives every coefficient and status bit for bit.
-    assert table.workers == jg.host_cores()
+    assert table.workers == jg.host_cores() and table.chunk_size == 8
     one = jg.sweep(paper_ring_system(), sleeve_thickness=THICKNESSES, chunk_size=8, workers=1, **SETTINGS)
     assert one.workers == 1
     np.testing.assert_array_equal(one.coefficients.view(np.uint64), table.coefficients.view(np.uint64))
     np.testing.assert_array_equal(one.status_codes, table.status_codes)
+    # With no chunk size the sweep takes `default_chunk`'s (16 designs on >= 2 cores: 8, the
+    # table's compiled chunk), with the same numbers.
+    auto = jg.sweep(paper_ring_system(), sleeve_thickness=THICKNESSES[:16], **SETTINGS)
+    assert auto.chunk_size == default_chunk(16, jg.host_cores(), "map")
+    np.testing.assert_allclose(auto.coefficients, table.coefficients[:16], rtol=1e-12, atol=0)
+
+
+def test_default_chunk_is_the_size_whose_calls_end_soonest():
+    # Rounds of `workers` calls times (designs per device + 1 design's shared work), least
+    # of (8, 16, 32), the smaller on a tie; vmapped chunks stay at 8 (their memory grows).
+    assert default_chunk(16, 2, "map") == 8  # 1 round of 8 (cost 9) against 1 of 16 (17)
+    assert default_chunk(32, 2, "map") == 16  # 1 round of 16 (17) against 2 of 8 (18)
+    assert default_chunk(64, 2, "map") == 32  # 1 round of 32 (33) against 2 of 16 (34), 4 of 8 (36)
+    assert default_chunk(48, 2, "map") == 8  # 3 rounds of 8 (27): 32 would pad 16 designs (33)
+    assert default_chunk(256, 1, "map") == 32  # 8 calls of 32 (264) against 32 of 8 (288)
+    assert default_chunk(3, 2, "map") == 8
+    assert default_chunk(256, 2, "vmap") == 8
+    assert default_chunk(64, 1, "map", devices=4) == 32  # 2 calls of 8 a device (18) against 8 of 2 (24)
 
 
 @pytest.mark.slow  # ~10 s: the vmapped chunk's own compile (on 4 devices: the sharded test)

@@ -13,13 +13,15 @@ inputs as one after another, so the results are equal bit for bit. (From
 one thread the calls would not overlap: `eqx.filter_jit` waits for each
 call's result before it returns.)
 
-Measured on two cores, float64, the paper's stage, the chunks' designs
-mapped (`benchmarks/sweep_throughput.py`, `benchmarks/README.md`): see the
-sweep-throughput table there for the per-design cost with one and two
-workers.
+Measured on two cores, float64, the paper's stage, 64 sleeve thicknesses,
+the chunks' designs mapped (`benchmarks/sweep_throughput.py`, whose table
+is in `benchmarks/README.md`): against one solve's 94-114 ms, chunks of 8
+cost 75 ms a design one at a time and 41-43 ms two at a time; chunks of 32
+(`default_chunk`'s choice there), two at a time, 37-38 ms.
 """
 
 import functools
+import math
 import os
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
@@ -55,6 +57,36 @@ def check_workers(workers: int | None, devices: Sequence[Any]) -> int:
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers={workers!r} is invalid: it must be an integer >= 1 (chunk calls at once).")
     return workers
+
+
+#: The chunk sizes `default_chunk` picks from: few, so that sweeps of any size share a few
+#: compiled chunk programs (the persistent cache holds one per size).
+CHUNK_SIZES = (8, 16, 32)
+
+
+def default_chunk(n_items: int, workers: int, batch: str, devices: int = 1) -> int:
+    """Items per chunk when the caller gives none: 8 for `vmap`; for `map` the size that ends soonest.
+
+    A vmapped chunk's memory grows with its size, so it stays at 8. A mapped
+    chunk's does not, and its designs share the work that does not depend on
+    the swept values (XLA computes it once per call, outside the loop over the
+    chunk's designs: about one design's worth over the sleeve thickness, 1.2
+    measured on the paper's stage, more over a parameter the ring does not
+    depend on). So of `CHUNK_SIZES` the mapped chunk is the one whose modelled
+    wall time, rounds of `workers` calls at once times (designs per device + 1),
+    is least, the smaller size on a tie (e.g. two workers: 16 items in chunks of
+    8, 64 in chunks of 32, 48 in chunks of 8 for the padding a larger one wastes).
+    The size is rounded up to a multiple of `devices` by the caller.
+    """
+    if batch != "map":
+        return CHUNK_SIZES[0]
+
+    def wall(size: int) -> float:
+        size = math.ceil(size / devices) * devices
+        rounds = math.ceil(math.ceil(n_items / size) / max(1, workers))
+        return rounds * (size / devices + 1)
+
+    return min(CHUNK_SIZES, key=lambda size: (wall(size), size))
 
 
 def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[tuple[int, Any]]:

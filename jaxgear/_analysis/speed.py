@@ -98,7 +98,7 @@ def speed_sweep(
     margin: float = 0.05,
     min_mesh_energy: float = 0.1,
     lines: tuple[str, ...] = LINES,
-    chunk_size: int = 8,
+    chunk_size: int | None = None,
     workers: int | None = None,
     progress: bool | None = None,
     **load_sharing_kwargs,

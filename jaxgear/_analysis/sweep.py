@@ -11,13 +11,15 @@ a 1-D mesh of the design axis), each device taking its share.
 Which batch pays depends on the machine. On a CPU the periodic solve is
 arithmetic-bound (GEMMs over all segments) and a vmapped batch of solid-ring
 designs factorises all their harmonic systems at once, which leaves the
-caches: the batch costs more per design than one solve (64 designs, 2 cores:
-1.38x), while the designs one after another in one program save the
-dispatch of every call (0.85x). On a GPU the side-by-side batch is the point.
+caches: the batch costs about as much per design as one solve (64 designs,
+2 cores: 0.95x), while the designs one after another in one program save
+the dispatch of every call and share the work that does not depend on the
+swept values (0.56x). On a GPU the side-by-side batch is the point.
 `batch="auto"` (default) maps on CPUs and vmaps elsewhere. On one CPU
 device the chunks themselves run side by side, `workers` calls at once from
 their own host threads (default: the host's cores; `chunks.py`): one call
-keeps one core busy, so that is where a CPU batch gains.
+keeps one core busy, so that is where a CPU batch gains (64 designs on two
+cores, two chunks of 32 at once: 0.33x; `benchmarks/README.md`).
 Every value is checked first (`ValueError` rules of `PARAMETERS`): an
 invalid design is kept in the table with `STATUS.invalid_input` and its
 reason, and a design whose solve fails keeps its status and NaN
@@ -43,7 +45,7 @@ from .._core.status import STATUS, status_code_array, status_codes, status_from_
 from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, check_value, get_parameter
 from .._system.system import PlanetarySystem
-from .chunks import check_workers, run_chunks
+from .chunks import CHUNK_SIZES, check_workers, default_chunk, run_chunks
 from .evaluate import check_names, evaluate
 from .processes import gather_rows, owned_chunks, process_layout
 
@@ -60,7 +62,8 @@ class SweepTable(eqx.Module):
     otherwise; empty for ok rows); `elapsed` (s), `devices` (local devices
     used by each process), `processes` (the `jax.distributed` processes that
     shared the chunks; 1 without it), `batch` (`"map"` or `"vmap"`: how each
-    chunk's designs were solved), `workers` (chunk calls in flight at once).
+    chunk's designs were solved), `workers` (chunk calls in flight at once),
+    `chunk_size` (designs per call, the last call padded).
     """
 
     params: tuple[str, ...] = eqx.field(static=True)
@@ -74,6 +77,7 @@ class SweepTable(eqx.Module):
     processes: int = eqx.field(static=True, default=1)
     batch: str = eqx.field(static=True, default="vmap")
     workers: int = eqx.field(static=True, default=1)
+    chunk_size: int = eqx.field(static=True, default=8)
 
     def column(self, name: str) -> np.ndarray:
         """A parameter's values or an output's coefficients, by name."""
@@ -155,7 +159,7 @@ def sweep(
     system: PlanetarySystem,
     *,
     outputs: str | Sequence[str] = ("external", "internal"),
-    chunk_size: int = 8,
+    chunk_size: int | None = None,
     devices=None,
     batch: str = "auto",
     workers: int | None = None,
@@ -171,8 +175,12 @@ def sweep(
       1-D sequence of values (SI units); the grid is their product, the
       last name varying fastest.
     - `outputs`: `LoadSharing` coefficient names (default max-based both meshes).
-    - `chunk_size`: designs per vmapped call (memory bound; rounded up to a
-      multiple of the device count).
+    - `chunk_size`: designs per call (rounded up to a multiple of the device
+      count). Default: 8 for a vmapped chunk (its memory grows with it); for a
+      mapped chunk the one of 8, 16, 32 whose calls end soonest on `workers`
+      threads (`chunks.default_chunk`: 64 designs on two cores go in two
+      chunks of 32); 8 under `jax.distributed`, where every process must cut
+      the same chunks.
     - `devices`: local devices to shard each chunk over (default all local
       devices). Under `jax.distributed` each process takes every P-th chunk
       and every process returns the whole table.
@@ -200,8 +208,8 @@ def sweep(
     if not axes:
         raise ValueError(f"sweep: name at least one parameter to sweep, from {sorted(PARAMETERS)}.")
     params, outputs = check_names(tuple(axes), outputs)
-    if int(chunk_size) < 1:
-        raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
+    if chunk_size is not None and (isinstance(chunk_size, bool) or int(chunk_size) < 1):
+        raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be an integer >= 1 (or None).")
     kind = batch_kind(batch, jax.local_devices() if devices is None else list(devices))
     workers = check_workers(workers, jax.local_devices() if devices is None else list(devices))
     axis_values = {}
@@ -229,6 +237,9 @@ def sweep(
 
     devices = list(jax.local_devices()) if devices is None else list(devices)
     n_dev = len(devices)
+    index, count = process_layout()
+    if chunk_size is None:
+        chunk_size = default_chunk(n_designs, workers, kind, n_dev) if count == 1 else CHUNK_SIZES[0]
     chunk = int(np.ceil(int(chunk_size) / n_dev) * n_dev)
     n_chunks = int(np.ceil(n_designs / chunk))
     if progress is None:
@@ -241,7 +252,6 @@ def sweep(
     coef = np.full((n_designs, len(outputs)), np.nan)
     status = np.zeros(n_designs, dtype=np.int64)
     start = time.perf_counter()
-    index, count = process_layout()
     who = f" (process {index + 1} of {count})" if count > 1 else ""
     done, mine = 0, int(np.sum((np.arange(n_designs) // chunk) % count == index))
 
@@ -279,5 +289,5 @@ def sweep(
     messages = [m if m else ("" if code == 0 else words[int(code)]) for m, code in zip(messages, status)]
     elapsed = time.perf_counter() - start
     return SweepTable(
-        params, outputs, grid, coef, item, tuple(messages), elapsed, n_dev, count, kind, workers
+        params, outputs, grid, coef, item, tuple(messages), elapsed, n_dev, count, kind, workers, chunk
     )
