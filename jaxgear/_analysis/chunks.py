@@ -23,12 +23,16 @@ cost 75 ms a design one at a time and 41-43 ms two at a time; chunks of 32
 import functools
 import math
 import os
+import sys
+import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from typing import Any
 
 import jax
 import numpy as np
+
+from .processes import gather_rows, owned_chunks, process_layout
 
 
 def host_cores() -> int:
@@ -121,3 +125,47 @@ def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[t
                 yield f.result()
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def fill_rows(
+    program,
+    inputs,
+    rows: tuple[np.ndarray, ...],
+    chunk: int,
+    workers: int,
+    progress: tuple[str, str] | None = None,
+    start: float | None = None,
+) -> tuple[np.ndarray, ...]:
+    """Every chunk of `chunk` rows that this process owns, `workers` calls at once, written into `rows`.
+
+    `inputs(k)` builds chunk `k`'s arguments of `program`, whose outputs (one
+    per array of `rows`, each with the chunk's rows first, the last chunk
+    padded) fill rows `k * chunk` on. Under `jax.distributed` each process
+    runs every P-th chunk (`owned_chunks`) and the rows are gathered on every
+    process (`gather_rows`). `progress`, the caller's name and what a row is
+    (e.g. `("sweep", "designs")`): a line to stderr after each chunk, with the
+    time since `start` and an estimate of what is left.
+    """
+    n_rows = rows[0].shape[0]
+    index, count = process_layout()
+    owned = list(owned_chunks(-(-n_rows // chunk)))
+    mine = int(np.sum((np.arange(n_rows) // chunk) % count == index))
+    who = f" (process {index + 1} of {count})" if count > 1 else ""
+    start = time.perf_counter() if start is None else start
+    done = 0
+    for i, outputs in run_chunks(program, [inputs(k) for k in owned], workers):
+        lo = owned[i] * chunk
+        hi = min(lo + chunk, n_rows)
+        for row, out in zip(rows, outputs, strict=True):
+            row[lo:hi] = out[: hi - lo]
+        done += hi - lo
+        if progress is not None:
+            name, unit = progress
+            el = time.perf_counter() - start
+            left = el / done * (mine - done)
+            print(
+                f"{name}{who}: {done}/{mine} {unit}, {el:.1f} s, ~{left:.0f} s left",
+                file=sys.stderr,
+                flush=True,
+            )
+    return gather_rows(rows, chunk)

@@ -30,7 +30,6 @@ are shared out over the processes and the rows gathered on every process
 
 import csv
 import itertools
-import sys
 import time
 from collections.abc import Sequence
 
@@ -45,9 +44,9 @@ from .._core.status import STATUS, status_code_array, status_codes, status_from_
 from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, check_value, get_parameter
 from .._system.system import PlanetarySystem
-from .chunks import CHUNK_SIZES, check_workers, default_chunk, run_chunks
+from .chunks import CHUNK_SIZES, check_workers, default_chunk, fill_rows
 from .evaluate import check_names, evaluate
-from .processes import gather_rows, owned_chunks, process_layout
+from .processes import process_layout
 
 
 class SweepTable(eqx.Module):
@@ -237,7 +236,7 @@ def sweep(
 
     devices = list(jax.local_devices()) if devices is None else list(devices)
     n_dev = len(devices)
-    index, count = process_layout()
+    _, count = process_layout()
     if chunk_size is None:
         chunk_size = default_chunk(n_designs, workers, kind, n_dev) if count == 1 else CHUNK_SIZES[0]
     chunk = int(np.ceil(int(chunk_size) / n_dev) * n_dev)
@@ -252,8 +251,6 @@ def sweep(
     coef = np.full((n_designs, len(outputs)), np.nan)
     status = np.zeros(n_designs, dtype=np.int64)
     start = time.perf_counter()
-    who = f" (process {index + 1} of {count})" if count > 1 else ""
-    done, mine = 0, int(np.sum((np.arange(n_designs) // chunk) % count == index))
 
     def inputs(k):
         lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
@@ -265,21 +262,9 @@ def sweep(
             block = jax.device_put(block, sharding)
         return (system, block, params, outputs, kwargs, kind, mesh)
 
-    mine_k = list(owned_chunks(n_chunks))
-    for i, (c, st) in run_chunks(_chunk, [inputs(k) for k in mine_k], workers):
-        k = mine_k[i]
-        lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
-        coef[lo:hi] = c[: hi - lo]
-        status[lo:hi] = st[: hi - lo]
-        done += hi - lo
-        if progress:
-            el = time.perf_counter() - start
-            print(
-                f"sweep{who}: {done}/{mine} designs, {el:.1f} s, ~{el / done * (mine - done):.0f} s left",
-                file=sys.stderr,
-                flush=True,
-            )
-    coef, status = gather_rows((coef, status), chunk)
+    coef, status = fill_rows(
+        _chunk, inputs, (coef, status), chunk, workers, ("sweep", "designs") if progress else None, start
+    )
     for i, m in enumerate(messages):
         if m:
             status[i] = status_codes(STATUS.invalid_input)

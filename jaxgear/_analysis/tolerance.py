@@ -24,7 +24,6 @@ Biometrika 69(3), 1982), a Beta-weighted sum of all order statistics, which
 is continuous where samples change order.
 """
 
-import sys
 import time
 from collections.abc import Sequence
 from typing import Literal
@@ -39,10 +38,9 @@ from .._core.status import STATUS, status_code_array, status_codes, status_from_
 from .._dynamics.grid import fundamental_period
 from .._system.errors import AMPLITUDES, MESH_ERRORS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
-from .chunks import check_workers, run_chunks
+from .chunks import check_workers, fill_rows
 from .coefficients import load_sharing
 from .evaluate import check_names
-from .processes import gather_rows, owned_chunks, process_layout
 
 #: Per-planet fields drawn as (n_planets,); mesh errors as (n_planets, harmonics).
 _PER_PLANET = (
@@ -282,30 +280,16 @@ def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=
     vmapped, jitted call, `workers` calls at once (`chunks.py`); under
     `jax.distributed` each process evaluates every P-th chunk and the rows are gathered on every process (`processes.py`).
     """
-    start = time.perf_counter() if start is None else start
     n = next(iter(drawn.values())).shape[0]
-    n_chunks = -(-n // chunk)
-    index, count = process_layout()
-    who = f" (process {index + 1} of {count})" if count > 1 else ""
     coef = np.full((n, len(outputs)), np.nan)
     codes = np.zeros(n, dtype=np.int32)
-    done, mine = 0, int(np.sum((np.arange(n) // chunk) % count == index))
 
     def inputs(c):
         idx = np.minimum(np.arange(c * chunk, (c + 1) * chunk), n - 1)  # pad with the last sample
         return (system, {k: v[idx] for k, v in drawn.items()}, outputs, kwargs)
 
-    mine_c = list(owned_chunks(n_chunks))
-    for i, (part, status) in run_chunks(_chunk, [inputs(c) for c in mine_c], workers):
-        c = mine_c[i]
-        lo, hi = c * chunk, min((c + 1) * chunk, n)
-        coef[lo:hi] = part[: hi - lo]
-        codes[lo:hi] = status[: hi - lo]
-        done += hi - lo
-        if progress:
-            el = time.perf_counter() - start
-            print(f"tolerance_study{who}: {done}/{mine} samples, {el:.1f} s", file=sys.stderr, flush=True)
-    return gather_rows((coef, codes), chunk)
+    label = ("tolerance_study", "samples") if progress else None
+    return fill_rows(_chunk, inputs, (coef, codes), chunk, workers, label, start)
 
 
 def harrell_davis(x, q: float):
