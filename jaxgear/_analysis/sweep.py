@@ -209,8 +209,9 @@ def sweep(
     params, outputs = check_names(tuple(axes), outputs)
     if chunk_size is not None and (isinstance(chunk_size, bool) or int(chunk_size) < 1):
         raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be an integer >= 1 (or None).")
-    kind = batch_kind(batch, jax.local_devices() if devices is None else list(devices))
-    workers = check_workers(workers, jax.local_devices() if devices is None else list(devices))
+    devices = list(jax.local_devices()) if devices is None else list(devices)
+    kind = batch_kind(batch, devices)
+    workers = check_workers(workers, devices)
     axis_values = {}
     for name, vals in axes.items():
         arr = np.atleast_1d(np.asarray(vals, dtype=np.float64))
@@ -234,7 +235,6 @@ def sweep(
                 messages[i] = (messages[i] + "; " if messages[i] else "") + str(err)
                 compute[i, j] = base
 
-    devices = list(jax.local_devices()) if devices is None else list(devices)
     n_dev = len(devices)
     _, count = process_layout()
     if chunk_size is None:

@@ -277,8 +277,9 @@ def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=
     """The coefficients `(n, outputs)` (NaN where a draw failed) and status codes `(n,)` of the draws `drawn`.
 
     Chunks of `chunk` draws (the last padded with the last draw), each one
-    vmapped, jitted call, `workers` calls at once (`chunks.py`); under
-    `jax.distributed` each process evaluates every P-th chunk and the rows are gathered on every process (`processes.py`).
+    vmapped, jitted call, `workers` calls at once; under `jax.distributed`
+    each process evaluates every P-th chunk and the rows are gathered on
+    every process (`chunks.fill_rows`).
     """
     n = next(iter(drawn.values())).shape[0]
     coef = np.full((n, len(outputs)), np.nan)
