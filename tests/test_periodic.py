@@ -131,11 +131,11 @@ def test_periodic_without_planet_symmetry_equals_transient():
 @pytest.mark.extended  # ~100 s: four periodic compiles
 def test_periodic_with_other_solvers():
     # The mesh inputs are tabulated for a Tsit5 solver and evaluated for any
-    # other; the orbit's march runs on quarter segments when the steps divide
-    # by 4, else on whole ones. Every path gives the same orbit to rounding:
-    # - diffrax's own Tsit5 (tabulated, first-order state for the maps);
-    # - on 130 steps a period (whole segments), StagedTsit5 (tabulated) and
-    #   an explicit RK with Tsit5's tableau that is not a Tsit5 (evaluated).
+    # other. Every path gives the same orbit to rounding:
+    # - diffrax's own Tsit5 (tabulated, first-order state for the maps and
+    #   their force integrals, diffrax's own dense output at the saves);
+    # - on 130 steps a period, StagedTsit5 (tabulated) and an explicit RK
+    #   with Tsit5's tableau that is not a Tsit5 (evaluated).
     import diffrax
 
     class TableauTsit5(diffrax.AbstractERK):

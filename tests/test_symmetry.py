@@ -89,8 +89,8 @@ def test_block_reduced_maps_equal_the_full_ones(model):
     # Relative to each segment's largest entry. The homogeneous columns agree
     # to 1e-12; the forced column (static deflection under the full load,
     # entries up to ~30, built from cancelling terms) to 1e-9.
-    # (cuts, rows, segments, columns): every cut of every segment.
-    scale = jnp.max(jnp.abs(full), axis=(1, 3), keepdims=True)
+    # (rows, segments, columns): every segment.
+    scale = jnp.max(jnp.abs(full), axis=(0, 2), keepdims=True)
     err = jnp.abs(reduced - full) / scale
     assert float(jnp.max(err[..., :-1])) < 1e-12
     assert float(jnp.max(err[..., -1])) < 1e-9
@@ -119,37 +119,53 @@ def test_second_order_tsit5_is_tsit5():
     assert float(jnp.max(jnp.abs(a[:, 1] - v["a"]))) < 1e-14
 
 
+def test_second_order_tsit5_running_integral_is_tsit5():
+    # A third part q' = g(t, x, v) that the field does not read (the periodic
+    # maps' mesh-force integrals): summed with Tsit5's weights only, it is
+    # Tsit5's q on the whole first-order state, to rounding, and so are x, v
+    # and the dense output at the saves.
+    def g(t, x, v):
+        return jnp.cos(2 * t) * x + 0.3 * v
+
+    def field(t, y, args):
+        x, v, _ = y
+        return v, -x - 0.1 * v + jnp.sin(3 * t), g(t, x, v)
+
+    kw = dict(
+        t0=0.0,
+        t1=5.0,
+        dt0=None,
+        stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
+        saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)),
+    )
+    flat = diffrax.ODETerm(
+        lambda t, y, args: jnp.stack([y[1], -y[0] - 0.1 * y[1] + jnp.sin(3 * t), g(t, y[0], y[1])])
+    )
+    a = diffrax.diffeqsolve(flat, diffrax.Tsit5(), y0=jnp.array([1.0, 0.0, 0.0]), **kw).ys
+    y0 = (jnp.array(1.0), jnp.array(0.0), jnp.array(0.0))
+    b = diffrax.diffeqsolve(diffrax.ODETerm(field), SecondOrderTsit5(), y0=y0, **kw).ys
+    for i in range(3):
+        assert float(jnp.max(jnp.abs(a[:, i] - b[i]))) < 1e-14
+    assert float(jnp.max(jnp.abs(b[2]))) > 0.1  # the integral is not trivially zero
+
+
 @pytest.mark.slow  # ~20 s: the segment inputs evaluated both ways
 def test_tabulated_segment_inputs_equal_direct_evaluation(model):
     # With a Tsit5 solver the periodic solve looks the mesh inputs up in a
     # table made at every stage time of its grid; another solver evaluates
     # them. At every stage time (jump-straddling steps 1e-9 long included),
-    # by local time for the maps and by step-index time for the orbit's
-    # march on quarter segments, the two are the same numbers.
+    # the two are the same numbers.
     table = SegmentInputs(model, 27, 64, jg.StagedTsit5())
     direct = SegmentInputs(model, 27, 64, diffrax.Heun())
     assert table.k is not None and direct.k is None
-    assert (table.splits, direct.splits) == (4, 1)
     grid = np.asarray(table.grid)
     h = np.diff(grid)
     assert np.min(h) < 1e-8  # the straddles are there
     for j in sorted(set(range(0, 64, 5)) | {int(np.argmin(h)), 15, 16, 63}):
-        split, local = divmod(j, 16)
         for c in TSIT5_STAGES:
             t = grid[j] + c * h[j]
-            want = direct(t)
-            for u, w in zip(table(t, split), want):
+            for u, w in zip(table(t), direct(t)):
                 np.testing.assert_allclose(np.asarray(u), np.asarray(w), rtol=1e-13, atol=1e-13)
-            for u, w in zip(table.sub(local + c), want):
-                np.testing.assert_allclose(
-                    np.asarray(u[:, 27 * split : 27 * (split + 1)]), np.asarray(w), rtol=1e-13, atol=1e-13
-                )
-            assert float(table.sub_steps[local, 27 * split, 0]) == h[j]
-    # Save times -> (quarter, step-index time) and back.
-    ts = (np.arange(64) + 0.5) / 64
-    split, tau = (np.asarray(a) for a in table.save_positions(jnp.asarray(ts)))
-    j = split * 16 + np.floor(tau).astype(int)
-    np.testing.assert_allclose(grid[j] + (tau - np.floor(tau)) * h[j], ts, rtol=0, atol=1e-15)
 
 
 @pytest.mark.slow  # ~20 s: two compiles of the segment maps
@@ -161,7 +177,7 @@ def test_maps_with_second_order_tsit5_equal_diffrax_tsit5(model):
     inputs = SegmentInputs(model, 27, 64, jg.StagedTsit5())
     ours = segment_maps(model, blocks, inputs, jg.StagedTsit5(), adj)[0]
     theirs = segment_maps(model, blocks, inputs, diffrax.Tsit5(), adj)[0]
-    scale = jnp.max(jnp.abs(theirs), axis=(1, 3), keepdims=True)
+    scale = jnp.max(jnp.abs(theirs), axis=(0, 2), keepdims=True)
     assert float(jnp.max(jnp.abs(ours - theirs) / scale)) < 1e-12
 
 

@@ -24,18 +24,17 @@ onto it):
    symmetric. The field's time-only inputs (mesh stiffness, errors) are
    tabulated at the grid's stage times up front (`periodic_inputs.py`), and with
    `StagedTsit5` the maps are integrated in its second-order (Nyström) form,
-   the same method (`runge_kutta.SecondOrderTsit5`; `periodic_maps.py`).
+   the same method (`runge_kutta.SecondOrderTsit5`; `periodic_maps.py`), in
+   one solve over the period.
 2. $\\Phi = \\Phi_T\\cdots\\Phi_1$, $c$ likewise; $y^* = (I - \\Phi)^{-1} c$ and
    the orbit's state at every segment start follow.
-3. Every segment is marched again from its start state (a vector per
-   segment, side by side), saving the window's states and integrating the
-   mesh forces for exact means (`periodic_march.py`). The maps pass is run in `MARCH_SPLITS`
-   consecutive solves, so the orbit is known at those cuts too, and this
-   march runs on the quarter segments side by side, each on its own steps in
-   step-index time: a quarter of the sequential steps (this pass costs
-   per-step overhead, not arithmetic). Each piece's end must
-   meet the next one's start: their largest relative gap (`SEGMENT_TOL`) is
-   checked.
+3. The orbit inside every segment is its maps applied to its start state
+   (`periodic_orbit.py`: the field is linear): the maps pass saves every
+   segment's columns at the window's save times and integrates their mesh
+   forces, for exact means, so no second solve marches the orbit. Each
+   segment's end must meet the next one's start, the last the first's
+   (the closure of the linear solve): their largest relative gap
+   (`SEGMENT_TOL`) is checked.
 
 The eigenvalues of $\\Phi$ are the Floquet multipliers: the orbit is
 parametrically stable when all lie inside the unit circle. Inside jit the
@@ -71,13 +70,13 @@ from .methods import AbstractMethod, SolveSettings
 from .model import PlanetaryModel
 from .periodic_inputs import SegmentInputs
 from .periodic_maps import compose, segment_maps
-from .periodic_march import march_orbit
 from .periodic_newton import NEWTON_TOL, newton_orbit
+from .periodic_orbit import orbit_from_maps
 from .simulation import Simulation, window_simulation
 from .symmetry import cyclic_symmetric, symmetry_blocks
 from .transient import Transient
 
-SEGMENT_TOL = 1e-8  # largest relative gap between a marched segment's end and the next start
+SEGMENT_TOL = 1e-8  # largest relative gap between a segment's end and the next start
 
 
 def spectral_radius(a, squarings: int = 20):
@@ -145,14 +144,17 @@ def _periodic(system: PlanetarySystem, settings: SolveSettings, tables: Stiffnes
     symmetric = cyclic_symmetric(system.gears, system.ring_structure.n_bolts)
     blocks = symmetry_blocks(model.layout) if symmetric else [(np.eye(n), False)]
     inputs = SegmentInputs(model, window, steps_per_period, solver)
-    cuts, result, num_steps = segment_maps(model, blocks, inputs, solver, adjoint)
-    phi, c = compose(cuts[-1])
+    if not settings.tooth_separation:
+        local_ts = (jnp.arange(saves_per_period, dtype=dtype) + 0.5) / saves_per_period
+        maps, saved, result, num_steps = segment_maps(model, blocks, inputs, solver, adjoint, local_ts)
+        assert saved is not None
+    else:
+        maps, saved, result, num_steps = segment_maps(model, blocks, inputs, solver, adjoint)
+    phi, c = compose(maps)
     y_star = solve(jnp.eye(2 * n, dtype=dtype) - phi, c)
 
-    if not settings.tooth_separation:
-        ys, integrals, defect, march_result, march_steps = march_orbit(
-            model, cuts, y_star, inputs, saves_per_period, solver, adjoint
-        )
+    if saved is not None:
+        ys, integrals, defect = orbit_from_maps(model, blocks, maps, saved, y_star)
         # The join tolerance, or what the precision allows (float32: ~1e-4).
         joined = defect < max(SEGMENT_TOL, 1e3 * float(jnp.finfo(dtype).eps))
     else:
@@ -160,8 +162,8 @@ def _periodic(system: PlanetarySystem, settings: SolveSettings, tables: Stiffnes
             model, y_star, window, ts, steps_per_period, solver, adjoint
         )
         joined = defect < 1e3 * NEWTON_TOL
-    result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, march_result, result)
-    num_steps = num_steps + march_steps
+        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, march_result, result)
+        num_steps = num_steps + march_steps
 
     radius = spectral_radius(phi)
     finite = jnp.all(jnp.isfinite(ys)) & jnp.all(jnp.isfinite(phi))

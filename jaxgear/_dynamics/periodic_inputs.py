@@ -1,7 +1,7 @@
 """The periodic solve's time-only inputs: mesh stiffness and errors of every segment, tabulated.
 
 See `SegmentInputs`. Segments are one mesh period long (`SEGMENT_PERIODS`), all
-side by side; the orbit's march cuts each into `MARCH_SPLITS` sub-segments.
+side by side.
 """
 
 import diffrax
@@ -15,7 +15,6 @@ from .model import PlanetaryModel
 from .runge_kutta import StagedTsit5
 
 SEGMENT_PERIODS = 1  # length of the segments integrated side by side (mesh periods)
-MARCH_SPLITS = 4  # sub-segments per segment in the orbit's march (when the steps divide)
 
 
 def mesh_damping(model: PlanetaryModel):
@@ -66,19 +65,13 @@ class SegmentInputs(eqx.Module):
     are their derivatives with respect to the model. Another solver
     evaluates them directly.
 
-    The march of the orbit (pass 3 of the module docstring) cuts every
-    segment into `splits` sub-segments of `steps / splits` steps, all side by
-    side in step-index time (`sub`, `sub_steps`): a quarter of the sequential
-    steps, each on a 4x wider state.
     """
 
     grid: jax.Array  # (steps + 1,): the segment's step grid, local mesh periods
     model: PlanetaryModel | None
     offsets: jax.Array  # (segments,): each segment's start, mesh periods
-    k: jax.Array | None  # (splits, steps / splits x stages, 2P, segments, 1), or None without the table
+    k: jax.Array | None  # (1, steps x stages, 2P, segments, 1), or None without the table
     forcing: jax.Array | None
-    sub_steps: jax.Array  # (steps / splits, splits x segments, 1): each sub-segment's step lengths
-    splits: int = eqx.field(static=True)
 
     def __init__(self, model, window, steps_per_period, solver):
         dtype = model.mass.dtype
@@ -87,61 +80,31 @@ class SegmentInputs(eqx.Module):
         kinks = jnp.mod(bolt_passings(model, window), SEGMENT_PERIODS)
         self.grid = grid = time_grid(model, SEGMENT_PERIODS, steps_per_period, kinks=kinks)
         self.offsets = offsets = jnp.arange(window, dtype=dtype) * SEGMENT_PERIODS
-        steps = grid.shape[0] - 1
-        tabulate = isinstance(solver, (StagedTsit5, diffrax.Tsit5))
-        self.splits = q = MARCH_SPLITS if tabulate and steps % MARCH_SPLITS == 0 else 1
-        m = steps // q
-        # Sub-segment s = i * window + p is the i-th 1/splits of segment p;
-        # the table's rows are (step in the sub-segment, stage).
-        h = (grid[1:] - grid[:-1]).reshape(q, m)
-        self.sub_steps = jnp.repeat(h.T, window, axis=1)[..., None]
-        if tabulate:
+        if isinstance(solver, (StagedTsit5, diffrax.Tsit5)):
+            # The table's rows are (step, stage).
             c = jnp.asarray(TSIT5_STAGES, dtype=dtype)
-            times = grid[:-1].reshape(q, m)[:, :, None] + c * h[:, :, None]  # (splits, m, stages)
+            times = grid[:-1, None] + c * (grid[1:] - grid[:-1])[:, None]  # (steps, stages)
             k, f = jax.vmap(lambda t: mesh_inputs(model, t, offsets))(jnp.ravel(times))
-            k, f = jax.lax.optimization_barrier((k, f))
-            self.k, self.forcing = (a.reshape((q, m * c.shape[0]) + a.shape[1:]) for a in (k, f))
+            # A leading axis of one, looked up as [0, row]: the same numbers, but XLA (CPU,
+            # jaxlib 0.10) compiled the maps solve in 2.3 s so, against 8.0 s from the
+            # table without it (measured on the paper's stage, two cores).
+            self.k, self.forcing = (a[None] for a in jax.lax.optimization_barrier((k, f)))
             self.model = None
         else:
             self.k = self.forcing = None
             self.model = model
 
-    def __call__(self, t, split=0):
-        """The inputs of every segment at local time `t`, inside the `split`-th sub-segment (may be traced)."""
+    def __call__(self, t):
+        """The inputs of every segment at local time `t` (may be traced)."""
         if self.k is None or self.forcing is None:
             assert self.model is not None
             return mesh_inputs(self.model, t, self.offsets)
-        m = self.sub_steps.shape[0]
-        g = jax.lax.dynamic_slice_in_dim(self.grid, split * m, m + 1)
-        j = jnp.clip(jnp.searchsorted(g, t, side="right", method="compare_all") - 1, 0, m - 1)
+        g = self.grid
+        j = jnp.clip(jnp.searchsorted(g, t, side="right", method="compare_all") - 1, 0, g.shape[0] - 2)
         frac = (t - g[j]) / (g[j + 1] - g[j])
         row = self._row(j, frac)
-        return self.k[split, row], self.forcing[split, row]
+        return self.k[0, row], self.forcing[0, row]
 
     def _row(self, j, frac):
         c = jnp.asarray(TSIT5_STAGES, dtype=self.grid.dtype)
         return j * c.shape[0] + jnp.argmin(jnp.abs(frac - c))
-
-    def sub(self, tau):
-        """The inputs of every sub-segment at step-index time `tau` (step j + fraction), (2P, splits x W, 1)."""
-        m = self.sub_steps.shape[0]
-        j = jnp.clip(jnp.floor(tau).astype(jnp.int32), 0, m - 1)
-        frac = tau - j
-        if self.k is None or self.forcing is None:  # one split: tau maps to one local time for all
-            assert self.model is not None
-            return mesh_inputs(
-                self.model, self.grid[j] + frac * (self.grid[j + 1] - self.grid[j]), self.offsets
-            )
-        row = self._row(j, frac)
-        k, forcing = self.k, self.forcing
-        # (splits, 2P, W, 1) -> (2P, splits x W, 1)
-        return tuple(jnp.moveaxis(a[:, row], 0, 1).reshape(a.shape[2], -1, 1) for a in (k, forcing))
-
-    def save_positions(self, ts):
-        """For local times `ts` (in one segment): the sub-segment holding each and its step-index time there."""
-        m = self.sub_steps.shape[0]
-        g = self.grid
-        split = jnp.searchsorted(g[m:-1:m], ts, side="right")
-        j = jnp.clip(jnp.searchsorted(g, ts, side="right") - 1, 0, g.shape[0] - 2)
-        tau = (j - split * m) + (ts - g[j]) / (g[j + 1] - g[j])
-        return split, jnp.clip(tau, 0.0, float(m))

@@ -9,7 +9,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .periodic_inputs import mesh_damping
+from .periodic_inputs import SEGMENT_PERIODS, mesh_damping
 from .runge_kutta import SecondOrderTsit5, StagedTsit5
 
 
@@ -27,19 +27,31 @@ class Block(eqx.Module):
     # so dv is one GEMM's output and the Runge–Kutta stage sums read one
     # materialised array per stage (XLA on the CPU otherwise re-evaluates the
     # sums that make dv inside every stage sum, which is slower).
+    #
+    # The integrand of the mesh-force integrals: k b x of every column (and,
+    # on a 2-D pair, k b J x too, for the half of the basis that is J of the
+    # integrated half; J as in `full_maps`), plus the errors' share k e + c e'
+    # on the first block's forced column only (it is the whole state's). The
+    # damping share c b v integrates to c b (x(t1) - x(t0)) and is added from
+    # the states (`periodic_orbit.py`).
     mesh: jax.Array  # (2P, d): b Q, the mesh rows
+    turned: jax.Array | None  # (2P, d): b Q J on a 2-D pair, else None
     dv_rows: jax.Array  # (d, 2d + 2P + 1): the matrix above
-    all_rows: jax.Array  # (d + 2P, 2d + 2P + 1): those, then F's: [0, c b Q, I, 0] (for the force integrals)
+    first: bool = eqx.field(static=True)
 
-    def __init__(self, model, basis):
+    def __init__(self, model, basis, paired=False, first=True):
         q = jnp.asarray(basis, dtype=model.mass.dtype)
         d = q.shape[1]
         qm = q.T / model.mass[None, :]  # Q^T M^-1
         b = jnp.concatenate([model.b_sun, model.b_ring])
         c = mesh_damping(model)
-        n_m = b.shape[0]
         self.mesh = b @ q
-        dv = jnp.concatenate(
+        if paired:  # J on the positions, [a; b] -> [-b; a]: b Q J = [b Q_hi, -b Q_lo]
+            h = d // 2
+            self.turned = jnp.concatenate([self.mesh[:, h:], -self.mesh[:, :h]], axis=1)
+        else:
+            self.turned = None
+        self.dv_rows = jnp.concatenate(
             [
                 -qm @ model.k_lin @ q,
                 -qm @ (model.c_lin + (b.T * c) @ b) @ q,
@@ -48,65 +60,43 @@ class Block(eqx.Module):
             ],
             axis=1,
         )
-        force = jnp.concatenate(
-            [
-                jnp.zeros((n_m, d), dtype=q.dtype),
-                c[:, None] * self.mesh,
-                jnp.eye(n_m, dtype=q.dtype),
-                jnp.zeros((n_m, 1), dtype=q.dtype),
-            ],
-            axis=1,
-        )
-        self.dv_rows = dv
-        self.all_rows = jnp.concatenate([dv, force])
+        self.first = first
 
-    def __call__(self, k, forcing, x, v, forced, integrals=False):
+    def __call__(self, k, forcing, x, v, forced, integrand=False):
         # x, v (d, segments, columns); k, forcing (2P, segments, 1), with
         # forcing = k e + c e' (the errors' share of F, forced column only);
-        # forced (columns,). Returns (dx, dv), and the mesh forces F if `integrals`.
-        d = x.shape[0]
+        # forced (columns,). Returns (v, dv), and the integrand if `integrand`.
         ones = jnp.broadcast_to(forced, x.shape[1:])[None]
-        operand = jnp.concatenate([x, v, k * jnp.tensordot(self.mesh, x, 1) + forcing * forced, ones])
-        if not integrals:
-            return v, jnp.tensordot(self.dv_rows, operand, 1)
-        out = jnp.tensordot(self.all_rows, operand, 1)
-        return v, out[:d], out[d:]
+        kbx = k * jnp.tensordot(self.mesh, x, 1)
+        load = forcing * forced
+        operand = jnp.concatenate([x, v, kbx + load, ones])
+        dv = jnp.tensordot(self.dv_rows, operand, 1)
+        if not integrand:
+            return v, dv
+        g = kbx + load if self.first else kbx
+        if self.turned is not None:
+            g = jnp.concatenate([g, k * jnp.tensordot(self.turned, x, 1)])
+        return v, dv, g
 
 
-def segment_solve(field, z0, grid, solver, adjoint):
-    # One solve over `grid`, all segments side by side, saving only the end
-    # (no dense output kept: on the maps' large state, keeping it cost a fifth
-    # of the solve).
-    return diffrax.diffeqsolve(
-        diffrax.ODETerm(field),
-        solver,
-        grid[0],
-        grid[-1],
-        None,
-        z0,
-        saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=diffrax.StepTo(grid),
-        max_steps=grid.shape[0],
-        adjoint=adjoint,
-        throw=False,
-    )
+def segment_maps(model, blocks, inputs, solver, adjoint, save_ts=None):
+    """Every segment's one-period affine map; with `save_ts`, its states there and its force integrals.
 
-
-def segment_maps(model, blocks, inputs, solver, adjoint):
-    """Every segment's affine map from its start to each of its `inputs.splits` cut points.
-
-    Returns `(maps, result, num_steps)`: `maps` (splits, rows 2·dof,
-    segments, 2·dof + 1), homogeneous columns then the forced one; the last
-    is the one-period map; `result`, the first unsuccessful solve's (diffrax). Parallel in time: the `window` one-period segments
-    are integrated side by side, as the middle axis of the state, from the
-    identity, in `splits` consecutive solves (each saves only its end). With
-    the planet symmetry (`symmetry.py`) each invariant block is integrated in
-    its own coordinates, and a 2-D pair only on half its basis (the other
-    half is $J$ of it); without it there is one block, the whole space.
+    Parallel in time: the `window` one-period segments are integrated side
+    by side, as the middle axis of the state, from the identity, in one
+    solve. With the planet symmetry (`symmetry.py`) each invariant block is
+    integrated in its own coordinates, and a 2-D pair only on half its basis
+    (the other half is $J$ of it); without it there is one block, the whole
+    space. Returns `(maps, saved, result, num_steps)`: `maps` (rows 2·dof,
+    segments, 2·dof + 1), homogeneous columns then the forced one; `result`,
+    the solve's (diffrax); `saved` None without `save_ts`, else a
+    `SavedColumns`: every block's columns at the local times `save_ts` (in
+    one segment, inside it) and their mesh-force integrals over the segment
+    (`periodic_orbit.py` turns them into the orbit's states and means).
     """
     dtype = model.mass.dtype
     window = inputs.offsets.shape[0]
-    parts = [(Block(model, q), q.shape[1], paired) for q, paired in blocks]
+    parts = [(Block(model, q, paired, i == 0), q.shape[1], paired) for i, (q, paired) in enumerate(blocks)]
     z0, forced = [], []
     for _, d, paired in parts:
         h = d // 2 if paired else d
@@ -118,34 +108,76 @@ def segment_maps(model, blocks, inputs, solver, adjoint):
         full = jnp.broadcast_to(cols[:, None, :], (2 * d, window, 2 * h + 1))
         z0.append((full[:d], full[d:]))
         forced.append(jnp.zeros(2 * h + 1, dtype=dtype).at[-1].set(1.0))
-    # The state as (positions, velocities) of all blocks: with StagedTsit5
-    # (the default) the maps are integrated by its second-order form, the
-    # same method (see `SecondOrderTsit5`).
+    # The state as (positions, velocities) of all blocks, then the integrals
+    # when saving: with StagedTsit5 (the default) the maps are integrated by
+    # its second-order form, the same method (see `SecondOrderTsit5`).
     z = (tuple(x for x, _ in z0), tuple(v for _, v in z0))
+    integrals = save_ts is not None
+    if integrals:
+        rows = [(1 if blk.turned is None else 2) * blk.mesh.shape[0] for blk, _, _ in parts]
+        z = z + (tuple(jnp.zeros((r,) + x.shape[1:], dtype=dtype) for r, (x, _) in zip(rows, z0)),)
     if isinstance(solver, StagedTsit5):
         solver = SecondOrderTsit5()
 
-    def field(t, z, split):
-        k, forcing = inputs(t, split)
-        dv = tuple(blk(k, forcing, x, v, g)[1] for (blk, _, _), x, v, g in zip(parts, *z, forced))
-        return z[1], dv
+    def field(t, z, args):
+        k, forcing = inputs(t)
+        out = [blk(k, forcing, x, v, g, integrals) for (blk, _, _), x, v, g in zip(parts, z[0], z[1], forced)]
+        return tuple(tuple(o[i] for o in out) for i in range(len(z)))
 
-    m = (inputs.grid.shape[0] - 1) // inputs.splits
+    if integrals:
+        saveat = diffrax.SaveAt(
+            subs=[
+                diffrax.SubSaveAt(ts=save_ts, fn=lambda t, z, args: z[:2]),
+                diffrax.SubSaveAt(t1=True),
+            ]
+        )
+    else:
+        saveat = diffrax.SaveAt(t1=True)
+    # t0 and t1 as Python numbers: diffrax rounds t1 down by 100 ULPs in a
+    # Python loop, which on a traced t1 is 100 nextafters in the program.
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field),
+        solver,
+        0.0,
+        float(SEGMENT_PERIODS),
+        None,
+        z,
+        saveat=saveat,
+        stepsize_controller=diffrax.StepTo(inputs.grid),
+        max_steps=inputs.grid.shape[0],
+        adjoint=adjoint,
+        throw=False,
+    )
+    assert sol.ys is not None
+    if integrals:
+        at_ts, end = sol.ys
+        saved = SavedColumns(at_ts[0], at_ts[1], jax.tree_util.tree_map(lambda a: a[-1], end[2]))
+    else:
+        end, saved = sol.ys, None
+    end = jax.tree_util.tree_map(lambda a: a[-1], end[:2])
+    return full_maps(model, blocks, parts, end), saved, sol.result, sol.stats["num_steps"]
 
-    def one_split(carry, i):
-        # The i-th of the consecutive solves, as one scanned body: one copy of the
-        # solver loop in the compiled program instead of one per split.
-        z, result, steps = carry
-        grid = jax.lax.dynamic_slice_in_dim(inputs.grid, i * m, m + 1)
-        sol = segment_solve(lambda t, z, args: field(t, z, i), z, grid, solver, adjoint)
-        assert sol.ys is not None
-        z = jax.tree_util.tree_map(lambda a: a[-1], sol.ys)
-        result = diffrax.RESULTS.where(result == diffrax.RESULTS.successful, sol.result, result)
-        return (z, result, steps + sol.stats["num_steps"]), full_maps(model, blocks, parts, z)
 
-    init = (z, diffrax.RESULTS.successful, jnp.zeros((), dtype=jnp.int32))
-    (_, result, num_steps), maps = jax.lax.scan(one_split, init, jnp.arange(inputs.splits))
-    return maps, result, num_steps
+class SavedColumns(eqx.Module):
+    """Every block's integrated columns at the save times, and their mesh-force integrals over a segment."""
+
+    x: tuple  # per block (saves, d, segments, columns)
+    v: tuple  # per block (saves, d, segments, columns)
+    integrals: tuple  # per block (2P or 4P, segments, columns): see `Block`
+
+
+def turn(a, d: int):
+    """$J$ on a 2-D pair's (x, v) block coordinates (leading axis 2d): [a; b] -> [-b; a] in each of x, v."""
+    h = d // 2
+    x, v = a[:d], a[d:]
+    return jnp.concatenate([-x[h:], x[:h], -v[h:], v[:h]])
+
+
+def state_basis(q, n: int, dtype):
+    """A block's basis of the whole state (x, v), (2·dof, 2d): Q on the positions and on the velocities."""
+    d = q.shape[1]
+    qq = jnp.asarray(q, dtype=dtype)
+    return jnp.zeros((2 * n, 2 * d), dtype=dtype).at[:n, :d].set(qq).at[n:, d:].set(qq)
 
 
 def full_maps(model, blocks, parts, z):
@@ -159,16 +191,9 @@ def full_maps(model, blocks, parts, z):
         homog = end[:, :, :-1]
         if paired:
             h = d // 2
-
-            def turn(a, h=h, d=d):  # J on the block's (x, v) coordinates: [a; b] -> [-b; a] per half
-                x, v = a[:d], a[d:]
-                return jnp.concatenate([-x[h:], x[:h], -v[h:], v[:h]])
-
             hx, hv = homog[:, :, :h], homog[:, :, h:]
-            homog = jnp.concatenate([hx, turn(hx), hv, turn(hv)], axis=-1)
-        t_b = jnp.zeros((2 * n, 2 * d), dtype=dtype)
-        qq = jnp.asarray(q, dtype=dtype)
-        t_b = t_b.at[:n, :d].set(qq).at[n:, d:].set(qq)  # state basis of the block
+            homog = jnp.concatenate([hx, turn(hx, d), hv, turn(hv, d)], axis=-1)
+        t_b = state_basis(q, n, dtype)
         phi = jnp.einsum("ia,asb,jb->sij", t_b, homog, t_b)
         c = jnp.einsum("ia,as->si", t_b, end[:, :, -1])
         maps.append(jnp.moveaxis(jnp.concatenate([phi, c[:, :, None]], axis=-1), 0, 1))

@@ -13,7 +13,9 @@ that wants it).
 
 `SecondOrderTsit5` is the same method for a state `(x, v)` with `x' = v`,
 its position stages formed from the stage accelerations (Runge–Kutta–Nyström
-form), for the periodic solve's maps.
+form), for the periodic solve's maps; a third part `q` with `q' = g(t, x, v)`,
+not read by the field (a running integral), is summed with the method's
+weights and nothing else.
 
 Reference: Ch. Tsitouras, Runge–Kutta pairs of order 5(4) satisfying only
 the first column simplifying assumption, Comput. Math. Appl. 62 (2011) 770.
@@ -102,28 +104,42 @@ class SecondOrderTsit5(StagedTsit5):
     elementwise traffic of a step). `y = (x, v)` with `x`, `v` PyTrees of
     the same structure; the field's first output must be `v` itself (it is
     not used).
+
+    `y = (x, v, q)`, the field `(v, a, g)`: `q` is a running integral,
+    $q' = g(t, x, v)$, that the field does not read (it is given the step's
+    start value at every stage). Only its end is formed, $q_1 = q_0 +
+    h\\sum_i b_i g_i$, Tsit5's weights: what Tsit5 on the whole state gives
+    it, with none of the stage sums a field that read `q` would need.
     """
 
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         f_start = jax.lax.cond(made_jump, lambda: terms.vf(t0, y0, args), lambda: solver_state)
         a, rows, a2, e, ea = _nystrom_tableau()
-        x0, v0 = y0
+        x0, v0 = y0[:2]
+        rest = tuple(y0[2:])  # (q0,) or ()
         h = terms.contr(t0, t1)
-        fs, vs, out = [f_start[1]], [v0], f_start
+        fs, vs, gs, out = [f_start[1]], [v0], [f_start[2:]], f_start
         for i in range(1, 7):
             # Stage i: v0 + h sum_k a_ik f_k, x0 + h r_i v0 + h^2 sum_k (a^2)_ik f_k.
             vi = _scaled_sum(v0, h, a[i, :i], fs)
             xi = _second_order_sum(x0, h, [(rows[i], v0)], a2[i, : i - 1], fs[: i - 1])
-            out = terms.vf(t0 + float(_TABLEAU.c[i - 1]) * (t1 - t0), (xi, vi), args)
+            out = terms.vf(t0 + float(_TABLEAU.c[i - 1]) * (t1 - t0), (xi, vi, *rest), args)
             fs.append(out[1])
             vs.append(vi)
+            gs.append(out[2:])
         # Tsit5 is FSAL: its last stage is the step's end (a[6] = b), so (xi, vi) is y1.
-        y1 = (xi, vi)
+        q1 = tuple(_scaled_sum(rest, h, _TABLEAU.b_sol, gs))
+        y1 = (xi, vi, *q1)
         zeros = jax.tree_util.tree_map(jnp.zeros_like, x0)
-        y_error = (_second_order_sum(zeros, h, [(np.sum(e), v0)], ea, fs), _scaled_sum(zeros, h, e, fs))
+        y_error = (
+            _second_order_sum(zeros, h, [(np.sum(e), v0)], ea, fs),
+            _scaled_sum(zeros, h, e, fs),
+            *_scaled_sum(jax.tree_util.tree_map(jnp.zeros_like, rest), h, e, gs),
+        )
         ks = (
             jax.tree_util.tree_map(lambda *v: h * jnp.stack(v), *vs),
             jax.tree_util.tree_map(lambda *f: h * jnp.stack(f), *fs),
+            *jax.tree_util.tree_map(lambda *g: h * jnp.stack(g), *gs),
         )
         return y1, y_error, dict(y0=y0, y1=y1, k=ks), out, diffrax.RESULTS.successful
 
