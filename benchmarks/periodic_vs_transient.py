@@ -7,8 +7,8 @@ What is measured, on the paper's stage (`paper_system()`, float64, CPU):
 1. `simulate(method="periodic")` at the default 128 steps per mesh period
    (the window's one-period segments integrated side by side, reduced by the
    planets' cyclic symmetry, with `StagedTsit5` in its second-order form,
-   the mesh inputs tabulated, the orbit marched on quarter segments; see
-   `jaxgear._periodic`):
+   the mesh inputs tabulated, the orbit formed from the maps saved at the
+   save times; see `jaxgear/_dynamics/periodic.py`):
    wall time (jitted, median of repeats, compile excluded and reported
    apart); also its discretisation error against 256 steps, for context;
 2. `simulate()` (transient march, same grid) with the transient grown one

@@ -106,12 +106,14 @@ def test_float32_agrees_with_float64():
         np.testing.assert_allclose(
             got[key]["values"], [float(getattr(ref, n)) for n in OUTPUTS], rtol=0, atol=2e-5
         )
-    # The paper case closes its orbit in float32, and so does a sweep of it over t = 3-18 mm. On
-    # the paper's ring model the orbit does not close to the join tolerance (1e3 float32 eps):
-    # its status says so (6, not_closed; a sweep's row is then NaN with that status), the
-    # coefficients still within 2e-5.
+    # Both close their orbit in float32, and so does a sweep of the paper case over t = 3-18 mm:
+    # the orbit is formed from the segment maps, and the gap checked is the closure of the
+    # linear solve (measured 2.2e-7 and 3.6e-7 of the largest state, against the join
+    # tolerance of 1e3 float32 eps, 1.2e-4). Until session 26 a second float32 solve marched
+    # the orbit, and on the paper's ring model its segments missed each other by more than
+    # that (status 6, not_closed), with the same coefficients within 2e-5.
     assert got["paper_case"]["status"] == 0
-    assert got["paper_ring"]["status"] == 6
+    assert got["paper_ring"]["status"] == 0
     # A SweepTable holds numpy float64 columns (the float32 results, widened) for its CSV / NPZ.
     assert got["sweep"]["dtype"] == "float64" and got["sweep"]["status"] == [0, 0, 0, 0]
     np.testing.assert_allclose(np.asarray(got["sweep"]["values"]), sweep.coefficients, rtol=0, atol=2e-5)

@@ -93,6 +93,61 @@ def _nystrom_tableau():
     return a, a.sum(axis=1), a @ a, e, e @ a
 
 
+def _tsit5_weights(theta):
+    # Tsit5's dense-output weights b_i(theta), y(theta) = y0 + sum_i b_i(theta) k_i: diffrax's own
+    # Tsit5 interpolation read on the identity (k_i = e_i).
+    dtype = jnp.result_type(theta)
+    eye = jnp.eye(7, dtype=dtype)
+    interp = diffrax.Tsit5.interpolation_cls(t0=0.0, t1=1.0, y0=jnp.zeros(7, dtype=dtype), y1=None, k=eye)
+    return interp.evaluate(theta)
+
+
+class SecondOrderInterpolation(diffrax.AbstractLocalInterpolation):
+    """Tsit5's dense output on `(x, v)` or `(x, v, q)`, written in the stage accelerations.
+
+    With $v_i = v_0 + h\\sum_j a_{ij} f_j$, Tsit5's $x(\\theta) = x_0 + h\\sum_i
+    b_i(\\theta) v_i$ is $x_0 + h B(\\theta) v_0 + h^2 \\sum_j (b(\\theta) A)_j f_j$,
+    $B = \\sum_i b_i$: the stage velocities are not kept (nor stacked) for it.
+    """
+
+    t0: jax.Array
+    t1: jax.Array
+    y0: tuple
+    h: jax.Array
+    fs: tuple
+    gs: tuple
+
+    def __init__(self, *, t0, t1, y0, y1, h, fs, gs):
+        del y1
+        self.t0, self.t1, self.y0, self.h, self.fs, self.gs = t0, t1, y0, h, fs, gs
+
+    def evaluate(self, t0, t1=None, left=True):
+        del left
+        if t1 is not None:
+            a, b = self.evaluate(t0), self.evaluate(t1)
+            return jax.tree_util.tree_map(lambda u, w: w - u, a, b)
+        b = _tsit5_weights((t0 - self.t0) / (self.t1 - self.t0))
+        a = jnp.asarray(_nystrom_tableau()[0], dtype=b.dtype)
+        ba = b @ a
+        x0, v0 = self.y0[:2]
+        h = self.h
+
+        def weighted(y, coeffs, fs, scale):
+            def leaf(y, *ff):
+                acc = y
+                for i, f in enumerate(ff):
+                    acc = acc + (scale * coeffs[i]) * f
+                return acc
+
+            return jax.tree_util.tree_map(leaf, y, *fs)
+
+        x = weighted(x0, ba, self.fs, h * h)
+        x = jax.tree_util.tree_map(lambda u, w: u + (h * jnp.sum(b)) * w, x, v0)
+        v = weighted(v0, b, self.fs, h)
+        q = tuple(weighted(self.y0[2:], b, self.gs, h))
+        return (x, v, *q)
+
+
 class SecondOrderTsit5(StagedTsit5):
     """`StagedTsit5` for a state `(x, v)` whose field is `(v, a)`: the x stages from the accelerations.
 
@@ -112,20 +167,21 @@ class SecondOrderTsit5(StagedTsit5):
     it, with none of the stage sums a field that read `q` would need.
     """
 
+    interpolation_cls: ClassVar = SecondOrderInterpolation
+
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         f_start = jax.lax.cond(made_jump, lambda: terms.vf(t0, y0, args), lambda: solver_state)
         a, rows, a2, e, ea = _nystrom_tableau()
         x0, v0 = y0[:2]
         rest = tuple(y0[2:])  # (q0,) or ()
         h = terms.contr(t0, t1)
-        fs, vs, gs, out = [f_start[1]], [v0], [f_start[2:]], f_start
+        fs, gs, out = [f_start[1]], [f_start[2:]], f_start
         for i in range(1, 7):
             # Stage i: v0 + h sum_k a_ik f_k, x0 + h r_i v0 + h^2 sum_k (a^2)_ik f_k.
             vi = _scaled_sum(v0, h, a[i, :i], fs)
             xi = _second_order_sum(x0, h, [(rows[i], v0)], a2[i, : i - 1], fs[: i - 1])
             out = terms.vf(t0 + float(_TABLEAU.c[i - 1]) * (t1 - t0), (xi, vi, *rest), args)
             fs.append(out[1])
-            vs.append(vi)
             gs.append(out[2:])
         # Tsit5 is FSAL: its last stage is the step's end (a[6] = b), so (xi, vi) is y1.
         q1 = tuple(_scaled_sum(rest, h, _TABLEAU.b_sol, gs))
@@ -136,12 +192,8 @@ class SecondOrderTsit5(StagedTsit5):
             _scaled_sum(zeros, h, e, fs),
             *_scaled_sum(jax.tree_util.tree_map(jnp.zeros_like, rest), h, e, gs),
         )
-        ks = (
-            jax.tree_util.tree_map(lambda *v: h * jnp.stack(v), *vs),
-            jax.tree_util.tree_map(lambda *f: h * jnp.stack(f), *fs),
-            *jax.tree_util.tree_map(lambda *g: h * jnp.stack(g), *gs),
-        )
-        return y1, y_error, dict(y0=y0, y1=y1, k=ks), out, diffrax.RESULTS.successful
+        dense = dict(y0=y0, y1=y1, h=h, fs=tuple(fs), gs=tuple(gs))
+        return y1, y_error, dense, out, diffrax.RESULTS.successful
 
 
 def _scaled_sum(y, h, coeffs, fs):
