@@ -1,7 +1,9 @@
-"""The periodic solve's first pass: every one-period segment's affine map, side by side.
+"""The periodic solve's one solve: every one-period segment's affine map, side by side.
 
-See `segment_maps`; `compose` and `segment_starts` turn the maps into the
-window map and the orbit's state at every segment start.
+See `segment_maps` (which also saves the maps' columns at the window's save
+times and integrates their mesh forces, for `periodic_orbit.py`); `compose`
+and `segment_starts` turn the maps into the window map and the orbit's state
+at every segment start.
 """
 
 import diffrax

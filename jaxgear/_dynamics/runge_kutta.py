@@ -15,7 +15,8 @@ that wants it).
 its position stages formed from the stage accelerations (Runge–Kutta–Nyström
 form), for the periodic solve's maps; a third part `q` with `q' = g(t, x, v)`,
 not read by the field (a running integral), is summed with the method's
-weights and nothing else.
+weights and nothing else. Its dense output (`SecondOrderInterpolation`) is
+Tsit5's, written in the stage accelerations too.
 
 Reference: Ch. Tsitouras, Runge–Kutta pairs of order 5(4) satisfying only
 the first column simplifying assumption, Comput. Math. Appl. 62 (2011) 770.
