@@ -96,6 +96,16 @@ def test_block_reduced_maps_equal_the_full_ones(model):
     assert float(jnp.max(err[..., -1])) < 1e-9
 
 
+# Both Nystrom-form checks: 40 steps over [0, 5], 17 saves between the steps.
+_SECOND_ORDER_GRID = dict(
+    t0=0.0,
+    t1=5.0,
+    dt0=None,
+    stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
+    saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)),
+)
+
+
 def test_second_order_tsit5_is_tsit5():
     # The Nystrom form of Tsit5 on (x, v) with x' = v: Tsit5's numbers to
     # rounding, at the steps and through the dense output.
@@ -103,13 +113,7 @@ def test_second_order_tsit5_is_tsit5():
         x, v = y
         return v, {"a": -x["a"] - 0.1 * v["a"] + jnp.sin(3 * t)}
 
-    kw = dict(
-        t0=0.0,
-        t1=5.0,
-        dt0=None,
-        stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
-        saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)),
-    )
+    kw = _SECOND_ORDER_GRID
     flat = diffrax.ODETerm(lambda t, y, args: jnp.stack([y[1], -y[0] - 0.1 * y[1] + jnp.sin(3 * t)]))
     a = diffrax.diffeqsolve(flat, diffrax.Tsit5(), y0=jnp.array([1.0, 0.0]), **kw).ys
     x, v = diffrax.diffeqsolve(
@@ -131,13 +135,7 @@ def test_second_order_tsit5_running_integral_is_tsit5():
         x, v, _ = y
         return v, -x - 0.1 * v + jnp.sin(3 * t), g(t, x, v)
 
-    kw = dict(
-        t0=0.0,
-        t1=5.0,
-        dt0=None,
-        stepsize_controller=diffrax.StepTo(jnp.linspace(0.0, 5.0, 41)),
-        saveat=diffrax.SaveAt(ts=jnp.linspace(0.05, 4.95, 17)),
-    )
+    kw = _SECOND_ORDER_GRID
     flat = diffrax.ODETerm(
         lambda t, y, args: jnp.stack([y[1], -y[0] - 0.1 * y[1] + jnp.sin(3 * t), g(t, y[0], y[1])])
     )

@@ -145,6 +145,7 @@ def _periodic(system: PlanetarySystem, settings: SolveSettings, tables: Stiffnes
     blocks = symmetry_blocks(model.layout) if symmetric else [(np.eye(n), False)]
     inputs = SegmentInputs(model, window, steps_per_period, solver)
     if not settings.tooth_separation:
+        # The window's save times inside one segment (segments are one mesh period long).
         local_ts = (jnp.arange(saves_per_period, dtype=dtype) + 0.5) / saves_per_period
         maps, saved, result, num_steps = segment_maps(model, blocks, inputs, solver, adjoint, local_ts)
         assert saved is not None
