@@ -44,10 +44,8 @@ def orbit_from_maps(model: PlanetaryModel, blocks, maps, saved: SavedColumns, y_
             h = d // 2
             lo = jnp.concatenate([u[:, :h], u[:, d : d + h]], axis=1)
             hi = jnp.concatenate([u[:, h:d], u[:, d + h :]], axis=1)
-            part = jnp.einsum("kasc,sc->kas", cols[..., :-1], lo)
-            part = part + turn(jnp.einsum("kasc,sc->kas", cols[..., :-1], hi).swapaxes(0, 1), d).swapaxes(
-                0, 1
-            )
+            turned = turn(jnp.einsum("kasc,sc->aks", cols[..., :-1], hi), d)  # J of the hi responses
+            part = jnp.einsum("kasc,sc->kas", cols[..., :-1], lo) + turned.swapaxes(0, 1)
             force = jnp.einsum("rsc,sc->r", q_int[:n_m, :, :-1], lo)
             force = force + jnp.einsum("rsc,sc->r", q_int[n_m:, :, :-1], hi)
         else:
