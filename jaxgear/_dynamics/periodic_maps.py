@@ -70,12 +70,12 @@ class Block(eqx.Module):
         # forced (columns,). Returns (v, dv), and the integrand if `integrand`.
         ones = jnp.broadcast_to(forced, x.shape[1:])[None]
         kbx = k * jnp.tensordot(self.mesh, x, 1)
-        load = forcing * forced
-        operand = jnp.concatenate([x, v, kbx + load, ones])
+        force = kbx + forcing * forced  # k (b x + e g) + c e' g: F without its damping share
+        operand = jnp.concatenate([x, v, force, ones])
         dv = jnp.tensordot(self.dv_rows, operand, 1)
         if not integrand:
             return v, dv
-        g = kbx + load if self.first else kbx
+        g = force if self.first else kbx
         if self.turned is not None:
             g = jnp.concatenate([g, k * jnp.tensordot(self.turned, x, 1)])
         return v, dv, g
