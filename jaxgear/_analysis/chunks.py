@@ -16,8 +16,8 @@ call's result before it returns.)
 Measured on two cores, float64, the paper's stage, 64 sleeve thicknesses,
 the chunks' designs mapped (`benchmarks/sweep_throughput.py`, whose table
 is in `benchmarks/README.md`): against one solve's 94-114 ms, chunks of 8
-cost 75 ms a design one at a time and 41-43 ms two at a time; chunks of 32
-(`default_chunk`'s choice there), two at a time, 37-38 ms.
+cost 73-75 ms a design one at a time and 41-43 ms two at a time; chunks of
+32 (`default_chunk`'s choice there), two at a time, 37-42 ms.
 """
 
 import functools
