@@ -77,3 +77,35 @@ def test_banded_gram_derivative_matches_finite_differences(mode):
     d = jax.jvp(f, (t0,), (1.0,))[1] if mode == "forward" else jax.grad(f)(t0)
     fd = (f(t0 + h) - f(t0 - h)) / (2 * h)
     assert_close(d, fd, rtol=1e-7, name=f"d f/dt ({mode} mode) vs central difference")
+
+
+@pytest.mark.parametrize(
+    "count, group", [(3, 16), (7, 3), (9, 4), (97, 16)], ids=["one", "even", "padded", "ring"]
+)
+def test_grouped_vmap_equals_vmap(count, group):
+    # Groups of at most `group`, the last padded with copies of the final system: the same
+    # numbers as one vmap over all of them, bit for bit, and the same derivative.
+    systems = [_system(seed) for seed in range(count)]
+    bands = jnp.stack([L.band_of(jnp.asarray(a), P) for a, _ in systems])
+    rhs = jnp.stack([jnp.asarray(b) for _, b in systems])
+    grouped = jax.jit(lambda b, r: L.grouped_vmap(L.banded_spd_gram, b, r, group=group))
+    batched = jax.jit(jax.vmap(L.banded_spd_gram))
+    got, want = grouped(bands, rhs), batched(bands, rhs)
+    assert got.shape == (count, K, K)
+    np.testing.assert_array_equal(np.asarray(got), np.asarray(want))
+
+    def total(fn, t):
+        return jnp.sum(fn(bands * (1.0 + t), rhs))
+
+    d_grouped = jax.jvp(
+        lambda t: total(lambda b, r: L.grouped_vmap(L.banded_spd_gram, b, r, group=group), t), (0.1,), (1.0,)
+    )[1]
+    d_batched = jax.jvp(lambda t: total(jax.vmap(L.banded_spd_gram), t), (0.1,), (1.0,))[1]
+    assert_close(d_grouped, d_batched, rtol=1e-13, name="forward derivative, grouped vs vmapped")
+
+
+def test_grouped_vmap_takes_pytrees():
+    xs = {"a": jnp.arange(10.0), "b": jnp.arange(20.0).reshape(10, 2)}
+    got = L.grouped_vmap(lambda d: (d["a"] * 2.0, d["b"].sum()), xs, group=4)
+    np.testing.assert_array_equal(np.asarray(got[0]), 2.0 * np.arange(10.0))
+    np.testing.assert_array_equal(np.asarray(got[1]), np.arange(20.0).reshape(10, 2).sum(axis=1))

@@ -83,7 +83,8 @@ def test_compliance_path_equals_the_full_solve(paper):
     # the stress path forms the same products from the displacement fields (`gram_of`).
     from jaxgear._ring import solid, structure
 
-    ring = _with_model(paper, n_harmonics=8).ring_structure
+    # 21 harmonics: two groups of the harmonic loop (`linalg.grouped_vmap`), the last padded.
+    ring = _with_model(paper, n_harmonics=20).ring_structure
 
     @jax.jit  # op by op this test took 17.6 s in a fresh CI run; as one program, 2.2 s cold
     def both():
@@ -94,6 +95,23 @@ def test_compliance_path_equals_the_full_solve(paper):
     for name, a, b in zip(fused._fields, fused, full):
         scale = float(np.max(np.abs(np.asarray(b))))
         assert_close(a, b, atol=1e-12 * scale, name=f"HarmonicGram.{name}")
+
+
+@pytest.mark.parametrize("elements", [(1, 3, 6), (2, 4, 8), (4, 12, 24), (8, 2, 3)])
+def test_section_mesh_numbering_keeps_every_element_in_the_band(elements):
+    # The nodes are numbered along the section's path or by reverse Cuthill-McKee, the
+    # narrower: every element's dofs lie within the stated half-bandwidth, and the path order
+    # is no wider than reverse Cuthill-McKee (default mesh: 38 dofs against 50).
+    from jaxgear._ring import solid
+
+    mesh = solid.section_mesh(*elements)
+    dofs = 3 * mesh.nodes[:, :, None] + np.arange(3)
+    spread = dofs.reshape(len(mesh.cells), -1).max(axis=1) - dofs.reshape(len(mesh.cells), -1).min(axis=1)
+    assert int(spread.max()) == mesh.bandwidth
+    rcm = solid._band_order(mesh.nodes, len(mesh.node_grid))
+    assert mesh.bandwidth <= solid._bandwidth(mesh.nodes, rcm)
+    if elements == (1, 3, 6):
+        assert (mesh.bandwidth, solid._bandwidth(mesh.nodes, rcm)) == (38, 50)
 
 
 @pytest.mark.slow  # ~15 s: a 256-harmonic compile

@@ -68,7 +68,42 @@ def _lower_inverse(lower):
     return jax.lax.fori_loop(0, n, row, jnp.zeros_like(lower))
 
 
-_BAND_BLOCK = 16  # columns per step of the banded Cholesky: 97 solves of 285 unknowns, half-bandwidth 50 (the solid ring model), measured fastest at 16 (8: +20 %, 32: +30 %)
+_GROUP = 16  # systems per group of `grouped_vmap` (the solid ring's 97 harmonics: 7 groups of 14)
+
+
+def grouped_vmap(fn, *args, group: int = _GROUP):
+    """`jax.vmap(fn)(*args)` over the leading axis, computed at most `group` entries at a time.
+
+    A `lax.map` over groups, each group vmapped; the last group is padded
+    with copies of the final entry, whose results are dropped. Many small
+    systems batched all at once stream every step's operands of all of them
+    through memory before the next step; a group's working set stays in
+    the core's cache. The solid ring's 97 harmonic systems (285 unknowns,
+    half-bandwidth 50, 11 right-hand sides, `banded_spd_gram`; one core,
+    float64): 57-60 ms all at once, 30-31 ms in 7 groups of 14 (groups of
+    4 to 25 within 10 % of that); the numbers are the same bit for bit.
+    """
+    leaves = jax.tree_util.tree_leaves(args)
+    n = leaves[0].shape[0]
+    groups = -(-n // group)
+    if groups <= 1:
+        return jax.vmap(fn)(*args)
+    size = -(-n // groups)
+    pad = groups * size - n
+
+    def split(x):
+        if pad:
+            x = jnp.concatenate([x, jnp.repeat(x[-1:], pad, axis=0)])
+        return x.reshape(groups, size, *x.shape[1:])
+
+    out = jax.lax.map(lambda a: jax.vmap(fn)(*a), jax.tree_util.tree_map(split, args))
+    return jax.tree_util.tree_map(lambda y: y.reshape(groups * size, *y.shape[2:])[:n], out)
+
+
+# Columns per step of the banded Cholesky: 97 solves of 285 unknowns, half-bandwidth 50 (the
+# solid ring model), measured fastest at 16 (8: +20 %, 32: +30 %); again on half-bandwidth 38
+# in groups of 14 (12: +1 %, 20: +9 %, 24: +7 %; one core).
+_BAND_BLOCK = 16
 
 
 def _index(shape, axis):

@@ -33,9 +33,9 @@ the antisymmetric set ($\\sin$, $-\\cos$, $\\sin$) has the same stiffness.
 The section is meshed with biquadratic (9-node) quadrilaterals, one through
 the sleeve wall (quadratic across it, so its bending does not lock); per
 harmonic $K_n = w_n (K_0 + n K_1 + n^2 K_2)$ with $w_0 = 2\\pi$,
-$w_{n \\ge 1} = \\pi$, a solve of a few hundred unknowns, all harmonics
-batched (a block-banded Cholesky in plain jnp, the nodes in reverse
-Cuthill-McKee order for a narrow band: no LAPACK custom call, see
+$w_{n \\ge 1} = \\pi$, a solve of a few hundred unknowns, the harmonics
+batched in groups (a block-banded Cholesky in plain jnp, the nodes numbered
+along the section's path for a narrow band: no LAPACK custom call, see
 `jaxgear/_core/linalg.py`).
 
 The bolts are discrete: each holds the patch mean of the flange's bolt
@@ -57,14 +57,21 @@ products $B^\\top K_n^{-1} B$ of each harmonic's right-hand sides
 import math
 from typing import NamedTuple
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .._core.custom_types import Array, ScalarLike
-from .._core.linalg import SPDFactor, band_of, banded_spd_gram, banded_spd_solve, factored_solve, spd_factor
+from .._core.linalg import (
+    SPDFactor,
+    band_of,
+    banded_spd_gram,
+    banded_spd_solve,
+    factored_solve,
+    grouped_vmap,
+    spd_factor,
+)
 from .._core.linalg import solve as small_solve
 
 # Gauss–Legendre, 3 points on [-1, 1]: exact for the biquadratic element's stiffness on a rectangle
@@ -86,7 +93,8 @@ class SectionMesh(NamedTuple):
     - `strip`: the 3 nodes across the bolt strip on the far face (radii $r_b - p/2, r_b, r_b + p/2$).
     - `load_nodes`, `load_weights`: nodes on the root surface r = r_f and their consistent
       weights of a uniform traction along z (sum: 1, in units of B).
-    - `bandwidth`: the stiffness matrices' half-bandwidth (dofs; nodes in reverse Cuthill-McKee order).
+    - `bandwidth`: the stiffness matrices' half-bandwidth (dofs; nodes in the order of `_path_order`
+      or of reverse Cuthill-McKee, whichever is narrower).
     """
 
     r_counts: tuple[int, ...]
@@ -147,14 +155,17 @@ def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionM
     weights = np.zeros(len(used))
     np.add.at(weights, nodes_arr, load_weights)
     keep = np.unique(nodes_arr)
-    # Renumber by reverse Cuthill-McKee: half-bandwidth 50 dofs for the default mesh
-    # (62 numbered along r, then z), which the banded Cholesky's cost goes with squared.
-    order = _band_order(nodes, len(used))
+    # Renumber for a narrow band, which the banded Cholesky's cost goes with squared: along
+    # the section's path (the rim and sleeve row by row, the flange column by column) or by
+    # reverse Cuthill-McKee, whichever is narrower. Default mesh: half-bandwidth 38 dofs along
+    # the path, 50 by reverse Cuthill-McKee, 62 numbered along r, then z.
+    flange_row, sleeve_column = 2 * (rim_axial + sleeve_axial), 2 * rim_radial
+    orders = (_path_order(node_grid, flange_row, sleeve_column), _band_order(nodes, len(used)))
+    bandwidth, order = min(((_bandwidth(nodes, o), k) for k, o in enumerate(orders)))
+    order = orders[order]
     new_id = np.empty_like(order)
     new_id[order] = np.arange(len(order))
     nodes = new_id[nodes]
-    dofs = (3 * nodes[:, :, None] + np.arange(3)).reshape(len(cells), 27)
-    bandwidth = int(np.max(dofs.max(axis=1) - dofs.min(axis=1)))
     return SectionMesh(
         r_counts,
         z_counts,
@@ -167,6 +178,25 @@ def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionM
         weights[keep],
         bandwidth,
     )
+
+
+def _bandwidth(nodes: np.ndarray, order: np.ndarray) -> int:
+    """Half-bandwidth (dofs, 3 per node) of the elements' `nodes` renumbered by `order`."""
+    new_id = np.empty_like(order)
+    new_id[order] = np.arange(len(order))
+    spread = new_id[nodes].max(axis=1) - new_id[nodes].min(axis=1)
+    return int(3 * np.max(spread) + 2)
+
+
+def _path_order(node_grid: np.ndarray, flange_row: int, sleeve_column: int) -> np.ndarray:
+    """Nodes along the section's path: rows of constant z up the rim and sleeve, then the
+    flange (node rows from `flange_row` up) by columns of constant r from the sleeve's inner
+    face (`sleeve_column`) out; `node_grid` is each node's (r, z) grid index."""
+    r, z = node_grid[:, 0], node_grid[:, 1]
+    flange = z >= flange_row
+    along = np.where(flange, flange_row + r - sleeve_column, z)
+    across = np.where(flange, z, r)
+    return np.lexsort((across, along))
 
 
 def _band_order(nodes: np.ndarray, n_nodes: int) -> np.ndarray:
@@ -442,9 +472,14 @@ class SolidProblem(NamedTuple):
 
 
 def _harmonic_systems(problem: SolidProblem):
-    """Every harmonic's supported stiffness band (N + 1, dofs, p + 1) and right-hand sides
-    (N + 1, dofs, 11: the two sets' mesh loads, then a unit load on each bolt-strip dof),
-    with the loads (N + 1, 2, dofs) and the strip dofs."""
+    """The harmonics' systems: `(loads, system, inputs, strip_dofs)`.
+
+    `system(*inputs_n)`, for one harmonic's entries of `inputs`, is its
+    supported stiffness band (dofs, p + 1) and right-hand sides (dofs, 11:
+    the two sets' mesh loads, then a unit load on each bolt-strip dof);
+    `loads` (N + 1, 2, dofs). The bands are formed inside each group of
+    `grouped_vmap` (not all N + 1 at once: 11 MB for the default mesh).
+    """
     mesh, geom, youngs_modulus, poisson_ratio, unit_load, half_angle, n_harmonics, scale = problem
     f = element_fields(mesh, geom)
     d = elasticity(youngs_modulus, poisson_ratio)
@@ -489,8 +524,7 @@ def _harmonic_systems(problem: SolidProblem):
         rhs = jnp.where(hold[:, None], 0.0, jnp.concatenate([rhs_load.T, unit_strip], axis=1))
         return band, rhs  # (dofs, p + 1), (dofs, 11)
 
-    bands, rhs = jax.vmap(one)(n.astype(dtype), wn, loads, jnp.asarray(held))
-    return loads, bands, rhs, strip_dofs
+    return loads, one, (n.astype(dtype), wn, loads, jnp.asarray(held)), strip_dofs
 
 
 def solve_harmonics(problem: SolidProblem) -> Harmonics:
@@ -502,8 +536,8 @@ def solve_harmonics(problem: SolidProblem) -> Harmonics:
     rigid-body amplitudes as unknowns with the equilibrium of all loads as
     their equations, so the support carries nothing and the result is exact.
     """
-    loads, bands, rhs, strip_dofs = _harmonic_systems(problem)
-    x = jax.vmap(banded_spd_solve)(bands, rhs)
+    loads, system, inputs, strip_dofs = _harmonic_systems(problem)
+    x = grouped_vmap(lambda *a: banded_spd_solve(*system(*a)), *inputs)
     return Harmonics(
         loads,
         jnp.swapaxes(x[:, :, :2], 1, 2),
@@ -545,8 +579,8 @@ def harmonic_gram(problem: SolidProblem) -> HarmonicGram:
     into the Cholesky sweep, no back substitution); the compliance and the
     bolt flexibility need nothing else.
     """
-    loads, bands, rhs, strip_dofs = _harmonic_systems(problem)
-    g = jax.vmap(banded_spd_gram)(bands, rhs)  # (N + 1, 11, 11)
+    loads, system, inputs, strip_dofs = _harmonic_systems(problem)
+    g = grouped_vmap(lambda *a: banded_spd_gram(*system(*a)), *inputs)  # (N + 1, 11, 11)
     load_work = jnp.stack([g[:, 0, 0], g[:, 1, 1]], axis=1)
     return _gram(
         loads, rigid_modes(problem.mesh, problem.geom), strip_dofs, load_work, g[:, :2, 2:], g[:, 2:, 2:]
