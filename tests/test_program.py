@@ -110,3 +110,79 @@ def test_a_program_may_keep_xla_defaults(fresh_options):
     assert float(f(0.5)) == pytest.approx(np.sin(0.5) * 0.5, rel=1e-15)
     assert f._tuned is None and P.compiler_options() == P.COMPILER_OPTIONS
     assert sensitivity._batched_jacobian._xla_defaults and not sensitivity._tangent_jacobian._xla_defaults
+
+
+class _CompileLog:
+    """Counts JAX's "Finished XLA compilation of jit(NAME)" log lines (`jax_log_compiles`)."""
+
+    def __init__(self):
+        import logging
+
+        self.names: list[str] = []
+        self.handler = logging.Handler()
+        self.handler.emit = self._emit  # type: ignore[method-assign]
+
+    def _emit(self, record):
+        message = record.getMessage()
+        if message.startswith("Finished XLA compilation of jit("):
+            self.names.append(message.split("jit(")[1].split(")")[0])
+
+    def __enter__(self):
+        import logging
+
+        logging.getLogger("jax").addHandler(self.handler)
+        self._flag = jax.config.jax_log_compiles
+        jax.config.update("jax_log_compiles", True)
+        return self
+
+    def __exit__(self, *exc):
+        import logging
+
+        jax.config.update("jax_log_compiles", self._flag)
+        logging.getLogger("jax").removeHandler(self.handler)
+
+
+def test_compile_ahead_compiles_each_program_once_and_gives_the_run():
+    # The first pass lowers both programs (the second on zeros of the first's output shapes)
+    # and compiles them in threads; the real run then compiles nothing more.
+    first = P.program(lambda x: {"y": jnp.cos(x) + 1.0, "scale": jnp.asarray(2.0)})
+    second = P.program(lambda x, t: t["y"] * x * t["scale"])
+    x = jnp.linspace(0.0, 1.0, 7)
+
+    def fn():
+        return second(x, first(x))
+
+    P.compiler_options()  # decided (its probe compiled) before the count
+    with _CompileLog() as log:
+        got = P.compile_ahead(fn, (x,))
+        again = P.compile_ahead(fn, (x,))
+    np.testing.assert_allclose(
+        np.asarray(got), (np.cos(np.linspace(0, 1, 7)) + 1) * np.linspace(0, 1, 7) * 2, rtol=1e-15
+    )
+    np.testing.assert_array_equal(np.asarray(again), np.asarray(got))
+    assert log.names.count("<lambda>") == 2, log.names  # one each, not again for the real run
+
+
+def test_compile_ahead_falls_back_when_the_first_pass_fails():
+    calls = []
+
+    def fn():
+        calls.append(len(calls))
+        if len(calls) == 1:
+            raise ValueError("a check the zeros fail")
+        return 3.0
+
+    assert P.compile_ahead(fn, ("fallback", 1)) == 3.0
+    assert calls == [0, 1]
+    with pytest.raises(ValueError, match="boom"):  # the real run's error is the caller's
+        P.compile_ahead(lambda: (_ for _ in ()).throw(ValueError("boom")), ("fallback", 2))
+
+
+def test_first_periodic_solve_compiles_its_program_once():
+    # The periodic solve's first call (a signature not compiled before: 3 saves a period)
+    # compiles `_periodic` once, in the first pass, not again when it runs.
+    system = jg.paper_system()
+    with _CompileLog() as log:
+        ls = jg.load_sharing(system, saves_per_period=3)
+    assert log.names.count("_periodic") == 1, log.names
+    assert bool(ls.status == jg.STATUS.successful)

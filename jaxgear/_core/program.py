@@ -42,6 +42,8 @@ relative (`tests/test_program.py` compares a pair table's program both ways).
 
 import functools
 import os
+import threading
+import warnings
 from collections.abc import Callable
 from typing import Any, overload
 
@@ -135,6 +137,9 @@ class Program:
 
     def __call__(self, *args, **kwargs):
         __tracebackhide__ = True
+        threads = getattr(_AHEAD, "threads", None)
+        if threads is not None and _runs_on_its_own():  # `compile_ahead`'s first pass
+            return _lower_ahead(self._jit(), args, kwargs, threads)
         return self._jit()(*args, **kwargs)
 
     def lower(self, *args, **kwargs):
@@ -156,3 +161,93 @@ def program(fun: Callable | None = None, *, xla_defaults: bool = False, **jit_kw
     if fun is None:
         return functools.partial(program, xla_defaults=xla_defaults, **jit_kwargs)
     return Program(fun, xla_defaults=xla_defaults, **jit_kwargs)
+
+
+# While `compile_ahead` runs its function the first time: every program run on its own is
+# lowered here, its XLA compilation started in a thread, and zeros of its outputs' shapes
+# returned in place of its values.
+_AHEAD = threading.local()
+
+# Signatures (tree structure, shapes and dtypes) of the arguments `compile_ahead` has seen.
+_SEEN: set = set()
+
+
+def _signature(key) -> tuple:
+    leaves, treedef = jax.tree_util.tree_flatten(key)
+    return treedef, tuple((np.shape(x), np.dtype(x.dtype)) if eqx.is_array(x) else x for x in leaves)
+
+
+def _zeros(shape, dtype, weak_type: bool):
+    # Zeros of an output's shape, dtype and weak type (a weakly typed input is another signature).
+    if weak_type:
+        kind = np.dtype(dtype).kind
+        weak = jax.numpy.asarray({"f": 0.0, "c": 0j, "i": 0, "u": 0}.get(kind, False))
+        if weak.dtype == dtype:
+            return jax.numpy.broadcast_to(weak, shape)
+    return jax.numpy.zeros(shape, dtype)
+
+
+def _output_zeros(lowered):
+    """Zeros in the place of a lowered `eqx.filter_jit` program's outputs."""
+    stage = lowered.lowered
+    try:  # the output avals with their weak types (`Lowered.out_info` drops them)
+        avals = stage._lowering.compile_args["global_out_avals"]
+        leaves = [_zeros(a.shape, a.dtype, a.weak_type) for a in avals]
+        out = stage.out_tree.unflatten(leaves)
+    except Exception:  # noqa: BLE001 - another JAX: the shapes without weak types
+        out = jax.tree_util.tree_map(lambda a: _zeros(a.shape, a.dtype, False), stage.out_info)
+    return lowered.postprocess(out)
+
+
+def _lower_ahead(jitted, args, kwargs, threads: list):
+    lowered = jitted.lower(*args, **kwargs)
+
+    def compile_it():
+        try:
+            lowered.compile()
+        except Exception:  # noqa: BLE001 - the call compiles it again and reports it there
+            pass
+
+    thread = threading.Thread(target=compile_it, name="jaxgear-compile", daemon=True)
+    thread.start()
+    threads.append(thread)
+    return _output_zeros(lowered)
+
+
+def compile_ahead(fn: Callable[[], Any], key) -> Any:
+    """`fn()`, whose programs, on the first call of `key`'s signature, compile side by side.
+
+    `fn` calls several programs one after another (the stiffness tables,
+    then the periodic solve), each compiled on its first call. The first
+    time `key` (a pytree: the arguments that fix the programs' signatures)
+    is seen, run on its own (no trace stages it into a larger program),
+    `fn` runs twice: once with every program lowered here (traced and
+    lowered in Python, one after another) and its XLA compilation started
+    in a thread of its own, zeros of its outputs' shapes standing in for
+    its values; then, when they have all compiled, for real, each program
+    from JAX's caches. XLA's compilation releases Python's lock, so the
+    programs compile side by side and beside the next one's tracing. The
+    values are the same programs' either way. Should the first pass fail
+    (a check on the zeros, say), `fn` just runs.
+
+    The paper stage's first periodic `load_sharing` (2 cores, fresh
+    processes, no cache, before and after alternating): 9.7-10.0 s against
+    8.8-9.0 s; the transient 11.1 against 10.3 s.
+    """
+    if getattr(_AHEAD, "threads", None) is not None or not _runs_on_its_own():
+        return fn()
+    signature = _signature(key)
+    if signature not in _SEEN:
+        _AHEAD.threads = threads = []
+        try:
+            with warnings.catch_warnings():  # the run on zeros warns of nothing
+                warnings.simplefilter("ignore")
+                fn()
+        except Exception:  # noqa: BLE001 - the real run below reports whatever it was
+            pass
+        finally:
+            _AHEAD.threads = None
+            for thread in threads:
+                thread.join()
+        _SEEN.add(signature)
+    return fn()

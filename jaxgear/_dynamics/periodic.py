@@ -62,7 +62,7 @@ import numpy as np
 
 from .._core.checks import require_int
 from .._core.linalg import solve
-from .._core.program import program
+from .._core.program import compile_ahead, program
 from .._core.status import STATUS
 from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
@@ -122,8 +122,12 @@ class Periodic(AbstractMethod):
     def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
         if settings.window > self.max_segments:
             return self.fallback.solve(system, settings)
-        # The stiffness tables in their own compiled programs, shared with every entry point.
-        return _periodic(system, settings, stiffness_tables(system, rigid_ring=settings.rigid_ring))
+        # The stiffness tables in their own compiled programs, shared with every entry point;
+        # on a first call all of them and the solve compile side by side.
+        return compile_ahead(
+            lambda: _periodic(system, settings, stiffness_tables(system, rigid_ring=settings.rigid_ring)),
+            (system, settings),
+        )
 
 
 @program

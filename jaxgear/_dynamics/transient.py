@@ -16,7 +16,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.checks import require_int
-from .._core.program import program
+from .._core.program import compile_ahead, program
 from .._core.status import STATUS
 from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
@@ -43,10 +43,15 @@ class Transient(AbstractMethod):
         require_int("Transient.periods", self.periods, 0)
 
     def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
-        tf = settings.fundamental
-        # The stiffness tables in their own compiled programs, shared with every entry point.
-        tables = stiffness_tables(system, rigid_ring=settings.rigid_ring)
-        return _transient(system, tf * math.ceil(self.periods / tf), settings, tables)
+        t1 = settings.fundamental * math.ceil(self.periods / settings.fundamental)
+        # The stiffness tables in their own compiled programs, shared with every entry point;
+        # on a first call all of them and the march compile side by side.
+        return compile_ahead(
+            lambda: _transient(
+                system, t1, settings, stiffness_tables(system, rigid_ring=settings.rigid_ring)
+            ),
+            (system, t1, settings),
+        )
 
 
 @program
