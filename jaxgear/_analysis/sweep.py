@@ -19,8 +19,9 @@ swept values (0.56x). On a GPU the side-by-side batch is the point.
 device the chunks themselves run side by side, `workers` calls at once from
 their own host threads (default: the host's cores; `chunks.py`): one call
 keeps one core busy, so that is where a CPU batch gains (64 designs on two
-cores, two chunks of 32 at once: 0.41-0.45x of one solve in two runs, 0.33x
-at best; `benchmarks/README.md`).
+cores, two chunks of 32 at once: 29.5 ms a design, 0.47x of one solve of
+62.7 ms; 0.41-0.45x of the slower single solves of two runs before the
+ring's solve got faster; `benchmarks/README.md`).
 Every value is checked first (`ValueError` rules of `PARAMETERS`): an
 invalid design is kept in the table with `STATUS.invalid_input` and its
 reason, and a design whose solve fails keeps its status and NaN

@@ -161,8 +161,8 @@ def section_mesh(rim_radial: int, rim_axial: int, sleeve_axial: int) -> SectionM
     # the path, 50 by reverse Cuthill-McKee, 62 numbered along r, then z.
     flange_row, sleeve_column = 2 * (rim_axial + sleeve_axial), 2 * rim_radial
     orders = (_path_order(node_grid, flange_row, sleeve_column), _band_order(nodes, len(used)))
-    bandwidth, order = min(((_bandwidth(nodes, o), k) for k, o in enumerate(orders)))
-    order = orders[order]
+    bandwidth, best = min((_bandwidth(nodes, o), k) for k, o in enumerate(orders))
+    order = orders[best]
     new_id = np.empty_like(order)
     new_id[order] = np.arange(len(order))
     nodes = new_id[nodes]
