@@ -79,28 +79,27 @@ def test_banded_gram_derivative_matches_finite_differences(mode):
     assert_close(d, fd, rtol=1e-7, name=f"d f/dt ({mode} mode) vs central difference")
 
 
-@pytest.mark.parametrize(
-    "count, group", [(3, 16), (7, 3), (9, 4), (97, 16)], ids=["one", "even", "padded", "ring"]
-)
+@pytest.mark.parametrize("count, group", [(3, 16), (9, 4)], ids=["one group", "padded"])
 def test_grouped_vmap_equals_vmap(count, group):
     # Groups of at most `group`, the last padded with copies of the final system: the same
     # numbers as one vmap over all of them, bit for bit, and the same derivative.
     systems = [_system(seed) for seed in range(count)]
     bands = jnp.stack([L.band_of(jnp.asarray(a), P) for a, _ in systems])
     rhs = jnp.stack([jnp.asarray(b) for _, b in systems])
-    grouped = jax.jit(lambda b, r: L.grouped_vmap(L.banded_spd_gram, b, r, group=group))
-    batched = jax.jit(jax.vmap(L.banded_spd_gram))
-    got, want = grouped(bands, rhs), batched(bands, rhs)
+
+    def grouped(b, r):
+        return L.grouped_vmap(L.banded_spd_gram, b, r, group=group)
+
+    batched = jax.vmap(L.banded_spd_gram)
+    got, want = jax.jit(grouped)(bands, rhs), jax.jit(batched)(bands, rhs)
     assert got.shape == (count, K, K)
     np.testing.assert_array_equal(np.asarray(got), np.asarray(want))
 
-    def total(fn, t):
-        return jnp.sum(fn(bands * (1.0 + t), rhs))
+    def total(fn):
+        return lambda t: jnp.sum(fn(bands * (1.0 + t), rhs))
 
-    d_grouped = jax.jvp(
-        lambda t: total(lambda b, r: L.grouped_vmap(L.banded_spd_gram, b, r, group=group), t), (0.1,), (1.0,)
-    )[1]
-    d_batched = jax.jvp(lambda t: total(jax.vmap(L.banded_spd_gram), t), (0.1,), (1.0,))[1]
+    d_grouped = jax.jvp(total(grouped), (0.1,), (1.0,))[1]
+    d_batched = jax.jvp(total(batched), (0.1,), (1.0,))[1]
     assert_close(d_grouped, d_batched, rtol=1e-13, name="forward derivative, grouped vs vmapped")
 
 

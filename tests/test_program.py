@@ -178,6 +178,7 @@ def test_compile_ahead_falls_back_when_the_first_pass_fails():
         P.compile_ahead(lambda: (_ for _ in ()).throw(ValueError("boom")), ("fallback", 2))
 
 
+@pytest.mark.slow  # ~14 s: a new periodic program's compile
 def test_first_periodic_solve_compiles_its_program_once():
     # The periodic solve's first call (a signature not compiled before: 3 saves a period)
     # compiles `_periodic` once, in the first pass, not again when it runs.
