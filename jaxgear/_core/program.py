@@ -50,6 +50,7 @@ from typing import Any, overload
 import equinox as eqx
 import jax
 import numpy as np
+from jax.core import Tracer
 
 try:  # JAX's trace context: no public API says whether a jit is staged into a larger program
     from jax._src.core import trace_ctx as _trace_ctx
@@ -236,6 +237,8 @@ def compile_ahead(fn: Callable[[], Any], key) -> Any:
     """
     if getattr(_AHEAD, "threads", None) is not None or not _runs_on_its_own():
         return fn()
+    if any(isinstance(x, Tracer) for x in jax.tree_util.tree_leaves(key)):
+        return fn()  # under an eager jvp or vmap: the programs cannot be lowered for these values
     signature = _signature(key)
     if signature not in _SEEN:
         _AHEAD.threads = threads = []
