@@ -202,3 +202,23 @@ def test_model_takes_precomputed_stiffness_tables():
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13 * float(np.max(np.abs(b), initial=0.0)))
     with pytest.raises(ValueError, match="tables are invalid.*rigid_ring=False"):
         PlanetaryModel(system, tables=tables)
+
+
+def test_methods_solve_with_the_tables_they_are_given(nominal):
+    # `sensitivity` carries the tables' tangent into the solve from a program of its own
+    # (`AbstractMethod.solve(..., tables)`); given the tables the solve computes itself, each
+    # method gives its own result bit for bit (the same compiled solve, the same inputs).
+    from jaxgear._analysis.coefficients import coefficients
+    from jaxgear._dynamics.simulate import solve_plan
+    from jaxgear._system.stiffness import stiffness_tables
+
+    s = jg.paper_system()
+    tables = stiffness_tables(s)
+    for method, reference in (("transient", nominal), ("periodic", jg.load_sharing(s))):
+        solver, settings = solve_plan(s, method=method)
+        given = coefficients(solver.solve(s, settings, tables))
+        for name in ("external", "internal", "per_planet_internal"):
+            np.testing.assert_array_equal(
+                np.asarray(getattr(given, name)), np.asarray(getattr(reference, name))
+            )
+        assert given.simulation.method == method

@@ -19,12 +19,14 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .._core.program import program
+from .._core.program import compile_ahead, program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
-from .._system.registry import PARAMETERS, get_parameter, replace_value
+from .._dynamics.simulate import solve_plan
+from .._system.registry import PARAMETERS, get_parameter, replace_value, replace_values
+from .._system.stiffness import stiffness_tables
 from .._system.system import PlanetarySystem
-from .coefficients import load_sharing
+from .coefficients import coefficients, load_sharing
 from .evaluate import check_names, evaluate
 
 
@@ -55,29 +57,57 @@ def coefficient_function(
     return lambda values: evaluate(system, values, params, outputs, kwargs)
 
 
-def _jacobian(system, values, params, outputs, kwargs, mode):
+@program(xla_defaults=True)
+def _batched_jacobian(system, values, params, outputs, kwargs, mode):
+    # Several tangents (`jacfwd`, `jacrev`: vmapped over them) keep XLA's defaults: with
+    # jaxgear's options, 5 forward tangents ran 1.53 s warm against 1.24 s.
     def with_aux(v):
         c, status = evaluate(system, v, params, outputs, kwargs)
         return c, (c, status)
 
-    if mode == "forward" and values.shape[0] == 1:
-        # One tangent: `jax.jvp` itself, not `jacfwd` (a vmap of it over a batch of one),
-        # which compiles the solve's tangent unbatched: 17 s against 27 s cold, 0.33 s
-        # against 0.55 s warm (paper stage, 2 cores), the same derivative to rounding.
-        (c, status), (dc, _) = jax.jvp(
-            lambda v: evaluate(system, v, params, outputs, kwargs), (values,), (jnp.ones_like(values),)
-        )
-        return c, dc[:, None], status
     jac = jax.jacfwd if mode == "forward" else jax.jacrev
     d, (c, status) = jac(with_aux, has_aux=True)(values)
     return c, d, status
 
 
-# One forward tangent with jaxgear's XLA options (paper stage, 2 cores: 20.9 -> 15.3 s cold,
-# warm 0.34 s against 0.30 s). Several tangents (`jacfwd`, `jacrev`: vmapped over them) keep
-# XLA's defaults: with the options, 5 forward tangents ran 1.53 s warm against 1.24 s.
-_tangent_jacobian = program(_jacobian)
-_batched_jacobian = program(_jacobian, xla_defaults=True)
+@program
+def _tables_tangent(system, values, params, rigid_ring):
+    """The stiffness tables at `values` and their derivative along the parameters' sum."""
+
+    def tables_at(v):
+        return stiffness_tables(replace_values(system, params, v), rigid_ring=rigid_ring)
+
+    return eqx.filter_jvp(tables_at, (values,), (jnp.ones_like(values),))
+
+
+@program
+def _solve_tangent(system, values, params, outputs, kwargs, tables, d_tables):
+    """The coefficients and status at `values`, and the coefficients' derivative, the tables' carried in."""
+
+    def coefficients_at(v, tb):
+        method, settings = solve_plan(replace_values(system, params, v), **dict(kwargs))
+        ls = coefficients(method.solve(replace_values(system, params, v), settings, tb))
+        return jnp.stack([getattr(ls, o) for o in outputs]), ls.status
+
+    (c, status), (dc, _) = eqx.filter_jvp(
+        coefficients_at, (values, tables), (jnp.ones_like(values), d_tables)
+    )
+    return c, dc[:, None], status
+
+
+def _tangent_jacobian(system, values, params, outputs, kwargs):
+    # One tangent: `jax.jvp`, not `jacfwd` (a vmap of it over a batch of one, which compiled
+    # the solve's tangent batched: 27 s cold against 17 s, 0.55 s warm against 0.33 s; paper
+    # stage, 2 cores). The tangent as two programs: the stiffness tables' (the pair tables
+    # and the ring, which depend on the design alone) and the solve's, the tables' tangent
+    # carried in. On a first call the two compile side by side (`compile_ahead`).
+    rigid_ring = bool(dict(kwargs).get("rigid_ring", False))
+
+    def run():
+        tables, d_tables = _tables_tangent(system, values, params, rigid_ring)
+        return _solve_tangent(system, values, params, outputs, kwargs, tables, d_tables)
+
+    return compile_ahead(run, (system, values, params, outputs, kwargs))
 
 
 class Sensitivity(eqx.Module):
@@ -148,9 +178,10 @@ def sensitivity(
     values = jnp.stack([jnp.asarray(get_parameter(system, p), dtype=jnp.result_type(float)) for p in params])
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     kwargs = tuple(sorted(dict(load_sharing_kwargs, adjoint=mode).items()))
-    one_tangent = mode == "forward" and len(params) == 1
-    jacobian = _tangent_jacobian if one_tangent else _batched_jacobian
-    coef, deriv, status = jacobian(system, values, params, outputs, kwargs, mode)
+    if mode == "forward" and len(params) == 1:
+        coef, deriv, status = _tangent_jacobian(system, values, params, outputs, kwargs)
+    else:
+        coef, deriv, status = _batched_jacobian(system, values, params, outputs, kwargs, mode)
     elasticity = deriv * values[None, :] / coef[:, None]
     units = tuple(PARAMETERS[p].unit for p in params)
     return Sensitivity(params, units, outputs, values, coef, deriv, elasticity, status)

@@ -240,7 +240,11 @@ def compile_ahead(fn: Callable[[], Any], key) -> Any:
     if any(isinstance(x, Tracer) for x in jax.tree_util.tree_leaves(key)):
         return fn()  # under an eager jvp or vmap: the programs cannot be lowered for these values
     signature = _signature(key)
-    if signature not in _SEEN:
+    try:
+        seen = signature in _SEEN
+    except TypeError:  # a static leaf that cannot be hashed: no signature to remember
+        return fn()
+    if not seen:
         _AHEAD.threads = threads = []
         try:
             with warnings.catch_warnings():  # the run on zeros warns of nothing

@@ -12,6 +12,7 @@ from typing import Literal, NamedTuple
 import diffrax
 import equinox as eqx
 
+from .._system.stiffness import StiffnessTables
 from .._system.system import PlanetarySystem
 from .simulation import Simulation
 
@@ -42,8 +43,14 @@ class AbstractMethod(eqx.Module):
     """A way of finding the stage's steady-state window (abstract: use `Transient` or `Periodic`)."""
 
     @abc.abstractmethod
-    def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
-        """The steady-state window of `system` under `settings`."""
+    def solve(
+        self, system: PlanetarySystem, settings: SolveSettings, tables: StiffnessTables | None = None
+    ) -> Simulation:
+        """The steady-state window of `system` under `settings`.
+
+        `tables`: `system`'s `StiffnessTables` where the caller has them
+        (default: computed here, in their own programs).
+        """
         raise NotImplementedError
 
 

@@ -119,9 +119,13 @@ class Periodic(AbstractMethod):
     def __check_init__(self):
         require_int("Periodic.max_segments", self.max_segments, 1)
 
-    def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
+    def solve(
+        self, system: PlanetarySystem, settings: SolveSettings, tables: StiffnessTables | None = None
+    ) -> Simulation:
         if settings.window > self.max_segments:
-            return self.fallback.solve(system, settings)
+            return self.fallback.solve(system, settings, tables)
+        if tables is not None:
+            return _periodic(system, settings, tables)
         # The stiffness tables in their own compiled programs, shared with every entry point;
         # on a first call all of them and the solve compile side by side.
         return compile_ahead(

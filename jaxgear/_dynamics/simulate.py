@@ -85,6 +85,37 @@ def simulate(
 
     **Raises:** `ValueError` for an unknown `method` or `adjoint`.
     """
+    method, settings = solve_plan(
+        system,
+        method=method,
+        periods=periods,
+        saves_per_period=saves_per_period,
+        steps_per_period=steps_per_period,
+        solver=solver,
+        tooth_separation=tooth_separation,
+        rigid_ring=rigid_ring,
+        adjoint=adjoint,
+        fundamental=fundamental,
+        throw=throw,
+    )
+    return method.solve(system, settings)
+
+
+def solve_plan(
+    system: PlanetarySystem,
+    *,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    saves_per_period: int = 64,
+    steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+    solver: diffrax.AbstractSolver | None = None,
+    tooth_separation: bool = False,
+    rigid_ring: bool = False,
+    adjoint: diffrax.AbstractAdjoint | AdjointName | None = None,
+    fundamental: int | None = None,
+    throw: bool = False,
+) -> tuple[AbstractMethod, SolveSettings]:
+    """`simulate`'s method object and `SolveSettings` from its keywords (same meaning, same defaults)."""
     method = to_method(method)
     tf = fundamental_period(system) if fundamental is None else int(fundamental)
     window = tf * max(1, math.ceil((periods or tf) / tf))
@@ -101,4 +132,4 @@ def simulate(
         adjoint=to_adjoint(adjoint),
         throw=throw,
     )
-    return method.solve(system, settings)
+    return method, settings

@@ -42,8 +42,12 @@ class Transient(AbstractMethod):
     def __check_init__(self):
         require_int("Transient.periods", self.periods, 0)
 
-    def solve(self, system: PlanetarySystem, settings: SolveSettings) -> Simulation:
+    def solve(
+        self, system: PlanetarySystem, settings: SolveSettings, tables: StiffnessTables | None = None
+    ) -> Simulation:
         t1 = settings.fundamental * math.ceil(self.periods / settings.fundamental)
+        if tables is not None:
+            return _transient(system, t1, settings, tables)
         # The stiffness tables in their own compiled programs, shared with every entry point;
         # on a first call all of them and the march compile side by side.
         return compile_ahead(
