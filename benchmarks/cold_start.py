@@ -167,11 +167,11 @@ def main() -> None:
         )
         print(json.dumps(rows[-1]), flush=True)
     if args.merge and args.json and pathlib.Path(args.json).exists():
-        done = {r["entry point"] for r in rows}
+        new = rows
         old = json.loads(pathlib.Path(args.json).read_text())["rows"]
-        rows = [next((r for r in rows if r["entry point"] == o["entry point"]), o) for o in old]
-        rows += [r for r in rows if r["entry point"] not in {o["entry point"] for o in old}]
-        del done
+        names = {o["entry point"] for o in old}
+        rows = [next((r for r in new if r["entry point"] == o["entry point"]), o) for o in old]
+        rows += [r for r in new if r["entry point"] not in names]
     result = {"machine": platform.platform(), "cpus": os.cpu_count(), "float": "float64", "rows": rows}
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(result, indent=1) + "\n")

@@ -32,12 +32,26 @@ def paper():
     return jg.paper_system()
 
 
+# A worker keeps its traced and compiled programs from module to module (later modules
+# reuse them: the default tier 296 s -> 264 s on two cores from an empty persistent cache,
+# the largest worker 2.0 -> 3.0 GB), until it holds more than this; then it drops them (the
+# persistent cache keeps the compiled ones on disk).
+_KEEP_PROGRAMS_BYTES = 6 * 2**30
+
+
+def _resident_bytes() -> int | None:
+    try:  # Linux: resident pages, the second field
+        return int(pathlib.Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+
+
 @pytest.fixture(scope="module", autouse=True)
 def _release_compiled_programs():
-    # Drop each module's compiled programs when it is done (the persistent cache
-    # keeps them on disk): a long run otherwise holds every executable it built.
     yield
-    jax.clear_caches()
+    rss = _resident_bytes()
+    if rss is None or rss > _KEEP_PROGRAMS_BYTES:
+        jax.clear_caches()
 
 
 # The command line turns on the user's compilation cache; under the tests it keeps

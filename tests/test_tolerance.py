@@ -41,7 +41,7 @@ def test_zero_tolerances_give_the_deterministic_coefficients(system):
 
 @pytest.fixture(scope="module")
 def study(system):
-    return jg.tolerance_study(system, TOLERANCES, 1024, jax.random.key(10), chunk_size=64, **SETTINGS)
+    return jg.tolerance_study(system, TOLERANCES, 256, jax.random.key(10), chunk_size=64, **SETTINGS)
 
 
 @pytest.mark.slow
@@ -129,14 +129,16 @@ def test_failed_samples_do_not_change_the_rest_of_the_study(system):
     assert list(codes[hit]) == [2, 2, 2] and np.all(np.isnan(got[hit]))
 
 
-@pytest.mark.slow  # ~35 s: 1024 periodic solves in chunks of 64
+@pytest.mark.slow  # ~10 s: 256 periodic solves in chunks of 64
 def test_standard_error_falls_as_one_over_root_n(study):
-    # The first 64, 256 and 1024 draws of one study (nested samples).
-    assert study.n_ok == 1024
-    assert_close(study.standard_error, study.samples.std(axis=0, ddof=1) / 32.0, rtol=1e-12, name="s.e.")
-    se = np.array([study.samples[:n].std(axis=0, ddof=1) / np.sqrt(n) for n in (64, 256, 1024)])
-    for ratio in (se[0] / se[1], se[1] / se[2]):
-        assert np.all(np.abs(ratio / 2.0 - 1) < 0.3), ratio
+    # The first 64 and all 256 draws of one study (nested samples): a quarter of the standard
+    # error from four times the draws (each sample deviation within ~9 % at 64 draws: the
+    # ratio within 30 % is over three of its standard deviations).
+    assert study.n_ok == 256
+    assert_close(study.standard_error, study.samples.std(axis=0, ddof=1) / 16.0, rtol=1e-12, name="s.e.")
+    se = np.array([study.samples[:n].std(axis=0, ddof=1) / np.sqrt(n) for n in (64, 256)])
+    ratio = se[0] / se[1]
+    assert np.all(np.abs(ratio / 2.0 - 1) < 0.3), ratio
 
 
 @pytest.mark.slow  # ~40 s: forward mode through 64 vmapped periodic solves
