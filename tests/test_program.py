@@ -109,7 +109,7 @@ def test_a_program_may_keep_xla_defaults(fresh_options):
     f = P.program(lambda x: jnp.sin(x) * x, xla_defaults=True)
     assert float(f(0.5)) == pytest.approx(np.sin(0.5) * 0.5, rel=1e-15)
     assert f._tuned is None and P.compiler_options() == P.COMPILER_OPTIONS
-    assert sensitivity._batched_jacobian._xla_defaults
+    assert sensitivity._solve_tangents._xla_defaults and sensitivity._reverse_jacobian._xla_defaults
     assert not sensitivity._tables_tangent._xla_defaults and not sensitivity._solve_tangent._xla_defaults
 
 

@@ -58,54 +58,86 @@ def coefficient_function(
 
 
 @program(xla_defaults=True)
-def _batched_jacobian(system, values, params, outputs, kwargs, mode):
-    # Several tangents (`jacfwd`, `jacrev`: vmapped over them) keep XLA's defaults: with
-    # jaxgear's options, 5 forward tangents ran 1.53 s warm against 1.24 s.
+def _reverse_jacobian(system, values, params, outputs, kwargs):
+    # `jacrev`, vmapped over the outputs' cotangents, keeps XLA's defaults (as the several
+    # forward tangents below).
     def with_aux(v):
         c, status = evaluate(system, v, params, outputs, kwargs)
         return c, (c, status)
 
-    jac = jax.jacfwd if mode == "forward" else jax.jacrev
-    d, (c, status) = jac(with_aux, has_aux=True)(values)
+    d, (c, status) = jax.jacrev(with_aux, has_aux=True)(values)
     return c, d, status
+
+
+def _tables_jvp(system, values, params, rigid_ring, tangent):
+    def tables_at(v):
+        return stiffness_tables(replace_values(system, params, v), rigid_ring=rigid_ring)
+
+    return eqx.filter_jvp(tables_at, (values,), (tangent,))
+
+
+def _solve_jvp(system, values, params, outputs, kwargs, tables, tangent, d_tables):
+    def coefficients_at(v, tb):
+        s = replace_values(system, params, v)
+        method, settings = solve_plan(s, **dict(kwargs))
+        ls = coefficients(method.solve(s, settings, tb))
+        return jnp.stack([getattr(ls, o) for o in outputs]), ls.status
+
+    (c, status), (dc, _) = eqx.filter_jvp(coefficients_at, (values, tables), (tangent, d_tables))
+    return c, status, dc
 
 
 @program
 def _tables_tangent(system, values, params, rigid_ring):
-    """The stiffness tables at `values` and their derivative along the parameters' sum."""
-
-    def tables_at(v):
-        return stiffness_tables(replace_values(system, params, v), rigid_ring=rigid_ring)
-
-    return eqx.filter_jvp(tables_at, (values,), (jnp.ones_like(values),))
+    """The stiffness tables at `values` and their derivative along the parameters' sum (one tangent)."""
+    return _tables_jvp(system, values, params, rigid_ring, jnp.ones_like(values))
 
 
 @program
 def _solve_tangent(system, values, params, outputs, kwargs, tables, d_tables):
-    """The coefficients and status at `values`, and the coefficients' derivative, the tables' carried in."""
-
-    def coefficients_at(v, tb):
-        method, settings = solve_plan(replace_values(system, params, v), **dict(kwargs))
-        ls = coefficients(method.solve(replace_values(system, params, v), settings, tb))
-        return jnp.stack([getattr(ls, o) for o in outputs]), ls.status
-
-    (c, status), (dc, _) = eqx.filter_jvp(
-        coefficients_at, (values, tables), (jnp.ones_like(values), d_tables)
+    """The coefficients, their derivative along the tables' tangent and the status (one tangent)."""
+    c, status, dc = _solve_jvp(
+        system, values, params, outputs, kwargs, tables, jnp.ones_like(values), d_tables
     )
     return c, dc[:, None], status
 
 
-def _tangent_jacobian(system, values, params, outputs, kwargs):
-    # One tangent: `jax.jvp`, not `jacfwd` (a vmap of it over a batch of one, which compiled
-    # the solve's tangent batched: 27 s cold against 17 s, 0.55 s warm against 0.33 s; paper
-    # stage, 2 cores). The tangent as two programs: the stiffness tables' (the pair tables
-    # and the ring, which depend on the design alone) and the solve's, the tables' tangent
-    # carried in. On a first call the two compile side by side (`compile_ahead`).
+@program
+def _tables_tangents(system, values, params, rigid_ring):
+    """The stiffness tables at `values` and their derivatives along each parameter (leading axis)."""
+    basis = jnp.eye(values.shape[0], dtype=values.dtype)
+    return jax.vmap(lambda t: _tables_jvp(system, values, params, rigid_ring, t), out_axes=(None, 0))(basis)
+
+
+# Several tangents keep XLA's defaults: with jaxgear's options, 5 forward tangents through
+# one program ran 1.53 s warm against 1.24 s.
+@program(xla_defaults=True)
+def _solve_tangents(system, values, params, outputs, kwargs, tables, d_tables):
+    """The coefficients, their derivatives (outputs, params) and the status, the tables' derivatives carried in."""
+    basis = jnp.eye(values.shape[0], dtype=values.dtype)
+
+    def one(t, dt):
+        return _solve_jvp(system, values, params, outputs, kwargs, tables, t, dt)
+
+    c, status, dc = jax.vmap(one, out_axes=(None, None, 0))(basis, d_tables)
+    return c, dc.T, status
+
+
+def _forward_jacobian(system, values, params, outputs, kwargs):
+    # The tangents as two programs: the stiffness tables' (the pair tables and the ring,
+    # which depend on the design alone) and the solve's, the tables' tangents carried in. On
+    # a first call the two compile side by side (`compile_ahead`). One tangent is `jax.jvp`,
+    # not a vmap of it over a batch of one (which compiled the solve's tangent batched: 27 s
+    # cold against 17 s, 0.55 s warm against 0.33 s; paper stage, 2 cores); several are
+    # `jax.jacfwd`'s vmap of it over the parameters.
     rigid_ring = bool(dict(kwargs).get("rigid_ring", False))
+    one = values.shape[0] == 1
+    tables_program = _tables_tangent if one else _tables_tangents
+    solve_program = _solve_tangent if one else _solve_tangents
 
     def run():
-        tables, d_tables = _tables_tangent(system, values, params, rigid_ring)
-        return _solve_tangent(system, values, params, outputs, kwargs, tables, d_tables)
+        tables, d_tables = tables_program(system, values, params, rigid_ring)
+        return solve_program(system, values, params, outputs, kwargs, tables, d_tables)
 
     return compile_ahead(run, (system, values, params, outputs, kwargs))
 
@@ -178,10 +210,8 @@ def sensitivity(
     values = jnp.stack([jnp.asarray(get_parameter(system, p), dtype=jnp.result_type(float)) for p in params])
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     kwargs = tuple(sorted(dict(load_sharing_kwargs, adjoint=mode).items()))
-    if mode == "forward" and len(params) == 1:
-        coef, deriv, status = _tangent_jacobian(system, values, params, outputs, kwargs)
-    else:
-        coef, deriv, status = _batched_jacobian(system, values, params, outputs, kwargs, mode)
+    jacobian = _forward_jacobian if mode == "forward" else _reverse_jacobian
+    coef, deriv, status = jacobian(system, values, params, outputs, kwargs)
     elasticity = deriv * values[None, :] / coef[:, None]
     units = tuple(PARAMETERS[p].unit for p in params)
     return Sensitivity(params, units, outputs, values, coef, deriv, elasticity, status)
