@@ -3,7 +3,8 @@
 For each entry point, three numbers (float64, the paper's stage, CPU):
 
 - cold: a fresh subprocess with JAX's persistent compilation cache off, the
-  first call (tracing + compilation + run), after `import jaxgear`;
+  first call (tracing + compilation + run), after `import jaxgear`; with
+  `--cold-repeats N`, the fastest of N such processes (all N are in the JSON);
 - warm cache: a fresh subprocess whose persistent cache was filled by the
   cold run before it (so compilation is a disk read);
 - warm in-process: the same call again in the cold run's process (min of 3).
@@ -128,6 +129,12 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", default=None, help="entry point names to run")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument(
+        "--cold-repeats",
+        type=int,
+        default=1,
+        help="fresh processes for the cold first call (the fastest is kept)",
+    )
+    parser.add_argument(
         "--merge", action="store_true", help="replace only the rows run in an existing --json"
     )
     args = parser.parse_args()
@@ -136,7 +143,10 @@ def main() -> None:
         if args.only and name not in args.only:
             continue
         with tempfile.TemporaryDirectory() as cache:
-            cold = _call(name, call, None, args.repeats)
+            # The fastest of `--cold-repeats` fresh processes (this machine's speed drifts by
+            # up to 2x within minutes); every one is kept in the row.
+            colds = [_call(name, call, None, args.repeats) for _ in range(args.cold_repeats)]
+            cold = min(colds, key=lambda c: c["first"])
             _call(name, call, cache, 0)  # fill the cache
             warm_cache = _call(name, call, cache, 0)
         defaults = _call(name, call, None, args.repeats, xla_defaults=True)
@@ -144,6 +154,7 @@ def main() -> None:
             "entry point": name,
             "cold first call (s)": cold["first"],
             "cold process (s)": cold["process"],
+            "cold first calls (s)": [c["first"] for c in colds],
             "warm-cache first call (s)": warm_cache["first"],
             "warm-cache process (s)": warm_cache["process"],
             "warm in-process (s)": cold["warm"],

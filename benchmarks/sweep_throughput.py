@@ -14,7 +14,8 @@ runs in its own process with one CPU device, and float64 once more with one
 host device per core (`XLA_FLAGS=--xla_force_host_platform_device_count`,
 the chunk split over them by `jax.shard_map`). Compile time is excluded (a
 warm-up call first); the coefficients of the sweep and of the single
-solves are compared.
+solves are compared. The single solve is timed again just after each sweep,
+and the ratio is taken against the faster of its two timings.
 
     .venv/bin/python benchmarks/sweep_throughput.py --json benchmarks/sweep_throughput.json
 """
@@ -90,6 +91,10 @@ def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> lis
                 )
 
             t_batch = _time(sweep, max(1, repeats // 2))
+            # The single solve again, just after: the machine's speed drifts over a run, and
+            # the ratio is taken against the faster of the two timings (the stricter one).
+            t_after = _time(lambda: jax.block_until_ready(single(float(jg.get_parameter(s, param)))), repeats)
+            t_ref = min(t_single, t_after)
             table = sweep()
             diff = float(np.max(np.abs(table.coefficients[:k, 0] - ref)))
             rows.append(
@@ -103,9 +108,10 @@ def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> lis
                     "defaults": batch == "auto",
                     "designs": n,
                     "single solve (ms)": 1e3 * t_single,
+                    "single solve after (ms)": 1e3 * t_after,
                     "loop per design (ms)": 1e3 * t_loop / n,
                     "sweep per design (ms)": 1e3 * t_batch / n,
-                    "sweep / single": t_batch / n / t_single,
+                    "sweep / single": t_batch / n / t_ref,
                     "max |sweep - loop|": diff,
                 }
             )
@@ -152,7 +158,13 @@ def main() -> None:
     result = {"machine": platform.platform(), "cpus": os.cpu_count(), "ring model": "solid", "rows": rows}
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
-    cols = ["single solve (ms)", "loop per design (ms)", "sweep per design (ms)", "sweep / single"]
+    cols = [
+        "single solve (ms)",
+        "single solve after (ms)",
+        "loop per design (ms)",
+        "sweep per design (ms)",
+        "sweep / single",
+    ]
     head = "| dtype | parameter | devices | batch | chunk | workers | designs | "
     print("\n" + head + " | ".join(cols) + " | max abs diff |")
     print("|---" * (len(cols) + 8) + "|")
@@ -162,7 +174,7 @@ def main() -> None:
             f"| {r['dtype']} | {r['parameter']} | {r['devices']} | {r['batch']}{' (defaults)' if r.get('defaults') else ''} | "
             f"{r.get('chunk', r['designs'])} | "
             f"{r.get('workers', 1)} | {r['designs']} | "
-            + " | ".join(f"{r[c]:.3g}" for c in cols)
+            + " | ".join(f"{r[c]:.3g}" if r.get(c) is not None else "—" for c in cols)
             + f" | {r['max |sweep - loop|']:.1e} |"
         )
 
