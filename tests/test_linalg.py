@@ -98,8 +98,10 @@ def test_grouped_vmap_equals_vmap(count, group):
     def total(fn):
         return lambda t: jnp.sum(fn(bands * (1.0 + t), rhs))
 
-    d_grouped = jax.jvp(total(grouped), (0.1,), (1.0,))[1]
-    d_batched = jax.jvp(total(batched), (0.1,), (1.0,))[1]
+    def tangent(fn):  # one compiled program (an eager jvp compiles its operations one by one)
+        return jax.jit(lambda t: jax.jvp(total(fn), (t,), (1.0,))[1])(0.1)
+
+    d_grouped, d_batched = tangent(grouped), tangent(batched)
     assert_close(d_grouped, d_batched, rtol=1e-13, name="forward derivative, grouped vs vmapped")
 
 

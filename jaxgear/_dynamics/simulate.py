@@ -1,5 +1,6 @@
 """`simulate`: the steady-state window of a stage, by the method asked for (default the periodic orbit)."""
 
+import inspect
 import math
 from typing import Literal
 
@@ -85,51 +86,37 @@ def simulate(
 
     **Raises:** `ValueError` for an unknown `method` or `adjoint`.
     """
-    method, settings = solve_plan(
-        system,
-        method=method,
-        periods=periods,
-        saves_per_period=saves_per_period,
-        steps_per_period=steps_per_period,
-        solver=solver,
-        tooth_separation=tooth_separation,
-        rigid_ring=rigid_ring,
-        adjoint=adjoint,
-        fundamental=fundamental,
-        throw=throw,
-    )
+    method, settings = _plan(dict(locals()))
     return method.solve(system, settings)
 
 
-def solve_plan(
-    system: PlanetarySystem,
-    *,
-    method: AbstractMethod | MethodName | None = None,
-    periods: int | None = None,
-    saves_per_period: int = 64,
-    steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
-    solver: diffrax.AbstractSolver | None = None,
-    tooth_separation: bool = False,
-    rigid_ring: bool = False,
-    adjoint: diffrax.AbstractAdjoint | AdjointName | None = None,
-    fundamental: int | None = None,
-    throw: bool = False,
-) -> tuple[AbstractMethod, SolveSettings]:
-    """`simulate`'s method object and `SolveSettings` from its keywords (same meaning, same defaults)."""
-    method = to_method(method)
-    tf = fundamental_period(system) if fundamental is None else int(fundamental)
+def solve_plan(system: PlanetarySystem, **simulate_kwargs) -> tuple[AbstractMethod, SolveSettings]:
+    """`simulate`'s method object and `SolveSettings` from its keywords (same names, same defaults).
+
+    **Raises:** `TypeError` for a keyword `simulate` does not take; as `simulate` otherwise.
+    """
+    bound = inspect.signature(simulate).bind(system, **simulate_kwargs)
+    bound.apply_defaults()
+    return _plan(bound.arguments)
+
+
+def _plan(a: dict) -> tuple[AbstractMethod, SolveSettings]:
+    # `simulate`'s arguments, every one by its name.
+    method = to_method(a["method"])
+    fundamental, periods, solver = a["fundamental"], a["periods"], a["solver"]
+    tf = fundamental_period(a["system"]) if fundamental is None else int(fundamental)
     window = tf * max(1, math.ceil((periods or tf) / tf))
     settings = SolveSettings(
         window=window,
         fundamental=tf,
-        saves_per_period=saves_per_period,
-        steps_per_period=steps_per_period,
+        saves_per_period=a["saves_per_period"],
+        steps_per_period=a["steps_per_period"],
         # Tsit5 with its stages unrolled (see `runge_kutta.py`): the same numbers as
         # diffrax.Tsit5, faster on the CPU, most of all on the periodic solve's large states.
         solver=solver if solver is not None else StagedTsit5(),
-        tooth_separation=tooth_separation,
-        rigid_ring=rigid_ring,
-        adjoint=to_adjoint(adjoint),
-        throw=throw,
+        tooth_separation=a["tooth_separation"],
+        rigid_ring=a["rigid_ring"],
+        adjoint=to_adjoint(a["adjoint"]),
+        throw=a["throw"],
     )
     return method, settings
