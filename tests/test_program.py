@@ -9,6 +9,7 @@ import pytest
 import jaxgear as jg
 from jaxgear._analysis import sensitivity
 from jaxgear._core import program as P
+from jaxgear._dynamics.simulate import solve_plan
 
 
 @pytest.fixture
@@ -187,4 +188,37 @@ def test_first_periodic_solve_compiles_its_program_once():
     with _CompileLog() as log:
         ls = jg.load_sharing(system, saves_per_period=3)
     assert log.names.count("_periodic") == 1, log.names
+    # The coefficients' program compiled beside it (`load_sharing`'s first pass holds the
+    # solve's), and the solve's own signature counts as seen: `simulate` compiles nothing more.
+    assert log.names.count("coefficients") <= 1, log.names
     assert bool(ls.status == jg.STATUS.successful)
+    with _CompileLog() as again:
+        sim = jg.simulate(system, saves_per_period=3)
+    assert "_periodic" not in again.names
+    assert P._signature((system, solve_plan(system, saves_per_period=3)[1])) in P._SEEN
+    assert float(jg.coefficients(sim).internal) == float(ls.internal)
+
+
+def test_a_chain_runs_and_compiles_as_its_two_programs():
+    # `Chain(first, last, place)`: last(*args, place(first(*args))), by a call (its first call
+    # compiles both in `compile_ahead`'s first pass) and by `executable` (both compiled ahead,
+    # side by side, then run without tracing), the same numbers either way.
+    first = P.program(lambda x, k: (jnp.cos(x) * k, jnp.asarray(3.0)))
+    last = P.program(lambda x, k, t: t[0] * x + t[1] + k)
+    chain = P.Chain(first, last, place=lambda t: (t[0] + 1.0, t[1]))
+    x = jnp.linspace(0.0, 1.0, 5)
+    expected = (np.cos(np.linspace(0, 1, 5)) * 2.0 + 1.0) * np.linspace(0, 1, 5) + 3.0 + 2.0
+    P.compiler_options()
+    with _CompileLog() as log:
+        called = chain(x, 2.0)
+        run = chain.executable(x, 2.0)
+        ahead = run(x, 2.0)
+        again = run(x + 0.5, 2.0)  # the executables take any values of the same shapes
+    np.testing.assert_allclose(np.asarray(called), expected, rtol=1e-15)
+    np.testing.assert_array_equal(np.asarray(ahead), np.asarray(called))
+    x2 = np.linspace(0, 1, 5) + 0.5
+    np.testing.assert_allclose(np.asarray(again), (np.cos(x2) * 2.0 + 1.0) * x2 + 5.0, rtol=1e-15)
+    assert log.names.count("<lambda>") == 2, log.names  # each once: the executable reuses them
+    broken = P.Chain(P.program(lambda x: x[10]), last)  # an out-of-range index: a lowering error
+    with pytest.raises(Exception):
+        broken.executable(x)

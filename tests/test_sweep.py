@@ -13,6 +13,8 @@ import pytest
 
 import jaxgear as jg
 from jaxgear._analysis.chunks import default_chunk
+from jaxgear._analysis.evaluate import varying_tables
+from jaxgear._system.stiffness import TABLE_PARTS, stiffness_tables
 
 from helpers import paper_ring_system
 
@@ -110,6 +112,43 @@ def test_sharded_sweep_equals_single_device(table, tmp_path):
         data = np.load(f"{out}{batch}.npz")
         np.testing.assert_allclose(data["coefficients"], table.coefficients, rtol=1e-10, atol=0)
         np.testing.assert_array_equal(data["status"], table.status_codes)
+
+
+def test_tables_a_chunk_shares_are_those_its_values_leave_alone(paper):
+    # A chunk computes the stiffness tables the swept values leave alone once
+    # (`varying_tables`, read off what each table reads of the system) and shares them among
+    # its designs. For every named parameter: the tables it claims to leave alone are equal
+    # bit for bit at a value 1 % away, and the ones it claims to move do move.
+    base = stiffness_tables(paper)
+    moved_any = set()
+    for name, p in jg.PARAMETERS.items():
+        value = float(np.asarray(p.get(paper)))
+        other = stiffness_tables(p.set(paper, jnp.asarray(1.01 * value + 1e-7, dtype=jnp.float64)))
+        claim = varying_tables(paper, (name,))
+        for part, moves in zip(TABLE_PARTS, claim, strict=True):
+            a = jax.tree_util.tree_leaves(getattr(base, part))
+            b = jax.tree_util.tree_leaves(getattr(other, part))
+            same = all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(a, b, strict=True))
+            assert same != moves, (name, part, moves)
+            if moves:
+                moved_any.add(part)
+    assert moved_any == set(TABLE_PARTS)  # each table moves with some parameter
+    # Several names: a table moves if any of them moves it.
+    assert varying_tables(paper, ("pin_tangential_error",)) == (False, False, False)
+    assert varying_tables(paper, ("pin_tangential_error", "sleeve_thickness")) == (False, False, True)
+
+
+@pytest.mark.slow  # ~20 s: its chunk's programs and a solve's compile
+def test_pin_error_sweep_equals_single_solves():
+    # Over a parameter no table depends on, the chunk's designs share all three tables: the
+    # same coefficients as one solve each (paper ring model, lighter settings).
+    s = paper_ring_system()
+    errors = np.array([0.0, 10e-6, 35e-6])
+    table = jg.sweep(s, pin_tangential_error=errors, **SETTINGS)
+    assert np.all(table.ok)
+    for e, row in zip(errors, table.coefficients, strict=True):
+        ls = jg.load_sharing(jg.replace(s, pin_tangential_error=e), **SETTINGS)
+        np.testing.assert_allclose(row, [float(ls.external), float(ls.internal)], rtol=1e-10, atol=0)
 
 
 def test_failed_and_invalid_designs_are_marked(tmp_path):

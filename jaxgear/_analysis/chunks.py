@@ -98,6 +98,7 @@ def default_chunk(n_items: int, workers: int, batch: str, devices: int = 1) -> i
 def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[tuple[int, Any]]:
     """`program(*args)` for every chunk's `args`, up to `workers` at once.
 
+    `program`: a `Program` or a `Chain` of two (a call, and `executable(*args)`).
     Yields `(i, outputs)` as the chunks finish, `i` the chunk's place in
     `chunk_args` and `outputs` the program's outputs as NumPy arrays. With
     one worker (or one chunk) the chunks run in order in the calling thread.
@@ -114,7 +115,7 @@ def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[t
         for i, args in enumerate(chunk_args):
             yield i, to_host(program(*args))
         return
-    compiled = program.lower(*chunk_args[0]).compile()
+    compiled = program.executable(*chunk_args[0])
     pool = ThreadPoolExecutor(max_workers=min(workers, len(chunk_args)), thread_name_prefix="jaxgear-chunk")
     try:
         pending = {

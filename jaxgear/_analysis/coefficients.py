@@ -19,9 +19,9 @@ import jax.numpy as jnp
 from jax.scipy.special import logsumexp
 from jaxtyping import Array, Bool, Float
 
-from .._core.program import program
+from .._core.program import compile_ahead, program
 from .._core.status import STATUS
-from .._dynamics.simulate import simulate
+from .._dynamics.simulate import solve_plan
 from .._dynamics.simulation import Simulation
 from .._system.system import PlanetarySystem
 
@@ -137,4 +137,8 @@ def load_sharing(system: PlanetarySystem, **simulate_kwargs) -> LoadSharing:
     `system`, e.g.
     `jax.grad(lambda t: load_sharing(paper_system(sleeve_thickness=t)).internal)(6e-3)`.
     """
-    return coefficients(simulate(system, **simulate_kwargs))
+    method, settings = solve_plan(system, **simulate_kwargs)
+    # The coefficients' program compiles beside the solve's on a first call (`compile_ahead`).
+    return compile_ahead(
+        lambda: coefficients(method.solve(system, settings)), ("load_sharing", system, method, settings)
+    )

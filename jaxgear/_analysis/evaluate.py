@@ -2,12 +2,16 @@
 
 from collections.abc import Sequence
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .._core.status import STATUS
+from .._dynamics.simulate import solve_plan
 from .._system.registry import PARAMETERS, replace_values
+from .._system.stiffness import TABLE_PARTS, StiffnessTables, stiffness_tables, table_inputs
 from .._system.system import PlanetarySystem
-from .coefficients import load_sharing
+from .coefficients import coefficients, load_sharing
 
 #: The coefficient names of `LoadSharing` that the analyses can report.
 OUTPUTS = (
@@ -37,12 +41,67 @@ def check_names(
     return params, outputs
 
 
+def design_tables(system: PlanetarySystem, values, params: tuple[str, ...], kwargs: tuple) -> StiffnessTables:
+    """The stiffness tables (pair tables and ring; the design alone) of `system` with `params` set to `values`.
+
+    `kwargs` as `evaluate`'s (its `rigid_ring` says which ring table).
+    """
+    rigid_ring = bool(dict(kwargs).get("rigid_ring", False))
+    return stiffness_tables(replace_values(system, params, values), rigid_ring=rigid_ring)
+
+
+def varying_tables(system: PlanetarySystem, params: tuple[str, ...]) -> tuple[bool, ...]:
+    """Which of the stiffness tables (`TABLE_PARTS`: sun pair, ring pair, ring) move with `params`.
+
+    A table moves when a new value of any of the parameters changes what it
+    reads of the system (`table_inputs`); `system` must be concrete.
+    """
+    moved = system
+    for p in params:
+        value = float(np.asarray(PARAMETERS[p].get(system)))
+        moved = PARAMETERS[p].set(moved, 1.5 * value + 1e-3)
+    before, after = table_inputs(system), table_inputs(moved)
+    return tuple(not _same(before[part], after[part]) for part in TABLE_PARTS)
+
+
+def _same(a, b) -> bool:
+    leaves_a, tree_a = jax.tree_util.tree_flatten(a)
+    leaves_b, tree_b = jax.tree_util.tree_flatten(b)
+    return tree_a == tree_b and all(
+        np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(leaves_a, leaves_b)
+    )
+
+
+def split_tables(tables: StiffnessTables, varying: tuple[bool, ...]) -> tuple[tuple, tuple]:
+    """`(shared, moving)`: the tables that do not move with the design and those that do (`varying_tables`), each in `TABLE_PARTS` order with None for the other kind."""
+    parts = tuple(getattr(tables, part) for part in TABLE_PARTS)
+    shared = tuple(None if vary else t for t, vary in zip(parts, varying, strict=True))
+    moving = tuple(t if vary else None for t, vary in zip(parts, varying, strict=True))
+    return shared, moving
+
+
+def join_tables(shared: tuple, moving: tuple) -> StiffnessTables:
+    """The `StiffnessTables` of `split_tables`' two parts."""
+    return StiffnessTables(*(m if s is None else s for s, m in zip(shared, moving, strict=True)))
+
+
 def evaluate(
-    system: PlanetarySystem, values, params: tuple[str, ...], outputs: tuple[str, ...], kwargs: tuple
+    system: PlanetarySystem,
+    values,
+    params: tuple[str, ...],
+    outputs: tuple[str, ...],
+    kwargs: tuple,
+    tables: StiffnessTables | None = None,
 ) -> tuple[jnp.ndarray, STATUS]:
     """`(coefficients (outputs,), status)` of `system` with `params` set to `values` (SI).
 
     `kwargs`: the keywords of `load_sharing` as a sorted tuple of pairs (hashable, static under jit).
+    `tables`: the design's `design_tables`, computed elsewhere (another program); default here.
     """
-    ls = load_sharing(replace_values(system, params, values), **dict(kwargs))
+    s = replace_values(system, params, values)
+    if tables is None:
+        ls = load_sharing(s, **dict(kwargs))
+    else:
+        method, settings = solve_plan(s, **dict(kwargs))
+        ls = coefficients(method.solve(s, settings, tables))
     return jnp.stack([getattr(ls, o) for o in outputs]), ls.status

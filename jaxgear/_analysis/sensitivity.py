@@ -22,12 +22,10 @@ from jaxtyping import Array, Float
 from .._core.program import compile_ahead, program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
-from .._dynamics.simulate import solve_plan
-from .._system.registry import PARAMETERS, get_parameter, replace_value, replace_values
-from .._system.stiffness import stiffness_tables
+from .._system.registry import PARAMETERS, get_parameter, replace_value
 from .._system.system import PlanetarySystem
-from .coefficients import coefficients, load_sharing
-from .evaluate import check_names, evaluate
+from .coefficients import load_sharing
+from .evaluate import check_names, design_tables, evaluate
 
 
 def _named(params, outputs):
@@ -71,17 +69,14 @@ def _reverse_jacobian(system, values, params, outputs, kwargs):
 
 def _tables_jvp(system, values, params, rigid_ring, tangent):
     def tables_at(v):
-        return stiffness_tables(replace_values(system, params, v), rigid_ring=rigid_ring)
+        return design_tables(system, v, params, (("rigid_ring", rigid_ring),))
 
     return eqx.filter_jvp(tables_at, (values,), (tangent,))
 
 
 def _solve_jvp(system, values, params, outputs, kwargs, tables, tangent, d_tables):
     def coefficients_at(v, tb):
-        s = replace_values(system, params, v)
-        method, settings = solve_plan(s, **dict(kwargs))
-        ls = coefficients(method.solve(s, settings, tb))
-        return jnp.stack([getattr(ls, o) for o in outputs]), ls.status
+        return evaluate(system, v, params, outputs, kwargs, tb)
 
     (c, status), (dc, _) = eqx.filter_jvp(coefficients_at, (values, tables), (tangent, d_tables))
     return c, status, dc

@@ -2,11 +2,18 @@
 
 `sweep(system, sleeve_thickness=[...], input_speed=[...])` evaluates the
 load-sharing coefficients on the Cartesian grid of the given values. Each
-chunk of `chunk_size` designs is one jitted call (compiled once; the last
-chunk is padded) that solves its designs side by side (`batch="vmap"`) or
-one after another inside the program (`batch="map"`, `jax.lax.map`); with
+chunk of `chunk_size` designs is one call of two compiled programs (the last
+chunk is padded): the designs' stiffness tables (pair tables and ring), then
+their solves, which solve the designs side by side (`batch="vmap"`) or one
+after another inside the program (`batch="map"`, `jax.lax.map`); with
 several local devices the chunk is split across them (`jax.shard_map` over
-a 1-D mesh of the design axis), each device taking its share.
+a 1-D mesh of the design axis), each device taking its share. The two
+programs compile side by side on a first call (`Chain`: a 16-design sweep of
+the paper stage, 2 cores, fresh process, 9.7-10.4 s against 13.1-13.3 s as
+one program), and a table the swept values leave alone (the pair tables over
+the sleeve, all three over an error or the speed; `varying_tables`) is
+computed once a chunk and shared by its designs, so that what depends on it
+alone stays outside the solves' loop.
 
 Which batch pays depends on the machine. On a CPU the periodic solve is
 arithmetic-bound (GEMMs over all segments) and a vmapped batch of solid-ring
@@ -41,13 +48,13 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from .._core.program import program
+from .._core.program import Chain, program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
 from .._system.registry import PARAMETERS, check_value, get_parameter
 from .._system.system import PlanetarySystem
 from .chunks import CHUNK_SIZES, check_workers, default_chunk, fill_rows
-from .evaluate import check_names, evaluate
+from .evaluate import check_names, design_tables, evaluate, join_tables, split_tables, varying_tables
 from .processes import process_layout
 
 
@@ -136,24 +143,53 @@ def batch_kind(batch: str, devices) -> str:
     return batch
 
 
+def _batched(fn, batch, mesh):
+    # `fn(shared, *xs)` over the chunk's leading axis of each of `xs`, `shared` the same for
+    # every design: mapped or vmapped, and with a mesh each device its share of the chunk.
+    def block(shared, *xs):
+        if batch == "map":
+            return jax.lax.map(lambda x: fn(shared, *x), xs)
+        return jax.vmap(fn, in_axes=(None,) + (0,) * len(xs))(shared, *xs)
+
+    if mesh is None:
+        return block
+    spec = PartitionSpec("design")
+
+    def sharded(shared, *xs):
+        # check_vma off: the solves' loops start from constants (the same on every device)
+        # and carry per-design values, which the varying-axes check would have us cast.
+        return jax.shard_map(
+            block, mesh=mesh, in_specs=(PartitionSpec(),) + (spec,) * len(xs), out_specs=spec, check_vma=False
+        )(shared, *xs)
+
+    return sharded
+
+
 @program
-def _chunk(system, values, params, outputs, kwargs, batch, mesh):
-    def one(v):
-        c, status = evaluate(system, v, params, outputs, kwargs)
+def _chunk_tables(system, values, params, outputs, kwargs, batch, mesh, varying):
+    """The chunk's stiffness tables, `(shared, moving)` (`split_tables`): those that do not move
+    with the swept values once, the others per design (`outputs` unused: `_chunk_solve`'s arguments)."""
+    shared, _ = split_tables(design_tables(system, values[0], params, kwargs), varying)
+
+    def moving(_, v):
+        return split_tables(design_tables(system, v, params, kwargs), varying)[1]
+
+    return shared, _batched(moving, batch, mesh)((), values)
+
+
+@program
+def _chunk_solve(system, values, params, outputs, kwargs, batch, mesh, varying, tables):
+    """Coefficients and status codes of every design of the chunk, its stiffness tables given."""
+
+    def one(shared, v, moving):
+        c, status = evaluate(system, v, params, outputs, kwargs, join_tables(shared, moving))
         ok = status == STATUS.successful
         c = jnp.where(ok & jnp.isfinite(c), c, jnp.nan)
         status = STATUS.where(jnp.all(jnp.isfinite(c)) | ~ok, status, STATUS.nonfinite)
         return c, status_code_array(status)
 
-    def block(vs):
-        return jax.lax.map(one, vs) if batch == "map" else jax.vmap(one)(vs)
-
-    if mesh is not None:  # each device its share of the chunk
-        spec = PartitionSpec("design")
-        # check_vma off: the solves' loops start from constants (the same on every device)
-        # and carry per-design values, which the varying-axes check would have us cast.
-        block = jax.shard_map(block, mesh=mesh, in_specs=spec, out_specs=(spec, spec), check_vma=False)
-    return block(values)
+    shared, moving = tables
+    return _batched(one, batch, mesh)(shared, values, moving)
 
 
 def sweep(
@@ -262,10 +298,26 @@ def sweep(
         block = jnp.asarray(block)
         if sharding is not None:
             block = jax.device_put(block, sharding)
-        return (system, block, params, outputs, kwargs, kind, mesh)
+        return (system, block, params, outputs, kwargs, kind, mesh, varying)
 
+    # The chunk as two programs, the designs' stiffness tables and then their solves, which
+    # compile side by side on a first call (`Chain`). A table the swept values leave alone
+    # is computed once and shared by the chunk's designs (inside the solves' loop, what
+    # depends on it alone is then computed once too).
+    varying = varying_tables(system, params)
+    place = None
+    if mesh is not None:
+        replicated = NamedSharding(mesh, PartitionSpec())
+        place = lambda t: (jax.device_put(t[0], replicated), jax.device_put(t[1], sharding))  # noqa: E731
+    chunk_program = Chain(_chunk_tables, _chunk_solve, place)
     coef, status = fill_rows(
-        _chunk, inputs, (coef, status), chunk, workers, ("sweep", "designs") if progress else None, start
+        chunk_program,
+        inputs,
+        (coef, status),
+        chunk,
+        workers,
+        ("sweep", "designs") if progress else None,
+        start,
     )
     for i, m in enumerate(messages):
         if m:

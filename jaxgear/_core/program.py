@@ -146,6 +146,10 @@ class Program:
     def lower(self, *args, **kwargs):
         return self._jit().lower(*args, **kwargs)
 
+    def executable(self, *args):
+        """The program compiled ahead of time for `args`: a callable that never traces nor compiles."""
+        return self.lower(*args).compile()
+
 
 @overload
 def program(fun: Callable, *, xla_defaults: bool = False, **jit_kwargs) -> Program: ...
@@ -235,7 +239,7 @@ def compile_ahead(fn: Callable[[], Any], key) -> Any:
     processes, no cache, before and after alternating): 9.7-10.0 s against
     8.8-9.0 s; the transient 11.1 against 10.3 s.
     """
-    if getattr(_AHEAD, "threads", None) is not None or not _runs_on_its_own():
+    if not _runs_on_its_own():
         return fn()
     if any(isinstance(x, Tracer) for x in jax.tree_util.tree_leaves(key)):
         return fn()  # under an eager jvp or vmap: the programs cannot be lowered for these values
@@ -243,6 +247,11 @@ def compile_ahead(fn: Callable[[], Any], key) -> Any:
     try:
         seen = signature in _SEEN
     except TypeError:  # a static leaf that cannot be hashed: no signature to remember
+        return fn()
+    if getattr(_AHEAD, "threads", None) is not None:
+        # Inside another's first pass (`load_sharing` around a solve's): `fn`'s programs
+        # compile there, so this signature's first call is done with too.
+        _SEEN.add(signature)
         return fn()
     if not seen:
         _AHEAD.threads = threads = []
@@ -258,3 +267,45 @@ def compile_ahead(fn: Callable[[], Any], key) -> Any:
                 thread.join()
         _SEEN.add(signature)
     return fn()
+
+
+class Chain:
+    """Two programs as one: `last(*args, place(first(*args)))`, compiled side by side.
+
+    `first`'s outputs (the stiffness tables of a chunk of designs, say) are
+    `last`'s final argument; `place` puts them where `last` takes them (the
+    chunk's sharding; default as they come). Like a `Program` to
+    `chunks.run_chunks`: a call, whose first call compiles the two side by
+    side (`compile_ahead`), and `executable(*args)`, both compiled ahead of
+    time side by side: `first` is lowered and its XLA compilation started in
+    a thread while `last` is traced, lowered on zeros of `first`'s outputs and
+    compiled here.
+    """
+
+    def __init__(self, first: Program, last: Program, place: Callable[[Any], Any] | None = None):
+        self.first, self.last = first, last
+        self.place = place if place is not None else (lambda x: x)
+
+    def __call__(self, *args):
+        return compile_ahead(lambda: self.last(*args, self.place(self.first(*args))), args)
+
+    def executable(self, *args):
+        lowered = self.first.lower(*args)
+        done: dict[str, Any] = {}
+
+        def compile_first():
+            try:
+                done["first"] = lowered.compile()
+            except Exception as err:  # noqa: BLE001 - raised in the caller's thread below
+                done["error"] = err
+
+        thread = threading.Thread(target=compile_first, name="jaxgear-compile", daemon=True)
+        thread.start()
+        try:
+            last = self.last.executable(*args, self.place(_output_zeros(lowered)))
+        finally:
+            thread.join()
+        if "error" in done:
+            raise done["error"]
+        first, place = done["first"], self.place
+        return lambda *a: last(*a, place(first(*a)))

@@ -107,6 +107,27 @@ class StiffnessTables(eqx.Module):
     ring_flex: Chebyshev | None
 
 
+#: The tables of `StiffnessTables`, in order.
+TABLE_PARTS = ("sun", "ring", "ring_flex")
+
+
+def table_inputs(system: PlanetarySystem) -> dict[str, tuple]:
+    """What each of `stiffness_tables`' tables reads of `system`, by name (`TABLE_PARTS`).
+
+    The pair tables read the gears, the material, the quadrature order and the
+    tooth model (`pair_table_of`'s program's arguments); the ring's table the
+    ring gear, the material and the ring structure (`ring_structural_stiffness`).
+    A design change that leaves a table's inputs alone leaves the table alone:
+    `sweep` computes such a table once per chunk, not once per design.
+    """
+    pair = (system.gears, system.material, system.quadrature_order, system.tooth_model)
+    return {
+        "sun": pair,
+        "ring": pair,
+        "ring_flex": (system.gears.ring, system.material, system.ring_structure),
+    }
+
+
 def stiffness_tables(system: PlanetarySystem, *, rigid_ring: bool = False) -> StiffnessTables:
     """`system`'s `StiffnessTables`: the pair tables (`pair_table_of`) and the ring's $K_{fr}$ fit.
 
