@@ -60,20 +60,24 @@ def ring_structural_stiffness(
     if system.ring_structure.model == "solid" and not (rigid_rim and rigid_sleeve):
         # The flags as the elements' modulus factors, an input: one program for all of them.
         scale = jnp.asarray(element_scale(rigid_rim, rigid_sleeve))
-        return _ring_structural_stiffness(system, angle, False, False, scale)
-    return _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve, None)
+        return _ring_structural_stiffness(*_ring_inputs(system), angle, False, False, scale)
+    return _ring_structural_stiffness(*_ring_inputs(system), angle, rigid_rim, rigid_sleeve, None)
+
+
+def _ring_inputs(system: PlanetarySystem) -> tuple:
+    # All the ring's structural stiffness reads of a system.
+    return (system.gears.ring, system.material, system.ring_structure)
+
+
+def _pair_inputs(system: PlanetarySystem) -> tuple:
+    # All a mesh's pair table reads of a system.
+    return (system.gears, system.material, system.quadrature_order, system.tooth_model)
 
 
 @program
-def _ring_structural_stiffness(system, angle, rigid_rim, rigid_sleeve, scale):
+def _ring_structural_stiffness(ring, material, structure, angle, rigid_rim, rigid_sleeve, scale):
     c = ring_structural_compliance(
-        system.gears.ring,
-        system.material,
-        system.ring_structure,
-        angle,
-        rigid_rim=rigid_rim,
-        rigid_sleeve=rigid_sleeve,
-        scale=scale,
+        ring, material, structure, angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve, scale=scale
     )
     return 1.0 / c
 
@@ -87,7 +91,8 @@ def pair_table_of(system: PlanetarySystem, mesh: MeshName) -> PairTable:
     errors) reuse it.
     """
     check_mesh_name(mesh)
-    return _pair_table(system.gears, system.material, mesh, system.quadrature_order, system.tooth_model)
+    gears, material, quadrature_order, tooth_model = _pair_inputs(system)
+    return _pair_table(gears, material, mesh, quadrature_order, tooth_model)
 
 
 _pair_table = program(pair_table)
@@ -115,17 +120,13 @@ def table_inputs(system: PlanetarySystem) -> dict[str, tuple]:
     """What each of `stiffness_tables`' tables reads of `system`, by name (`TABLE_PARTS`).
 
     The pair tables read the gears, the material, the quadrature order and the
-    tooth model (`pair_table_of`'s program's arguments); the ring's table the
-    ring gear, the material and the ring structure (`ring_structural_stiffness`).
-    A design change that leaves a table's inputs alone leaves the table alone:
+    tooth model, the ring's table the ring gear, the material and the ring
+    structure: the arguments of the programs that compute them
+    (`pair_table_of`, `ring_structural_stiffness`), so nothing else of the
+    system can reach a table. A design change that leaves a table's inputs alone leaves the table alone:
     `sweep` computes such a table once per chunk, not once per design.
     """
-    pair = (system.gears, system.material, system.quadrature_order, system.tooth_model)
-    return {
-        "sun": pair,
-        "ring": pair,
-        "ring_flex": (system.gears.ring, system.material, system.ring_structure),
-    }
+    return {"sun": _pair_inputs(system), "ring": _pair_inputs(system), "ring_flex": _ring_inputs(system)}
 
 
 def stiffness_tables(system: PlanetarySystem, *, rigid_ring: bool = False) -> StiffnessTables:
