@@ -204,17 +204,25 @@ def _output_zeros(lowered):
     return lowered.postprocess(out)
 
 
-def _lower_ahead(jitted, args, kwargs, threads: list):
-    lowered = jitted.lower(*args, **kwargs)
+def _compile_in_thread(lowered) -> tuple[threading.Thread, dict[str, Any]]:
+    """`lowered.compile()` started in a thread of its own: the thread, and where its
+    `"executable"` (or the `"error"` it raised) will be once the thread has ended."""
+    done: dict[str, Any] = {}
 
     def compile_it():
         try:
-            lowered.compile()
-        except Exception:  # noqa: BLE001 - the call compiles it again and reports it there
-            pass
+            done["executable"] = lowered.compile()
+        except Exception as err:  # noqa: BLE001 - the caller decides what to do with it
+            done["error"] = err
 
     thread = threading.Thread(target=compile_it, name="jaxgear-compile", daemon=True)
     thread.start()
+    return thread, done
+
+
+def _lower_ahead(jitted, args, kwargs, threads: list):
+    lowered = jitted.lower(*args, **kwargs)
+    thread, _ = _compile_in_thread(lowered)  # an error: the call compiles it again and reports it
     threads.append(thread)
     return _output_zeros(lowered)
 
@@ -291,21 +299,12 @@ class Chain:
 
     def executable(self, *args):
         lowered = self.first.lower(*args)
-        done: dict[str, Any] = {}
-
-        def compile_first():
-            try:
-                done["first"] = lowered.compile()
-            except Exception as err:  # noqa: BLE001 - raised in the caller's thread below
-                done["error"] = err
-
-        thread = threading.Thread(target=compile_first, name="jaxgear-compile", daemon=True)
-        thread.start()
+        thread, done = _compile_in_thread(lowered)
         try:
             last = self.last.executable(*args, self.place(_output_zeros(lowered)))
         finally:
             thread.join()
         if "error" in done:
             raise done["error"]
-        first, place = done["first"], self.place
+        first, place = done["executable"], self.place
         return lambda *a: last(*a, place(first(*a)))
