@@ -57,7 +57,7 @@ ENTRY_POINTS = {
     ),
     "sensitivity 1 parameter": "jg.sensitivity(s, ['sleeve_thickness']).derivative",
     "sensitivity 5 parameters": (
-        "jg.sensitivity(s, ['sleeve_thickness', 'pin_tangential_error', 'mesh_damping_ratio', "
+        "jg.sensitivity(s, ['sleeve_thickness', 'pin_tangential', 'mesh_damping_ratio', "
         "'input_speed', 'input_torque']).derivative"
     ),
     "sweep 16 designs": "jg.sweep(s, sleeve_thickness=np.linspace(3e-3, 18e-3, 16)).coefficients",

@@ -50,7 +50,7 @@ def _time(fn, repeats: int) -> float:
 
 #: Swept ranges: the sleeve thickness (every design its own ring solve) and a parameter the
 #: ring does not depend on (the ring solve is the same for every design of the chunk).
-RANGES = {"sleeve_thickness": (3e-3, 18e-3), "pin_tangential_error": (0.0, 40e-6)}
+RANGES = {"sleeve_thickness": (3e-3, 18e-3), "pin_tangential": (0.0, 40e-6)}
 
 
 def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> list[dict]:

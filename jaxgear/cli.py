@@ -47,7 +47,7 @@ _COMMANDS = {
 }
 _SENSITIVITY_PARAMS = (
     "sleeve_thickness",
-    "pin_tangential_error",
+    "pin_tangential",
     "mesh_damping_ratio",
     "input_speed",
     "input_torque",

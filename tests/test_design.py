@@ -43,13 +43,13 @@ def test_calibration_recovers_a_known_error(monkeypatch):
     from jaxgear._analysis import design
 
     s = paper_ring_system()
-    truth = jg.replace(s, pin_tangential_error=45e-6)
+    truth = jg.replace(s, pin_tangential=45e-6)
     ls = jg.load_sharing(truth, method="periodic", **SETTINGS)
     targets = {"external": float(ls.external), "internal": float(ls.internal)}
     traced = []
     real = design._misfit
     monkeypatch.setattr(design, "_misfit", lambda *a: traced.append(1) or real(*a))
-    cal = jg.calibrate(s, targets, ["pin_tangential_error"], initial=[20e-6], **SETTINGS)
+    cal = jg.calibrate(s, targets, ["pin_tangential"], initial=[20e-6], **SETTINGS)
     assert bool(cal.status == jg.STATUS.successful)
     assert cal.values[0] == pytest.approx(45e-6, rel=1e-4)
     assert cal.residual < 1e-6
@@ -98,4 +98,4 @@ def test_design_inputs_are_checked():
     with pytest.raises(ValueError, match=r"initial=0.02 is invalid"):
         jg.optimise(s, initial=0.02)
     with pytest.raises(ValueError, match=r"initial has shape"):
-        jg.calibrate(s, {"internal": 1.07}, ["pin_tangential_error"], initial=[1e-5, 2e-5])
+        jg.calibrate(s, {"internal": 1.07}, ["pin_tangential"], initial=[1e-5, 2e-5])

@@ -108,7 +108,7 @@ def test_random_designs_round_trip(t, speed, pin, damping):
         jg.paper_system(),
         sleeve_thickness=t,
         input_speed=speed,
-        pin_tangential_error=pin,
+        pin_tangential=pin,
         mesh_damping_ratio=damping,
     )
     assert_same_leaves(df.design_from_document(df.parse_design(jg.design_to_toml(system))), system)

@@ -23,7 +23,7 @@ STEPS = 128 * 8
 
 def coefficients(n_planets, pin_error):
     system = paper_ring_system(
-        n_planets=n_planets, input_speed=SPEED, pin_tangential_error=pin_error, mesh_error=0.0
+        n_planets=n_planets, input_speed=SPEED, pin_tangential=pin_error, mesh_error=0.0
     )
     system = jg.replace(system, sun_support_stiffness=0.0)  # a floating sun
     result = jg.load_sharing(system, steps_per_period=STEPS)

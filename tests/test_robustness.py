@@ -33,8 +33,8 @@ RANGES = {
     "planet_bearing_stiffness": (1e7, 1e9),
     "sun_mesh_error": (0.0, 10e-6),
     "ring_mesh_error": (0.0, 10e-6),
-    "pin_tangential_error": (-50e-6, 50e-6),
-    "pin_radial_error": (-50e-6, 50e-6),
+    "pin_tangential": (-50e-6, 50e-6),
+    "pin_radial": (-50e-6, 50e-6),
     "tooth_thickness_error": (-20e-6, 20e-6),
 }
 

@@ -46,7 +46,7 @@ def test_forward_and_reverse_agree(thickness):
 @pytest.mark.slow  # ~80 s: three-tangent compile + finite differences
 def test_several_parameters_and_elasticities():
     s = paper_ring_system()
-    names = ["pin_tangential_error", "mesh_damping_ratio", "input_speed"]
+    names = ["pin_tangential", "mesh_damping_ratio", "input_speed"]
     sens = jg.sensitivity(s, names, outputs=["internal", "mean_based_external"])
     assert sens.derivative.shape == (2, 3)
     for j, name in enumerate(names):
@@ -55,8 +55,8 @@ def test_several_parameters_and_elasticities():
         assert sens.d("internal", name) == pytest.approx(fd, rel=1e-5), name
         assert float(sens.elasticity[0, j]) == pytest.approx(fd * p0 / float(sens.coefficients[0]), rel=1e-5)
     # Mean-based sharing is set by the pin error alone (statics): it grows with it.
-    assert sens.d("mean_based_external", "pin_tangential_error") > 0
-    assert "pin_tangential_error" in sens.format()
+    assert sens.d("mean_based_external", "pin_tangential") > 0
+    assert "pin_tangential" in sens.format()
 
 
 def test_unknown_names_are_rejected():

@@ -134,8 +134,8 @@ def test_tables_a_chunk_shares_are_those_its_values_leave_alone(paper):
                 moved_any.add(part)
     assert moved_any == set(TABLE_PARTS)  # each table moves with some parameter
     # Several names: a table moves if any of them moves it.
-    assert varying_tables(paper, ("pin_tangential_error",)) == (False, False, False)
-    assert varying_tables(paper, ("pin_tangential_error", "sleeve_thickness")) == (False, False, True)
+    assert varying_tables(paper, ("pin_tangential",)) == (False, False, False)
+    assert varying_tables(paper, ("pin_tangential", "sleeve_thickness")) == (False, False, True)
 
 
 @pytest.mark.slow  # ~20 s: its chunk's programs and a solve's compile
@@ -144,10 +144,10 @@ def test_pin_error_sweep_equals_single_solves():
     # same coefficients as one solve each (paper ring model, lighter settings).
     s = paper_ring_system()
     errors = np.array([0.0, 10e-6, 35e-6])
-    table = jg.sweep(s, pin_tangential_error=errors, **SETTINGS)
+    table = jg.sweep(s, pin_tangential=errors, **SETTINGS)
     assert np.all(table.ok)
     for e, row in zip(errors, table.coefficients, strict=True):
-        ls = jg.load_sharing(jg.replace(s, pin_tangential_error=e), **SETTINGS)
+        ls = jg.load_sharing(jg.replace(s, pin_tangential=e), **SETTINGS)
         np.testing.assert_allclose(row, [float(ls.external), float(ls.internal)], rtol=1e-10, atol=0)
 
 

@@ -36,7 +36,7 @@ _WHERE = {
     "support_damping_ratio": lambda s: s.dynamics.support_damping_ratio,
     "input_speed": lambda s: s.operating.input_speed,
     "input_torque": lambda s: s.operating.input_torque,
-    "pin_tangential_error": lambda s: s.errors.pin_tangential[0],
+    "pin_tangential": lambda s: s.errors.pin_tangential[0],
     "mesh_error": lambda s: s.errors.ring_mesh_error,
     "n_bolts": lambda s: s.ring_structure.n_bolts,
 }

@@ -277,7 +277,7 @@ class Calibration(eqx.Module):
 def calibrate(
     system: PlanetarySystem,
     targets: dict[str, float],
-    params: Sequence[str] = ("pin_tangential_error",),
+    params: Sequence[str] = ("pin_tangential",),
     *,
     initial=None,
     scale=None,

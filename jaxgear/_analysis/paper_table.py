@@ -113,7 +113,7 @@ class TableII(eqx.Module):
 def hypothesis_system(system: PlanetarySystem, hypothesis: str, amplitude) -> PlanetarySystem:
     """`system` with its errors set by `hypothesis` (one of `HYPOTHESES`) at `amplitude` (m)."""
     if hypothesis == "pin":
-        return replace(system, pin_tangential_error=amplitude)
+        return replace(system, pin_tangential=amplitude)
     n = system.n_planets
     zero = {
         k: np.zeros(n)

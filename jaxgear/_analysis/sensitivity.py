@@ -190,7 +190,7 @@ def sensitivity(
 
     - `system`: a concrete `PlanetarySystem`.
     - `params`: names from `jaxgear.PARAMETERS` (e.g. `"sleeve_thickness"`,
-      `"pin_tangential_error"`, `"mesh_damping_ratio"`, `"input_speed"`).
+      `"pin_tangential"`, `"mesh_damping_ratio"`, `"input_speed"`).
     - `outputs`: coefficient names of `LoadSharing` (default the max-based
       `"external"` and `"internal"`).
     - `mode`: `"forward"` (`jax.jvp` for one parameter, `jax.jacfwd` for several, `diffrax.ForwardMode`; default) or

@@ -36,20 +36,14 @@ import numpy as np
 from .._core.program import program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
-from .._system.errors import AMPLITUDES, MESH_ERRORS, ErrorModel, table_shape
+from .._system.errors import AMPLITUDES, MESH_ERRORS, PER_PLANET, PINS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
 from .chunks import check_workers, fill_rows
 from .coefficients import load_sharing
 from .evaluate import check_names
 
 #: Per-planet fields drawn as (n_planets,); mesh errors as (n_planets, harmonics).
-_PER_PLANET = (
-    "pin_radial",
-    "pin_tangential",
-    "planet_eccentricity",
-    "planet_eccentricity_phase",
-    "tooth_thickness_error",
-)
+_PER_PLANET = PER_PLANET + PINS
 
 
 class Tolerance(eqx.Module):

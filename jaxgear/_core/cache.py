@@ -6,9 +6,6 @@ import pathlib
 import jax
 import platformdirs
 
-#: Set to 1 to keep the command line from turning the cache on.
-NO_CACHE_ENV = "JAXGEAR_NO_CACHE"
-
 
 def default_cache_dir() -> pathlib.Path:
     """`<user cache dir>/jaxgear/jax` (platformdirs: e.g. `~/.cache/jaxgear/jax` on Linux)."""

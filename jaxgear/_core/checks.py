@@ -7,8 +7,6 @@ construction; those checks are skipped here and repeated with `eqx.error_if`
 at the entry points that consume them.
 """
 
-import math
-
 import jax.core
 import jax.numpy as jnp
 import numpy as np
@@ -44,9 +42,9 @@ def require(name: str, value, ok, rule: str) -> None:
     if arr is None:
         return
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}={_fmt(arr)} is invalid: it must be finite.")
+        raise ValueError(f"{name}={fmt(arr)} is invalid: it must be finite.")
     if not np.all(ok(arr)):
-        raise ValueError(f"{name}={_fmt(arr)} is invalid: {rule}.")
+        raise ValueError(f"{name}={fmt(arr)} is invalid: {rule}.")
 
 
 def require_positive(name: str, value) -> None:
@@ -70,7 +68,8 @@ def require_int(name: str, value, minimum: int) -> None:
         raise ValueError(f"{name}={value} is invalid: it must be >= {minimum}.")
 
 
-def _fmt(arr: np.ndarray) -> str:
+def fmt(arr: np.ndarray) -> str:
+    """A value as messages show it: 6 significant digits, arrays abridged."""
     if arr.ndim == 0:
         return f"{float(arr):.6g}"
     return np.array2string(arr, precision=6, threshold=8)
@@ -81,8 +80,3 @@ def as_float(x):
     if isinstance(x, jax.core.Tracer):
         return x
     return jnp.asarray(x, dtype=jnp.result_type(float))
-
-
-def deg(x: float) -> float:
-    """Degrees to radians (for readable presets)."""
-    return math.radians(x)

@@ -17,8 +17,9 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import as_float, concrete_all, require, require_int, require_positive
+from .._core.checks import concrete_all, require_int
 from .._core.custom_types import Array, Scalar
+from .._core.schema import NONNEGATIVE, POSITIVE, below_abs, between, check_fields, quantity_field
 from .cutters import ShaperCutter, involute, shaper_cutter, shaper_form_radius
 
 
@@ -56,37 +57,29 @@ class SpurGear(eqx.Module):
     """
 
     n_teeth: int = eqx.field(static=True)
-    module: Array = eqx.field(converter=as_float)
-    pressure_angle: Array = eqx.field(converter=as_float)
-    face_width: Array = eqx.field(converter=as_float)
-    rim_radius: Array = eqx.field(converter=as_float)
+    module: Array = quantity_field("length", POSITIVE, "module m")
+    pressure_angle: Array = quantity_field(
+        "angle", between(0.0, math.pi / 3, "it must lie in (0, pi/3) rad"), "standard pressure angle"
+    )
+    face_width: Array = quantity_field("length", POSITIVE, "face width B")
+    rim_radius: Array = quantity_field(
+        "length", POSITIVE, "bore radius (external gear) or the rim's outer radius (internal gear)"
+    )
     internal: bool = eqx.field(static=True, default=False)
-    addendum_coefficient: Array = eqx.field(converter=as_float, default=1.0)
-    dedendum_coefficient: Array = eqx.field(converter=as_float, default=1.25)
-    profile_shift: Array = eqx.field(converter=as_float, default=0.0)
-    fillet_radius_coefficient: Array = eqx.field(converter=as_float, default=0.38)
+    addendum_coefficient: Array = quantity_field("one", POSITIVE, "addendum coefficient h_a*", default=1.0)
+    dedendum_coefficient: Array = quantity_field("one", POSITIVE, "dedendum coefficient h_f*", default=1.25)
+    profile_shift: Array = quantity_field(
+        "one", below_abs(1.5, "|profile_shift| must be < 1.5"), "profile shift coefficient x", default=0.0
+    )
+    fillet_radius_coefficient: Array = quantity_field(
+        "one", NONNEGATIVE, "basic-rack tip radius coefficient rho*", default=0.38
+    )
     cutter_teeth: int = eqx.field(static=True, default=28)
 
     def __check_init__(self):
         kind = "internal" if self.internal else "external"
         require_int(f"n_teeth ({kind} gear)", self.n_teeth, 3)
-        require_positive("module", self.module)
-        require(
-            "pressure_angle",
-            self.pressure_angle,
-            lambda a: (a > 0) & (a < math.pi / 3),
-            "it must lie in (0, pi/3) rad",
-        )
-        require_positive("face_width", self.face_width)
-        require_positive("rim_radius", self.rim_radius)
-        require_positive("addendum_coefficient", self.addendum_coefficient)
-        require_positive("dedendum_coefficient", self.dedendum_coefficient)
-        require(
-            "profile_shift", self.profile_shift, lambda a: np.abs(a) < 1.5, "|profile_shift| must be < 1.5"
-        )
-        require(
-            "fillet_radius_coefficient", self.fillet_radius_coefficient, lambda a: a >= 0, "it must be >= 0"
-        )
+        check_fields(self)
         if self.internal:
             require_int("cutter_teeth", self.cutter_teeth, 10)
             if self.n_teeth - self.cutter_teeth < 10:

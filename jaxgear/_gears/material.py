@@ -2,8 +2,8 @@
 
 import equinox as eqx
 
-from .._core.checks import as_float, require, require_positive
 from .._core.custom_types import Array, Scalar
+from .._core.schema import POSITIVE, between, check_fields, quantity_field
 
 
 class Material(eqx.Module):
@@ -16,16 +16,14 @@ class Material(eqx.Module):
     - `density`: $\\rho$ (kg/m³).
     """
 
-    youngs_modulus: Array = eqx.field(converter=as_float)
-    poisson_ratio: Array = eqx.field(converter=as_float)
-    density: Array = eqx.field(converter=as_float, default=7850.0)
+    youngs_modulus: Array = quantity_field("modulus", POSITIVE, "Young's modulus E")
+    poisson_ratio: Array = quantity_field(
+        "one", between(-1.0, 0.5, "it must lie in (-1, 0.5)"), "Poisson's ratio nu"
+    )
+    density: Array = quantity_field("density", POSITIVE, "density rho", default=7850.0)
 
     def __check_init__(self):
-        require_positive("youngs_modulus", self.youngs_modulus)
-        require(
-            "poisson_ratio", self.poisson_ratio, lambda a: (a > -1) & (a < 0.5), "it must lie in (-1, 0.5)"
-        )
-        require_positive("density", self.density)
+        check_fields(self)
 
     @property
     def shear_modulus(self) -> Scalar:

@@ -61,8 +61,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import as_float, concrete_values, require_int, require_positive
+from .._core.checks import concrete_values, require_int
 from .._core.custom_types import Array
+from .._core.schema import POSITIVE, check_fields, quantity_field
 from .._gears.gear import SpurGear
 from .._gears.material import Material
 from . import solid
@@ -103,26 +104,30 @@ class RingStructure(eqx.Module):
     its root radius.
     """
 
-    sleeve_thickness: Array = eqx.field(converter=as_float)
-    sleeve_height: Array = eqx.field(converter=as_float)
+    sleeve_thickness: Array = quantity_field("length", POSITIVE, "wall thickness t of the thin-walled sleeve")
+    sleeve_height: Array = quantity_field("length", POSITIVE, "axial height H of the sleeve")
     n_bolts: int = eqx.field(static=True)
-    shear_coefficient: Array = eqx.field(converter=as_float, default=5.0 / 6.0)
-    flange_thickness: Array = eqx.field(converter=as_float, default=12e-3)
-    bolt_offset: Array = eqx.field(converter=as_float, default=11.125e-3)
-    flange_width: Array = eqx.field(converter=as_float, default=26.125e-3)
-    bolt_patch: Array = eqx.field(converter=as_float, default=14e-3)
+    shear_coefficient: Array = quantity_field(
+        "one", POSITIVE, "Timoshenko shear coefficient kappa (paper ring model)", default=5.0 / 6.0
+    )
+    flange_thickness: Array = quantity_field(
+        "length", POSITIVE, "axial thickness of the sleeve's bolted flange", default=12e-3
+    )
+    bolt_offset: Array = quantity_field(
+        "length", POSITIVE, "bolt-circle radius minus the rim's outer radius", default=11.125e-3
+    )
+    flange_width: Array = quantity_field(
+        "length", POSITIVE, "flange outer radius minus the rim's outer radius", default=26.125e-3
+    )
+    bolt_patch: Array = quantity_field(
+        "length", POSITIVE, "side of the square each bolt holds on the flange", default=14e-3
+    )
     model: Literal["solid", "paper"] = eqx.field(static=True, default="solid")
     n_harmonics: int = eqx.field(static=True, default=96)
 
     def __check_init__(self):
-        require_positive("sleeve_thickness", self.sleeve_thickness)
-        require_positive("sleeve_height", self.sleeve_height)
+        check_fields(self)
         require_int("n_bolts", self.n_bolts, 2)
-        require_positive("shear_coefficient", self.shear_coefficient)
-        require_positive("flange_thickness", self.flange_thickness)
-        require_positive("bolt_patch", self.bolt_patch)
-        require_positive("bolt_offset", self.bolt_offset)
-        require_positive("flange_width", self.flange_width)
         if self.model not in RING_MODELS:
             raise ValueError(f"model={self.model!r} is invalid: it must be one of {RING_MODELS}.")
         require_int("n_harmonics", self.n_harmonics, 8)

@@ -17,6 +17,7 @@ rpm are not powers of ten: a value is written in degrees (rpm) only when it
 reads back exactly, else in radians (rad/s).
 """
 
+import dataclasses
 import decimal
 import math
 import pathlib
@@ -31,6 +32,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10: the same parser as a package
     import tomli as tomllib  # type: ignore[no-redef]
 
+from .._core.schema import Rule, field_default, field_specs
 from .._gears.gear import SpurGear
 from .._gears.material import Material
 from .._gears.planetary import PlanetaryGears
@@ -58,11 +60,6 @@ UNITS: dict[str, dict[str, tuple[str, Any]]] = {
     "mass": {"kg": ("shift", 0)},
     "inertia": {"kg_m2": ("shift", 0)},
 }
-_RULES = {
-    "positive": ("it must be > 0", lambda v: v > 0),
-    "nonnegative": ("it must be >= 0", lambda v: v >= 0),
-    "finite": ("it must be finite", lambda v: True),
-}
 _REQUIRED = object()
 
 
@@ -76,17 +73,19 @@ class Key(NamedTuple):
     **Fields:** `name` (without its unit); `target`, the object it belongs to
     (`"sun_gear"`, `"ring_member"`, `"structure"`, ...); `attr`, that
     object's constructor argument; `quantity`, a key of `UNITS`, `"one"`
-    (dimensionless float), `"int"`, `"bool"` or `"str"`; `rule`
-    (`"positive"`, `"nonnegative"`, `"finite"`, or `""` for non-floats);
-    `default` (`_REQUIRED` if the key must be given); `array`: an array is
-    allowed (per-planet and per-harmonic error tables); `description`.
+    (dimensionless float), `"int"`, `"bool"` or `"str"`; `rule`, the
+    field's `Rule` (None for non-floats); `default` (`_REQUIRED` if the key
+    must be given); `array`: an array is allowed (per-planet and
+    per-harmonic error tables); `description`. A float key's quantity, rule,
+    default and description are its field's declaration
+    (`jaxgear/_core/schema.py`), read by `_f`.
     """
 
     name: str
     target: str
     attr: str
     quantity: str
-    rule: str
+    rule: Rule | None
     default: Any
     array: bool
     description: str
@@ -101,22 +100,62 @@ class Key(NamedTuple):
         return f"{self.name}_{unit}" if unit else self.name
 
 
-def _k(name, target, quantity, rule="", default=_REQUIRED, attr=None, array=False, description=""):
-    return Key(name, target, attr or name, quantity, rule, default, array, description)
+def _k(name, target, quantity, default=_REQUIRED, attr=None, description=""):
+    # A key that is not a float leaf: an int, a bool or a string.
+    return Key(name, target, attr or name, quantity, None, default, False, description)
+
+
+# The parameter set each target builds.
+_CLASSES = {
+    "system": PlanetarySystem,
+    "material": Material,
+    "sun_gear": SpurGear,
+    "planet_gear": SpurGear,
+    "ring_gear": SpurGear,
+    "sun_member": CentralMember,
+    "ring_member": CentralMember,
+    "carrier_member": CentralMember,
+    "planet_member": PlanetMember,
+    "dynamics": StageDynamics,
+    "structure": RingStructure,
+    "operating": OperatingPoint,
+    "errors": ErrorModel,
+    "lumped": LumpedStage,
+}
+
+
+def _f(name, target, attr=None, description=None, default: Any = dataclasses.MISSING, quantity=None, of=None):
+    # A float key, as its field declares it (`of`: the field whose declaration it takes, when it is
+    # not `attr` itself): quantity (the units it takes), rule, default and doc.
+    attr = attr or name
+    spec = field_specs(_CLASSES[target])[of or attr]
+    if default is dataclasses.MISSING:
+        default = field_default(_CLASSES[target], attr)
+        default = _REQUIRED if default is dataclasses.MISSING else default
+    return Key(
+        name,
+        target,
+        attr,
+        quantity or spec.quantity,
+        spec.rule,
+        default,
+        spec.per_planet,
+        spec.doc if description is None else description,
+    )
 
 
 def _gear_keys(member: str, rim_key: str, rim_description: str) -> tuple[Key, ...]:
     g = f"{member}_gear"
     return (
         _k("n_teeth", g, "int", description="number of teeth"),
-        _k("module", g, "length", "positive", description="module"),
-        _k("pressure_angle", g, "angle", "positive", description="standard pressure angle"),
-        _k("face_width", g, "length", "positive", description="face width"),
-        _k(rim_key, g, "length", "positive", attr="rim_radius", description=rim_description),
-        _k("addendum_coefficient", g, "one", "positive", 1.0, description="h_a*"),
-        _k("dedendum_coefficient", g, "one", "positive", 1.25, description="h_f*"),
-        _k("profile_shift", g, "one", "finite", 0.0, description="profile shift x"),
-        _k("fillet_radius_coefficient", g, "one", "nonnegative", 0.38, description="basic-rack tip radius"),
+        _f("module", g),
+        _f("pressure_angle", g),
+        _f("face_width", g),
+        _f(rim_key, g, attr="rim_radius", description=rim_description),
+        _f("addendum_coefficient", g),
+        _f("dedendum_coefficient", g),
+        _f("profile_shift", g),
+        _f("fillet_radius_coefficient", g),
     )
 
 
@@ -124,10 +163,10 @@ def _central_keys(member: str, inertia: bool = True) -> tuple[Key, ...]:
     m = f"{member}_member"
     radius = "centre distance" if member == "carrier" else "base radius"
     return (
-        _k("mass", m, "mass", "positive", description="mass"),
+        _f("mass", m),
         *_rotational_keys(m, radius, inertia),
-        _k("support_stiffness", m, "stiffness", "nonnegative", description="radial support stiffness"),
-        _k("torsional_stiffness", m, "stiffness", "nonnegative", description="torsional stiffness"),
+        _f("support_stiffness", m),
+        _f("torsional_stiffness", m),
     )
 
 
@@ -135,30 +174,21 @@ def _rotational_keys(target: str, radius: str, inertia: bool) -> tuple[Key, ...]
     # A planetary design takes either the rotational mass I/r^2 (what is written) or the inertia I
     # (converted with the gear's own radius); a lumped design has no gears, so only I/r^2.
     if not inertia:
-        return (
-            _k(
-                "rotational_mass",
-                target,
-                "mass",
-                "positive",
-                description=f"rotational mass I/r^2 (r: {radius})",
-            ),
-        )
+        return (_f("rotational_mass", target, description=f"rotational mass I/r^2 (r: {radius})"),)
     return (
-        _k(
+        _f(
             "rotational_mass",
             target,
-            "mass",
-            "positive",
-            None,
+            default=None,
             description=f"rotational mass I/r^2 (r: {radius}); this or inertia_kg_m2",
         ),
-        _k(
+        # Read as I / r^2 into the rotational mass, with the rotational mass's rule.
+        _f(
             "inertia",
             target,
-            "inertia",
-            "positive",
-            None,
+            of="rotational_mass",
+            default=None,
+            quantity="inertia",
             description="polar moment of inertia I; this or rotational_mass_kg",
         ),
     )
@@ -166,76 +196,28 @@ def _rotational_keys(target: str, radius: str, inertia: bool) -> tuple[Key, ...]
 
 def _planet_member(inertia: bool = True) -> tuple[Key, ...]:
     return (
-        _k("mass", "planet_member", "mass", "positive", description="mass"),
+        _f("mass", "planet_member", description="mass"),
         *_rotational_keys("planet_member", "base radius", inertia),
-        _k("bearing_stiffness", "planet_member", "stiffness", "nonnegative", description="bearing stiffness"),
+        _f("bearing_stiffness", "planet_member"),
     )
 
 
 _RING_HELD = _k(
     "rotation_held", "dynamics", "bool", default=True, attr="ring_rotation_held", description="ring bolted"
 )
-_DAMPING = (
-    _k("mesh_damping_ratio", "dynamics", "one", "nonnegative", description="mesh damping ratio"),
-    _k("support_damping_ratio", "dynamics", "one", "nonnegative", description="support damping ratio"),
-)
+_DAMPING = (_f("mesh_damping_ratio", "dynamics"), _f("support_damping_ratio", "dynamics"))
 
 
 def _error_keys() -> tuple[Key, ...]:
-    # (name, quantity, rule, per planet, description); see `ErrorModel` for each one's meaning.
-    mesh = "(planets, harmonics) table, (planets,) or one value"
-    table = (
-        ("sun_mesh_error", "small_length", "nonnegative", True, f"sun-mesh error amplitude, {mesh}"),
-        ("sun_mesh_error_phase", "angle", "finite", True, "its phase, broadcast against it"),
-        ("ring_mesh_error", "small_length", "nonnegative", True, f"ring-mesh error amplitude, {mesh}"),
-        ("ring_mesh_error_phase", "angle", "finite", True, "its phase, broadcast against it"),
-        ("pin_radial", "small_length", "finite", True, "pin-hole position error, radial, one per planet"),
-        (
-            "pin_tangential",
-            "small_length",
-            "finite",
-            True,
-            "pin-hole position error, tangential, one per planet",
-        ),
-        ("sun_eccentricity", "small_length", "nonnegative", False, "sun run-out"),
-        ("sun_eccentricity_phase", "angle", "finite", False, "its angle from the carrier's x axis at t = 0"),
-        (
-            "planet_eccentricity",
-            "small_length",
-            "nonnegative",
-            True,
-            "planet run-out, one value or per planet",
-        ),
-        (
-            "planet_eccentricity_phase",
-            "angle",
-            "finite",
-            True,
-            "its angle from the planet's radial direction",
-        ),
-        ("ring_eccentricity", "small_length", "nonnegative", False, "ring run-out"),
-        ("ring_eccentricity_phase", "angle", "finite", False, "its angle from the carrier's x axis at t = 0"),
-        (
-            "carrier_eccentricity",
-            "small_length",
-            "nonnegative",
-            False,
-            "pin circle's offset from the carrier axis",
-        ),
-        ("carrier_eccentricity_phase", "angle", "finite", False, "its angle from the carrier's x axis"),
-        (
-            "tooth_thickness_error",
-            "small_length",
-            "finite",
-            True,
-            "planet tooth-thickness deviation (+ thicker)",
-        ),
+    # Every ErrorModel field, as declared, each phase after its amplitude; the pin-hole errors
+    # default to zeros, one per planet.
+    specs = field_specs(ErrorModel)
+    names = [n for n in specs if not n.endswith("_phase")]
+    names = [m for n in names for m in (n, f"{n}_phase") if m in specs]
+    return tuple(
+        _f(name, "errors", default=None if specs[name].shape == "pins" else dataclasses.MISSING)
+        for name in names
     )
-    keys = []
-    for name, quantity, rule, per, description in table:
-        default = None if name in ("pin_radial", "pin_tangential") else 0.0  # None: zeros per planet
-        keys.append(_k(name, "errors", quantity, rule, default, array=per, description=description))
-    return tuple(keys)
 
 
 _DESIGN = (
@@ -250,7 +232,7 @@ PLANETARY_SECTIONS: dict[str, tuple[Key, ...]] = {
     "design": _DESIGN,
     "stage": (
         _k("n_planets", "gears", "int", description="number of planets"),
-        _k("bolt_phase", "system", "angle", "finite", 0.0, description="planet 1's angle from bolt 0"),
+        _f("bolt_phase", "system"),
         _k("quadrature_order", "system", "int", default=16, description="Gauss points per tooth segment"),
         _k(
             "tooth_profile",
@@ -279,9 +261,9 @@ PLANETARY_SECTIONS: dict[str, tuple[Key, ...]] = {
         *_DAMPING,
     ),
     "material": (
-        _k("youngs_modulus", "material", "modulus", "positive", description="Young's modulus"),
-        _k("poisson_ratio", "material", "one", "finite", description="Poisson's ratio"),
-        _k("density", "material", "density", "positive", 7850.0, description="density"),
+        _f("youngs_modulus", "material"),
+        _f("poisson_ratio", "material"),
+        _f("density", "material"),
     ),
     "sun": (*_gear_keys("sun", "bore_radius", "bore radius"), *_central_keys("sun")),
     "planet": (*_gear_keys("planet", "bore_radius", "bore radius"), *_planet_member()),
@@ -293,20 +275,20 @@ PLANETARY_SECTIONS: dict[str, tuple[Key, ...]] = {
     ),
     "carrier": _central_keys("carrier"),
     "ring_structure": (
-        _k("sleeve_thickness", "structure", "length", "positive", description="sleeve wall thickness t"),
-        _k("sleeve_height", "structure", "length", "positive", description="sleeve axial height H"),
+        _f("sleeve_thickness", "structure"),
+        _f("sleeve_height", "structure"),
         _k("n_bolts", "structure", "int", description="number of bolts"),
-        _k("shear_coefficient", "structure", "one", "positive", 5.0 / 6.0, description="Timoshenko kappa"),
-        _k("flange_thickness", "structure", "length", "positive", 12e-3, description="flange thickness"),
-        _k("bolt_offset", "structure", "length", "positive", 11.125e-3, description="bolt circle - R_o"),
-        _k("flange_width", "structure", "length", "positive", 26.125e-3, description="flange width"),
-        _k("bolt_patch", "structure", "length", "positive", 14e-3, description="bolt patch side"),
+        _f("shear_coefficient", "structure"),
+        _f("flange_thickness", "structure"),
+        _f("bolt_offset", "structure"),
+        _f("flange_width", "structure"),
+        _f("bolt_patch", "structure"),
         _k("model", "structure", "str", default="solid", description='"solid" or "paper"'),
         _k("n_harmonics", "structure", "int", default=96, description="Fourier harmonics (solid)"),
     ),
     "operating": (
-        _k("input_speed", "operating", "speed", "positive", description="sun speed"),
-        _k("input_torque", "operating", "torque", "positive", description="torque on the sun"),
+        _f("input_speed", "operating"),
+        _f("input_torque", "operating"),
     ),
     "errors": _error_keys(),
 }
@@ -316,14 +298,14 @@ LUMPED_SECTIONS: dict[str, tuple[Key, ...]] = {
     "design": _DESIGN,
     "stage": (
         _k("n_planets", "lumped", "int", description="number of planets"),
-        _k("carrier_speed", "lumped", "speed", "finite", 0.0, description="carrier speed"),
+        _f("carrier_speed", "lumped"),
         *_DAMPING,
     ),
     "meshes": (
-        _k("sun_mesh_stiffness", "lumped", "stiffness", "nonnegative", description="sun-planet mesh"),
-        _k("ring_mesh_stiffness", "lumped", "stiffness", "nonnegative", description="ring-planet mesh"),
-        _k("sun_pressure_angle", "lumped", "angle", "finite", description="sun mesh pressure angle"),
-        _k("ring_pressure_angle", "lumped", "angle", "finite", description="ring mesh pressure angle"),
+        _f("sun_mesh_stiffness", "lumped"),
+        _f("ring_mesh_stiffness", "lumped"),
+        _f("sun_pressure_angle", "lumped"),
+        _f("ring_pressure_angle", "lumped"),
     ),
     "sun": _central_keys("sun", inertia=False),
     "planet": _planet_member(inertia=False),
@@ -428,14 +410,13 @@ def _parse_key(file_key: str, keys: tuple[Key, ...]) -> tuple[Key, str] | tuple[
 
 
 def _check_rule(key: Key, value, fail) -> None:
-    if not key.rule:
+    if key.rule is None:
         return
-    text, test = _RULES[key.rule]
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
         fail("it must be finite")
-    if not np.all(test(arr)):
-        fail(text)
+    if not np.all(key.rule.test(arr)):
+        fail(key.rule.text)
 
 
 def _read_value(key: Key, unit: str, raw, fail):

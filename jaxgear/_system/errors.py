@@ -4,22 +4,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import as_float, require_finite, require_nonnegative
 from .._core.custom_types import Array
-
-#: Fields that hold one value per planet (scalars mean the same for every planet).
-PER_PLANET = ("planet_eccentricity", "planet_eccentricity_phase", "tooth_thickness_error")
-#: Mesh-error fields: scalar, (n_planets,) or (n_planets, harmonics).
-MESH_ERRORS = ("sun_mesh_error", "sun_mesh_error_phase", "ring_mesh_error", "ring_mesh_error_phase")
-#: Amplitudes (nonnegative; a tolerance study samples them as |nominal + deviation|).
-AMPLITUDES = (
-    "sun_mesh_error",
-    "ring_mesh_error",
-    "sun_eccentricity",
-    "planet_eccentricity",
-    "ring_eccentricity",
-    "carrier_eccentricity",
-)
+from .._core.schema import FINITE, NONNEGATIVE, check_fields, field_specs, quantity_field
 
 
 class ErrorModel(eqx.Module):
@@ -66,50 +52,60 @@ class ErrorModel(eqx.Module):
     frame, the carrier's and the tooth thickness statically. Defaults: zero.
     """
 
-    sun_mesh_error: Array = eqx.field(converter=as_float)
-    ring_mesh_error: Array = eqx.field(converter=as_float)
-    sun_mesh_error_phase: Array = eqx.field(converter=as_float)
-    ring_mesh_error_phase: Array = eqx.field(converter=as_float)
-    pin_radial: Array = eqx.field(converter=as_float)
-    pin_tangential: Array = eqx.field(converter=as_float)
-    sun_eccentricity: Array = eqx.field(converter=as_float, default=0.0)
-    sun_eccentricity_phase: Array = eqx.field(converter=as_float, default=0.0)
-    planet_eccentricity: Array = eqx.field(converter=as_float, default=0.0)
-    planet_eccentricity_phase: Array = eqx.field(converter=as_float, default=0.0)
-    ring_eccentricity: Array = eqx.field(converter=as_float, default=0.0)
-    ring_eccentricity_phase: Array = eqx.field(converter=as_float, default=0.0)
-    carrier_eccentricity: Array = eqx.field(converter=as_float, default=0.0)
-    carrier_eccentricity_phase: Array = eqx.field(converter=as_float, default=0.0)
-    tooth_thickness_error: Array = eqx.field(converter=as_float, default=0.0)
+    sun_mesh_error: Array = quantity_field(
+        "small_length", NONNEGATIVE, "sun-mesh comprehensive error amplitude", shape="table"
+    )
+    ring_mesh_error: Array = quantity_field(
+        "small_length", NONNEGATIVE, "ring-mesh comprehensive error amplitude", shape="table"
+    )
+    sun_mesh_error_phase: Array = quantity_field(
+        "angle", FINITE, "sun-mesh error phase, broadcast against its amplitude", shape="table"
+    )
+    ring_mesh_error_phase: Array = quantity_field(
+        "angle", FINITE, "ring-mesh error phase, broadcast against its amplitude", shape="table"
+    )
+    pin_radial: Array = quantity_field(
+        "small_length", FINITE, "pin-hole position error, radial", shape="pins"
+    )
+    pin_tangential: Array = quantity_field(
+        "small_length", FINITE, "pin-hole position error, tangential", shape="pins"
+    )
+    sun_eccentricity: Array = quantity_field("small_length", NONNEGATIVE, "sun run-out", default=0.0)
+    sun_eccentricity_phase: Array = quantity_field(
+        "angle", FINITE, "sun run-out's angle from the carrier's x axis at t = 0", default=0.0
+    )
+    planet_eccentricity: Array = quantity_field(
+        "small_length", NONNEGATIVE, "planet run-out", default=0.0, shape="planets"
+    )
+    planet_eccentricity_phase: Array = quantity_field(
+        "angle",
+        FINITE,
+        "planet run-out's angle from the planet's radial direction",
+        default=0.0,
+        shape="planets",
+    )
+    ring_eccentricity: Array = quantity_field("small_length", NONNEGATIVE, "ring run-out", default=0.0)
+    ring_eccentricity_phase: Array = quantity_field(
+        "angle", FINITE, "ring run-out's angle from the carrier's x axis at t = 0", default=0.0
+    )
+    carrier_eccentricity: Array = quantity_field(
+        "small_length", NONNEGATIVE, "offset of the pin circle from the carrier axis", default=0.0
+    )
+    carrier_eccentricity_phase: Array = quantity_field(
+        "angle", FINITE, "that offset's angle from the carrier's x axis", default=0.0
+    )
+    tooth_thickness_error: Array = quantity_field(
+        "small_length", FINITE, "planet tooth-thickness deviation (+ thicker)", default=0.0, shape="planets"
+    )
 
     def __check_init__(self):
-        for name in AMPLITUDES:
-            require_nonnegative(name, getattr(self, name))
-        for name in (
-            "sun_mesh_error_phase",
-            "ring_mesh_error_phase",
-            "pin_radial",
-            "pin_tangential",
-            "sun_eccentricity_phase",
-            "planet_eccentricity_phase",
-            "ring_eccentricity_phase",
-            "carrier_eccentricity_phase",
-            "tooth_thickness_error",
-        ):
-            require_finite(name, getattr(self, name))
+        check_fields(self)
         if jnp.ndim(self.pin_radial) != 1 or jnp.shape(self.pin_radial) != jnp.shape(self.pin_tangential):
             raise ValueError(
                 f"pin_radial (shape {jnp.shape(self.pin_radial)}) and pin_tangential (shape "
                 f"{jnp.shape(self.pin_tangential)}) are invalid: both must have shape (n_planets,)."
             )
-        for name in (
-            "sun_eccentricity",
-            "sun_eccentricity_phase",
-            "ring_eccentricity",
-            "ring_eccentricity_phase",
-            "carrier_eccentricity",
-            "carrier_eccentricity_phase",
-        ):
+        for name in SCALARS:
             if jnp.ndim(getattr(self, name)) != 0:
                 raise ValueError(
                     f"{name} has shape {jnp.shape(getattr(self, name))}, which is invalid: it must be a scalar."
@@ -141,6 +137,19 @@ class ErrorModel(eqx.Module):
         """No errors at all."""
         z = np.zeros(n_planets)
         return ErrorModel(0.0, 0.0, 0.0, 0.0, z, z)
+
+
+_SPECS = field_specs(ErrorModel)
+#: Fields that hold one value for all planets or one per planet (`(n_planets,)`).
+PER_PLANET = tuple(n for n, sp in _SPECS.items() if sp.shape == "planets")
+#: Fields that hold exactly one value per planet (`(n_planets,)`): the pin-hole errors.
+PINS = tuple(n for n, sp in _SPECS.items() if sp.shape == "pins")
+#: Mesh-error fields: scalar, (n_planets,) or (n_planets, harmonics).
+MESH_ERRORS = tuple(n for n, sp in _SPECS.items() if sp.shape == "table")
+#: Fields with one value for the stage.
+SCALARS = tuple(n for n, sp in _SPECS.items() if sp.shape == "scalar")
+#: Amplitudes (nonnegative; a tolerance study samples them as |nominal + deviation|).
+AMPLITUDES = tuple(n for n, sp in _SPECS.items() if sp.rule.text == NONNEGATIVE.text)
 
 
 def table_shape(value) -> tuple[int, ...]:

@@ -2,8 +2,8 @@
 
 import equinox as eqx
 
-from .._core.checks import as_float, require_nonnegative
 from .._core.custom_types import Array
+from .._core.schema import FINITE, NONNEGATIVE, check_fields, quantity_field
 from .members import StageDynamics
 
 
@@ -20,13 +20,12 @@ class LumpedStage(eqx.Module):
     """
 
     dynamics: StageDynamics
-    sun_mesh_stiffness: Array = eqx.field(converter=as_float)
-    ring_mesh_stiffness: Array = eqx.field(converter=as_float)
-    sun_pressure_angle: Array = eqx.field(converter=as_float)
-    ring_pressure_angle: Array = eqx.field(converter=as_float)
+    sun_mesh_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "sun-planet mesh stiffness")
+    ring_mesh_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "ring-planet mesh stiffness")
+    sun_pressure_angle: Array = quantity_field("angle", FINITE, "sun mesh operating pressure angle")
+    ring_pressure_angle: Array = quantity_field("angle", FINITE, "ring mesh operating pressure angle")
     n_planets: int = eqx.field(static=True)
-    carrier_speed: Array = eqx.field(converter=as_float, default=0.0)
+    carrier_speed: Array = quantity_field("speed", FINITE, "carrier speed Omega_c", default=0.0)
 
     def __check_init__(self):
-        require_nonnegative("sun_mesh_stiffness", self.sun_mesh_stiffness)
-        require_nonnegative("ring_mesh_stiffness", self.ring_mesh_stiffness)
+        check_fields(self)

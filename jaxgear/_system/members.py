@@ -8,8 +8,8 @@ gears, centre distance for the carrier. So inertias enter as the
 
 import equinox as eqx
 
-from .._core.checks import as_float, require_nonnegative, require_positive
 from .._core.custom_types import Array
+from .._core.schema import NONNEGATIVE, POSITIVE, check_fields, quantity_field
 
 
 class CentralMember(eqx.Module):
@@ -23,16 +23,15 @@ class CentralMember(eqx.Module):
     - `torsional_stiffness` on $u$ (N/m).
     """
 
-    mass: Array = eqx.field(converter=as_float)
-    rotational_mass: Array = eqx.field(converter=as_float)
-    support_stiffness: Array = eqx.field(converter=as_float)
-    torsional_stiffness: Array = eqx.field(converter=as_float)
+    mass: Array = quantity_field("mass", POSITIVE, "mass")
+    rotational_mass: Array = quantity_field(
+        "mass", POSITIVE, "rotational mass I/r^2 (r: base radius; centre distance for the carrier)"
+    )
+    support_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "radial support stiffness")
+    torsional_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "torsional stiffness on u")
 
     def __check_init__(self):
-        require_positive("mass", self.mass)
-        require_positive("rotational_mass", self.rotational_mass)
-        require_nonnegative("support_stiffness", self.support_stiffness)
-        require_nonnegative("torsional_stiffness", self.torsional_stiffness)
+        check_fields(self)
 
 
 class PlanetMember(eqx.Module):
@@ -45,14 +44,14 @@ class PlanetMember(eqx.Module):
     - `bearing_stiffness` $k_p$, isotropic (N/m).
     """
 
-    mass: Array = eqx.field(converter=as_float)
-    rotational_mass: Array = eqx.field(converter=as_float)
-    bearing_stiffness: Array = eqx.field(converter=as_float)
+    mass: Array = quantity_field("mass", POSITIVE, "mass", label="planet mass")
+    rotational_mass: Array = quantity_field(
+        "mass", POSITIVE, "rotational mass I/r_b^2", label="planet rotational_mass"
+    )
+    bearing_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "bearing stiffness k_p, isotropic")
 
     def __check_init__(self):
-        require_positive("planet mass", self.mass)
-        require_positive("planet rotational_mass", self.rotational_mass)
-        require_nonnegative("bearing_stiffness", self.bearing_stiffness)
+        check_fields(self)
 
 
 class StageDynamics(eqx.Module):
@@ -73,13 +72,14 @@ class StageDynamics(eqx.Module):
     ring: CentralMember
     carrier: CentralMember
     planet: PlanetMember
-    mesh_damping_ratio: Array = eqx.field(converter=as_float)
-    support_damping_ratio: Array = eqx.field(converter=as_float)
+    mesh_damping_ratio: Array = quantity_field("one", NONNEGATIVE, "mesh damping ratio zeta_m")
+    support_damping_ratio: Array = quantity_field(
+        "one", NONNEGATIVE, "support and bearing damping ratio zeta_b"
+    )
     ring_rotation_held: bool = eqx.field(static=True, default=True)
 
     def __check_init__(self):
-        require_nonnegative("mesh_damping_ratio", self.mesh_damping_ratio)
-        require_nonnegative("support_damping_ratio", self.support_damping_ratio)
+        check_fields(self)
 
 
 class OperatingPoint(eqx.Module):
@@ -91,9 +91,8 @@ class OperatingPoint(eqx.Module):
     - `input_torque` on the sun (N·m). The carrier carries the load torque $T_{in}(1 + z_r/z_s)$.
     """
 
-    input_speed: Array = eqx.field(converter=as_float)
-    input_torque: Array = eqx.field(converter=as_float)
+    input_speed: Array = quantity_field("speed", POSITIVE, "sun speed, ring fixed")
+    input_torque: Array = quantity_field("torque", POSITIVE, "torque on the sun")
 
     def __check_init__(self):
-        require_positive("input_speed", self.input_speed)
-        require_positive("input_torque", self.input_torque)
+        check_fields(self)

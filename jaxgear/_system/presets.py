@@ -107,7 +107,7 @@ PAPER_ASSUMPTIONS: tuple[Assumption, ...] = (
         "tangential load per sun mesh, 143 N/mm of face width, 7 um static sun-mesh deflection.",
     ),
     Assumption(
-        "pin_tangential_error",
+        "pin_tangential",
         20e-6,
         "m",
         "Not stated. A 20 um tangential pin-hole position error on planet 1 (carrier position "
@@ -159,7 +159,7 @@ _PAPER_OVERRIDES = (
     "input_speed",
     "mesh_damping_ratio",
     "support_damping_ratio",
-    "pin_tangential_error",
+    "pin_tangential",
     "mesh_error",
     "bolt_phase",
     "planet_bearing_stiffness",
@@ -182,7 +182,7 @@ def paper_system(**overrides) -> PlanetarySystem:
     - `youngs_modulus` (Pa), `poisson_ratio`;
     - `input_torque` (N·m), `input_speed` (rad/s);
     - `mesh_damping_ratio`, `support_damping_ratio`, `planet_bearing_stiffness` (N/m);
-    - `pin_tangential_error` (planet 1, m), `mesh_error` (both meshes, m), `bolt_phase` (rad);
+    - `pin_tangential` (planet 1, m), `mesh_error` (both meshes, m), `bolt_phase` (rad);
     - `errors`: `False` zeroes every error, an `ErrorModel` replaces them;
     - `ring_model`: the flexible ring's model, `"solid"` (default, validated against
       the 3-D finite-element reference) or `"paper"` (the paper's in-plane rings, with
@@ -264,7 +264,7 @@ def paper_system(**overrides) -> PlanetarySystem:
     elif errors is True:
         e_mesh = o("mesh_error", _assumption("mesh_error"))
         pin = np.zeros(n_p)
-        pin_t = o("pin_tangential_error", _assumption("pin_tangential_error"))
+        pin_t = o("pin_tangential", _assumption("pin_tangential"))
         pin_t = jnp.asarray(pin).at[0].set(pin_t)
         errors = ErrorModel(e_mesh, e_mesh, 0.0, 0.0, np.zeros(n_p), pin_t)
     elif not isinstance(errors, ErrorModel):

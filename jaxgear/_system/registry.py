@@ -1,32 +1,49 @@
 """Named continuous design parameters of a `PlanetarySystem`: read, replace, validate.
 
 The sensitivity, sweep and design tools address a parameter by name (e.g.
-`"sleeve_thickness"`); each name maps to one float leaf of the system (or,
-for `face_width`, the common face width of the three gears), in SI units.
+`"sleeve_thickness"`), in SI units. The registry is made from the fields'
+declarations (`jaxgear/_core/schema.py`), so every float leaf of the system
+has a name: the field's own for the stage-wide sets (`sleeve_thickness`,
+`youngs_modulus`, `input_speed`, `pin_tangential`), the member's prefix for a
+gear's or member's field (`sun_mass`, `planet_bearing_stiffness`,
+`ring_rim_outer_radius`), and one name for what the three gears share
+(`module`, `pressure_angle`, `face_width`, the zero-sum `profile_shift`).
 `replace(system, sleeve_thickness=9e-3)` goes through `eqx.tree_at`, so
 traced values pass through and `jax.grad` / `jax.vmap` see the parameter;
 `validate` re-runs every module's construction checks on a concrete system.
 """
 
 import dataclasses
-import math
 from collections.abc import Callable, Sequence
-from typing import Any, Literal, NamedTuple
+from typing import Any, NamedTuple
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 
+from .._core.schema import Rule, Spec, field_specs, traced_check
+from .._core.schema import check_value as check_rule
+from .._gears.gear import SpurGear
+from .._gears.material import Material
+from .._ring.structure import RingStructure
+from .errors import ErrorModel
+from .members import CentralMember, OperatingPoint, PlanetMember, StageDynamics
 from .system import PlanetarySystem
-
-Rule = Literal["positive", "nonnegative", "any"]
 
 
 class Parameter(NamedTuple):
-    """One entry of the registry `PARAMETERS`.
+    """One entry of the registry `PARAMETERS`, made from its field's declaration.
 
     **Fields:** `name`; `unit` (SI); `get`, `system -> value`; `set`,
-    `(system, value) -> system`; `description`; `rule`, the sign rule a
-    concrete value must meet (`"positive"`, `"nonnegative"` or `"any"`).
+    `(system, value) -> system` (unchecked; `replace` checks); `description`;
+    `rule`, the `Rule` a value must meet (its `text` is what a message says);
+    `quantity`, the kind of value (`"length"`, `"angle"`, ...; it sets the
+    units a design file or the command line may use); `section` and `key`,
+    where a design file holds it (`[section] key_unit`; `""` for a name that
+    sets several fields at once); `per_planet`: the field may hold one value per
+    planet, and the name reaches planet 1's (its first harmonic's, for a
+    mesh-error table): a scalar sets that entry, an array of the field's shape
+    the whole field.
     """
 
     name: str
@@ -35,151 +52,109 @@ class Parameter(NamedTuple):
     set: Callable[[PlanetarySystem, Any], PlanetarySystem]
     description: str
     rule: Rule
+    quantity: str
+    section: str
+    key: str
+    per_planet: bool
 
 
-def _leaf(name: str, unit: str, path: Callable, description: str, rule: Rule) -> Parameter:
-    return Parameter(name, unit, path, lambda s, v: eqx.tree_at(path, s, v), description, rule)
+def _entry(name: str, section: str, key: str, path: Callable, spec: Spec, description: str) -> Parameter:
+    if not spec.per_planet:
 
+        def get(s):
+            return path(s)
 
-def _planet_one(name: str, unit: str, get_array: Callable, description: str, rule: Rule = "any") -> Parameter:
-    # Planet 1's entry (its first harmonic, for a mesh-error table) of a per-planet field;
-    # a scalar field (the same for every planet) is the value itself. The other planets keep theirs.
-    def get(s):
-        value = jnp.asarray(get_array(s))
-        return value[(0,) * value.ndim]
+        def set_(s, v):
+            return eqx.tree_at(path, s, v)
 
-    def set_(s, v):
-        value = jnp.asarray(get_array(s))
-        new = v if value.ndim == 0 else value.at[(0,) * value.ndim].set(v)
-        return eqx.tree_at(get_array, s, new)
+    else:
+        # Planet 1's entry (its first harmonic, for a mesh-error table) of a per-planet field; a
+        # scalar field (the same for every planet) is the value itself. The other planets keep theirs.
+        def get(s):
+            value = jnp.asarray(path(s))
+            return value[(0,) * value.ndim]
 
-    return Parameter(name, unit, get, set_, description, rule)
-
-
-def _face_width() -> Parameter:
-    def set_(s, v):
-        return eqx.tree_at(
-            lambda s: (s.gears.sun.face_width, s.gears.planet.face_width, s.gears.ring.face_width),
-            s,
-            (v, v, v),
-        )
+        def set_(s, v):
+            value = jnp.asarray(path(s))
+            if jnp.ndim(v) and jnp.shape(v) == value.shape:
+                return eqx.tree_at(path, s, v)
+            new = v if value.ndim == 0 else value.at[(0,) * value.ndim].set(v)
+            return eqx.tree_at(path, s, new)
 
     return Parameter(
-        "face_width",
-        "m",
-        lambda s: s.gears.planet.face_width,
-        set_,
-        "face width B of all three gears",
-        "positive",
+        name, spec.unit, get, set_, description, spec.rule, spec.quantity, section, key, spec.per_planet
     )
 
 
+def _declared(
+    section: str, prefix: str, path: Callable, cls, rename: dict[str, str] | None = None, skip=()
+) -> tuple[Parameter, ...]:
+    # Every declared field of the Module `cls` found at `path`, named `prefix + key` (the key as the
+    # design file writes it: the field's name unless renamed).
+    rename = rename or {}
+    out = []
+    for field, spec in field_specs(cls).items():
+        if field in skip:
+            continue
+        key = rename.get(field, field)
+        out.append(_entry(prefix + key, section, key, lambda s, f=field: getattr(path(s), f), spec, spec.doc))
+    return tuple(out)
+
+
+def _joint(name: str, field: str, description: str, signs=(1.0, 1.0, 1.0)) -> Parameter:
+    # One value for a field that the planetary set requires the three gears to share (the module,
+    # the pressure angle), or that a stage has once (the face width); `signs` carries the zero-sum
+    # profile shift x_s = -x_p, x_r = x_p.
+    spec = field_specs(SpurGear)[field]
+    paths = (lambda s: s.gears.sun, lambda s: s.gears.planet, lambda s: s.gears.ring)
+
+    def set_(s, v):
+        return eqx.tree_at(
+            lambda s: tuple(getattr(p(s), field) for p in paths), s, tuple(sign * v for sign in signs)
+        )
+
+    return Parameter(
+        name,
+        spec.unit,
+        lambda s: getattr(s.gears.planet, field),
+        set_,
+        description,
+        spec.rule,
+        spec.quantity,
+        "",
+        "",
+        False,
+    )
+
+
+_SHARED = ("module", "pressure_angle", "profile_shift")
 _ENTRIES = (
-    _leaf(
-        "sleeve_thickness",
-        "m",
-        lambda s: s.ring_structure.sleeve_thickness,
-        "wall thickness t of the thin-walled sleeve",
-        "positive",
+    _joint("module", "module", "module m of all three gears (they must share it)"),
+    _joint("pressure_angle", "pressure_angle", "standard pressure angle of all three gears"),
+    _joint("face_width", "face_width", "face width B of all three gears"),
+    _joint(
+        "profile_shift",
+        "profile_shift",
+        "the planet's profile shift x_p, with x_s = -x_p and x_r = x_p (zero-sum set)",
+        signs=(-1.0, 1.0, 1.0),
     ),
-    _leaf(
-        "sleeve_height",
-        "m",
-        lambda s: s.ring_structure.sleeve_height,
-        "axial height H of the sleeve",
-        "positive",
+    *_declared("stage", "", lambda s: s, PlanetarySystem),
+    *_declared("stage", "", lambda s: s.dynamics, StageDynamics),
+    *_declared("material", "", lambda s: s.material, Material),
+    *_declared("sun", "sun_", lambda s: s.gears.sun, SpurGear, {"rim_radius": "bore_radius"}, _SHARED),
+    *_declared("sun", "sun_", lambda s: s.dynamics.sun, CentralMember),
+    *_declared(
+        "planet", "planet_", lambda s: s.gears.planet, SpurGear, {"rim_radius": "bore_radius"}, _SHARED
     ),
-    _face_width(),
-    _leaf("youngs_modulus", "Pa", lambda s: s.material.youngs_modulus, "Young's modulus", "positive"),
-    _leaf("input_speed", "rad/s", lambda s: s.operating.input_speed, "sun speed", "positive"),
-    _leaf("input_torque", "N m", lambda s: s.operating.input_torque, "torque on the sun", "positive"),
-    _leaf(
-        "mesh_damping_ratio",
-        "-",
-        lambda s: s.dynamics.mesh_damping_ratio,
-        "mesh damping ratio",
-        "nonnegative",
+    *_declared("planet", "planet_", lambda s: s.dynamics.planet, PlanetMember),
+    *_declared(
+        "ring", "ring_", lambda s: s.gears.ring, SpurGear, {"rim_radius": "rim_outer_radius"}, _SHARED
     ),
-    _leaf(
-        "support_damping_ratio",
-        "-",
-        lambda s: s.dynamics.support_damping_ratio,
-        "support and bearing damping ratio",
-        "nonnegative",
-    ),
-    _leaf(
-        "planet_bearing_stiffness",
-        "N/m",
-        lambda s: s.dynamics.planet.bearing_stiffness,
-        "planet bearing stiffness",
-        "positive",
-    ),
-    _leaf(
-        "sun_support_stiffness",
-        "N/m",
-        lambda s: s.dynamics.sun.support_stiffness,
-        "sun radial support stiffness",
-        "nonnegative",
-    ),
-    _leaf(
-        "ring_support_stiffness",
-        "N/m",
-        lambda s: s.dynamics.ring.support_stiffness,
-        "ring radial support stiffness",
-        "nonnegative",
-    ),
-    _leaf(
-        "carrier_support_stiffness",
-        "N/m",
-        lambda s: s.dynamics.carrier.support_stiffness,
-        "carrier radial support stiffness",
-        "nonnegative",
-    ),
-    _planet_one(
-        "sun_mesh_error",
-        "m",
-        lambda s: s.errors.sun_mesh_error,
-        "sun-planet comprehensive mesh error amplitude (planet 1's first harmonic where per planet)",
-        "nonnegative",
-    ),
-    _planet_one(
-        "ring_mesh_error",
-        "m",
-        lambda s: s.errors.ring_mesh_error,
-        "ring-planet comprehensive mesh error amplitude (planet 1's first harmonic where per planet)",
-        "nonnegative",
-    ),
-    _planet_one(
-        "pin_tangential_error",
-        "m",
-        lambda s: s.errors.pin_tangential,
-        "planet 1's tangential pin-hole position error",
-    ),
-    _planet_one(
-        "pin_radial_error", "m", lambda s: s.errors.pin_radial, "planet 1's radial pin-hole position error"
-    ),
-    _leaf("sun_eccentricity", "m", lambda s: s.errors.sun_eccentricity, "sun run-out", "nonnegative"),
-    _planet_one(
-        "planet_eccentricity",
-        "m",
-        lambda s: s.errors.planet_eccentricity,
-        "planet run-out (planet 1's where per planet)",
-        "nonnegative",
-    ),
-    _leaf("ring_eccentricity", "m", lambda s: s.errors.ring_eccentricity, "ring run-out", "nonnegative"),
-    _leaf(
-        "carrier_eccentricity",
-        "m",
-        lambda s: s.errors.carrier_eccentricity,
-        "offset of the pin circle from the carrier axis",
-        "nonnegative",
-    ),
-    _planet_one(
-        "tooth_thickness_error",
-        "m",
-        lambda s: s.errors.tooth_thickness_error,
-        "planet tooth-thickness deviation (planet 1's where per planet)",
-    ),
+    *_declared("ring", "ring_", lambda s: s.dynamics.ring, CentralMember),
+    *_declared("carrier", "carrier_", lambda s: s.dynamics.carrier, CentralMember),
+    *_declared("ring_structure", "", lambda s: s.ring_structure, RingStructure),
+    *_declared("operating", "", lambda s: s.operating, OperatingPoint),
+    *_declared("errors", "", lambda s: s.errors, ErrorModel),
 )
 
 #: Every named parameter, by name.
@@ -214,11 +189,13 @@ def replace(system: PlanetarySystem, **values) -> PlanetarySystem:
     (e.g. a sleeve thicker than the rim).
     """
     concrete = True
-    for name, value in values.items():
-        parameter(name)
+    for name, value in list(values.items()):
+        entry = parameter(name)
         if _is_concrete(value):
             check_value(name, value)
         else:
+            # Under jit / vmap / grad the same rule is a runtime check (`eqx.error_if`).
+            values[name] = traced_check(name, value, entry.rule)
             concrete = False
     for name, value in values.items():
         system = replace_value(system, name, value)
@@ -229,7 +206,7 @@ def replace(system: PlanetarySystem, **values) -> PlanetarySystem:
 
 def _is_concrete(value) -> bool:
     try:
-        float(value)
+        np.asarray(value, dtype=float)
     except Exception:  # a tracer: checked where it is consumed
         return False
     return True
@@ -251,14 +228,7 @@ def replace_values(system: PlanetarySystem, names: Sequence[str], values) -> Pla
 
 def check_value(name: str, value) -> None:
     """ValueError naming the parameter, its value and the rule, for an invalid concrete value."""
-    rule = parameter(name).rule
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name}={v!r} is invalid: it must be finite.")
-    if rule == "positive" and not v > 0:
-        raise ValueError(f"{name}={v!r} is invalid: it must be > 0.")
-    if rule == "nonnegative" and not v >= 0:
-        raise ValueError(f"{name}={v!r} is invalid: it must be >= 0.")
+    check_rule(name, value, parameter(name).rule)
 
 
 def validate(system: PlanetarySystem) -> None:

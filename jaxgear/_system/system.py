@@ -7,8 +7,8 @@ tooth counts, planet and bolt counts and the quadrature order are static.
 
 import equinox as eqx
 
-from .._core.checks import as_float, require_finite
 from .._core.custom_types import Array
+from .._core.schema import FINITE, check_fields, quantity_field
 from .._gears.material import Material
 from .._gears.planetary import PlanetaryGears
 from .._gears.tooth import ToothModel
@@ -40,7 +40,7 @@ class PlanetarySystem(eqx.Module):
     dynamics: StageDynamics
     operating: OperatingPoint
     errors: ErrorModel
-    bolt_phase: Array = eqx.field(converter=as_float, default=0.0)
+    bolt_phase: Array = quantity_field("angle", FINITE, "angle of planet 1 from bolt 0 at t = 0", default=0.0)
     quadrature_order: int = eqx.field(static=True, default=16)
     tooth_model: ToothModel = ToothModel()
 
@@ -52,7 +52,7 @@ class PlanetarySystem(eqx.Module):
                 f"(z_r = {self.gears.ring.n_teeth})."
             )
         check_errors_fit(self.errors, self.gears.n_planets)
-        require_finite("bolt_phase", self.bolt_phase)
+        check_fields(self)
         if not isinstance(self.quadrature_order, int) or self.quadrature_order < 2:
             raise ValueError(
                 f"quadrature_order={self.quadrature_order!r} is invalid: it must be an int >= 2."
