@@ -580,26 +580,21 @@ def _optimise(system, out: _Output, args) -> dict:
 
 
 def _variables(specs: list[str]) -> dict:
-    import jaxgear as jg
+    from jaxgear._system.design_file import parameter_value
 
     specs = specs or ["sleeve_thickness_mm=3:18", "sleeve_height_mm=40:100"]
     variables = {}
     for spec in specs:
         key, sep, span = spec.partition("=")
         lo, sep2, hi = span.partition(":")
-        name, to_si = key.strip(), float
-        if name.endswith("_mm") and name[:-3] in jg.PARAMETERS and jg.PARAMETERS[name[:-3]].unit == "m":
-            name, to_si = name[:-3], lambda v: _mm_to_m(float(v))
-        try:
-            bounds = (to_si(lo), to_si(hi))
-        except ValueError:
-            bounds = None
-        if not (sep and sep2) or name not in jg.PARAMETERS or bounds is None:
+        if not (sep and sep2):
             raise ValueError(
                 f"--vary {spec!r} is invalid: it must be NAME=MIN:MAX with NAME a parameter of "
-                "jaxgear.PARAMETERS (SI) or a length parameter with _mm, e.g. sleeve_thickness_mm=3:18"
+                "jaxgear.PARAMETERS, in SI or with a unit suffix, e.g. sleeve_thickness_mm=3:18"
             )
-        variables[name] = bounds
+        name, lower = parameter_value(key.strip(), lo, "--vary")
+        _, upper = parameter_value(key.strip(), hi, "--vary")
+        variables[name] = (lower, upper)
     return variables
 
 

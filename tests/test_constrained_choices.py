@@ -41,6 +41,17 @@ def test_bolt_count_by_enumeration_around_the_continuous_solve(system):
         jg.optimise(system, variables=VARIABLES, objective=jg.SleeveMass(), choices={"n_planets": (3, 4)})
 
 
+def test_halton_starts_vary_in_every_dimension():
+    # A design of 12 variables gets 12 varying start columns (bases: the first 12 primes);
+    # column 12 is the base-37 radical inverse 1/37, 2/37, ...
+    from jaxgear._analysis.constrained import halton
+
+    np.testing.assert_allclose(halton(3, 2), [[0.5, 1 / 3], [0.25, 2 / 3], [0.75, 1 / 9]], rtol=1e-15)
+    points = halton(8, 12)
+    assert points.shape == (8, 12) and np.all(np.ptp(points, axis=0) > 0)
+    np.testing.assert_allclose(points[:, 11], np.arange(1, 9) / 37, rtol=1e-15)
+
+
 @pytest.mark.slow  # ~29 s: three starts (the default suite's 5-minute budget)
 def test_several_starts_return_the_best_and_keep_the_others(system):
     from jaxgear._analysis.constrained import halton

@@ -114,11 +114,39 @@ def test_sharded_sweep_equals_single_device(table, tmp_path):
         np.testing.assert_array_equal(data["status"], table.status_codes)
 
 
+_STAGE_WIDE = (
+    "sleeve_thickness",
+    "sleeve_height",
+    "face_width",
+    "youngs_modulus",
+    "density",
+    "input_speed",
+    "input_torque",
+    "mesh_damping_ratio",
+    "support_damping_ratio",
+    "planet_bearing_stiffness",
+    "sun_support_stiffness",
+    "ring_support_stiffness",
+    "carrier_support_stiffness",
+    "sun_mesh_error",
+    "ring_mesh_error",
+    "pin_tangential",
+    "pin_radial",
+    "sun_eccentricity",
+    "planet_eccentricity",
+    "ring_eccentricity",
+    "carrier_eccentricity",
+    "tooth_thickness_error",
+)
+
+
 def test_tables_a_chunk_shares_are_those_its_values_leave_alone(paper):
     # A chunk computes the stiffness tables the swept values leave alone once
     # (`varying_tables`, read off what each table reads of the system) and shares them among
     # its designs. For every named parameter: the tables it claims to leave alone are equal
     # bit for bit at a value 1 % away, and the ones it claims to move do move.
+    # For a gear's own field (`sun_face_width`, ...) the claim is the whole gear set's, so a
+    # table may be claimed to move and stay: exactness is asserted on the stage-wide names.
     base = stiffness_tables(paper)
     moved_any = set()
     for name, p in jg.PARAMETERS.items():
@@ -129,7 +157,8 @@ def test_tables_a_chunk_shares_are_those_its_values_leave_alone(paper):
             a = jax.tree_util.tree_leaves(getattr(base, part))
             b = jax.tree_util.tree_leaves(getattr(other, part))
             same = all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(a, b, strict=True))
-            assert same != moves, (name, part, moves)
+            if not moves or name in _STAGE_WIDE:
+                assert same != moves, (name, part, moves)
             if moves:
                 moved_any.add(part)
     assert moved_any == set(TABLE_PARTS)  # each table moves with some parameter

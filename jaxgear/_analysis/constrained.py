@@ -40,6 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
+from scipy.stats import qmc
 
 from .._core.program import program
 from .._core.status import STATUS
@@ -322,18 +323,13 @@ def optimise_design(
 
 
 def halton(n: int, dim: int) -> np.ndarray:
-    """The first `n` points (n, dim) of the Halton sequence in [0, 1)^dim (bases 2, 3, 5, ...; index from 1)."""
-    primes = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29][:dim]
-    out = np.zeros((n, dim))
-    for j, base in enumerate(primes):
-        for i in range(n):
-            k, f, x = i + 1, 1.0, 0.0
-            while k > 0:
-                f /= base
-                x += f * (k % base)
-                k //= base
-            out[i, j] = x
-    return out
+    """The first `n` points (n, dim) of the Halton sequence in [0, 1)^dim (bases: the first `dim` primes; index from 1).
+
+    `scipy.stats.qmc.Halton`, unscrambled, past its first point (the origin).
+    """
+    engine = qmc.Halton(int(dim), scramble=False)
+    engine.fast_forward(1)
+    return engine.random(int(n))
 
 
 def best_of(runs) -> "ConstrainedDesign":

@@ -54,6 +54,11 @@ class Rule(NamedTuple):
     test: Callable[[Any], Any]
     bounds: tuple[float | None, float | None] = (None, None)
 
+    @property
+    def short(self) -> str:
+        """The rule as a table shows it: `> 0`, `finite`, `in (-1, 0.5)`."""
+        return self.text.removeprefix("it must be ").removeprefix("it must lie ")
+
     def holds(self, value) -> bool:
         """True when every element of the concrete `value` is finite and passes."""
         arr = np.asarray(value, dtype=float)

@@ -41,6 +41,7 @@ from .._ring.structure import RingStructure
 from .errors import ErrorModel
 from .lumped_stage import LumpedStage
 from .members import CentralMember, OperatingPoint, PlanetMember, StageDynamics
+from .registry import PARAMETERS
 from .system import PlanetarySystem
 
 #: The design-file format this module reads and writes.
@@ -746,7 +747,8 @@ def apply_overrides(document: dict, overrides: Mapping[str, str], path: str = "-
 
     A key is `section.key` or a key found in one section only; a gear key
     found in `[sun]`, `[planet]` and `[ring]` alike (`module_mm`,
-    `pressure_angle_deg`, `face_width_mm`, ...) sets all three. The unit may
+    `pressure_angle_deg`, `face_width_mm`, ...) sets all three (`profile_shift`
+    as the zero-sum set: the sun's is its negative). The unit may
     differ from the file's (`sleeve_thickness_m=0.009`); the file's key is
     then replaced. Values are TOML values (`9`, `true`, `"paper"`, `[0, 10e-6, 0]`);
     a bare word is a string. The result goes through `design_from_document`.
@@ -784,6 +786,10 @@ def apply_overrides(document: dict, overrides: Mapping[str, str], path: str = "-
                 )
         raw = _parse_value(text)
         for section in targets:
+            value = raw
+            if len(targets) > 1 and file_key == "profile_shift" and section == "sun":
+                # The one shift of a zero-sum set (x_s = -x_p, x_r = x_p), as `profile_shift` in Python.
+                value = -raw if isinstance(raw, (int, decimal.Decimal)) and not isinstance(raw, bool) else raw
             key, unit = _parse_key(file_key, sections[section])
             if key is None:
                 if isinstance(unit, Key):
@@ -799,7 +805,7 @@ def apply_overrides(document: dict, overrides: Mapping[str, str], path: str = "-
                 found, _ = _parse_key(other, sections[section])
                 if found is not None and found.name == key.name:
                     del table[other]
-            table[file_key] = raw
+            table[file_key] = value
     return document
 
 
@@ -815,8 +821,49 @@ def _parse_value(text: str):
         return text
 
 
-def keys_table() -> list[tuple[str, str, str, str, str, str]]:
-    """Every key of both design kinds: (kind, section, key, units, default, description), for the docs."""
+def parameter_value(key: str, text: str, what: str = "--set") -> tuple[str, float]:
+    """A named parameter's value given in any unit its quantity takes: `("sleeve_thickness", 0.009)`.
+
+    **Arguments:** `key`, a name of `jaxgear.PARAMETERS` with a unit suffix as a
+    design file writes it (`sleeve_thickness_mm`, `pin_tangential_um`,
+    `input_speed_rpm`) or without one (SI); `text`, the number; `what`, where
+    it came from, for the message.
+
+    **Returns:** the parameter's name and its SI value (a power-of-ten unit
+    is a decimal shift, as in design files: `18` mm is `18e-3` m exactly).
+
+    **Raises:** `ValueError` naming the key and the forms it may take.
+    """
+    name, unit = key, None
+    if key not in PARAMETERS:
+        for candidate, entry in PARAMETERS.items():
+            for u in UNITS.get(entry.quantity, {}):
+                if key == f"{candidate}_{u}":
+                    name, unit = candidate, u
+    if name not in PARAMETERS:
+        raise ValueError(
+            f"{what} {key!r} is invalid: it must name a parameter of jaxgear.PARAMETERS, in SI or with a "
+            "unit suffix as a design file writes it (e.g. sleeve_thickness_mm, pin_tangential_um)"
+        )
+    try:
+        number = decimal.Decimal(text.strip())
+        if not number.is_finite():
+            raise decimal.InvalidOperation
+    except (decimal.InvalidOperation, AttributeError):
+        raise ValueError(f"{what} {key}={text!r} is invalid: the value is not a finite number") from None
+    quantity = PARAMETERS[name].quantity
+    conv = UNITS[quantity][unit] if unit is not None else ("shift", 0)
+    return name, _to_si(number, conv)
+
+
+def keys_table() -> list[tuple[str, str, str, str, str, str, str]]:
+    """Every key of both design kinds, for the docs.
+
+    **Returns:** rows `(kind, section, key, units, default, rule, description)`:
+    the key as written, the units it takes (the first is the one written), the
+    default in the written unit (`required` if none), the rule a value must
+    meet and the one-line description, all from the fields' declarations.
+    """
     rows = []
     for kind, sections in _KINDS.items():
         for section, keys in sections.items():
@@ -826,7 +873,43 @@ def keys_table() -> list[tuple[str, str, str, str, str, str]]:
                     default = "required"
                 elif key.default is None:
                     default = "zeros" if key.target == "errors" else "one of the two"
+                elif key.rule is not None:
+                    default = str(next(iter(_write_number(key, np.asarray(key.default, float)).values())))
                 else:
                     default = repr(key.default)
-                rows.append((kind, section, key.file_key(), units, default, key.description))
+                rule = key.rule.short if key.rule is not None else ""
+                rows.append((kind, section, key.file_key(), units, default, rule, key.description))
     return rows
+
+
+def keys_markdown() -> str:
+    """`keys_table` as the Markdown table of `docs/design_files.md`."""
+    lines = [
+        "| kind | section | key | units it takes | default | rule | meaning |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for kind, section, key, units, default, rule, description in keys_table():
+        cells = (kind, f"[{section}]", f"`{key}`", units, default, _cell(rule), _cell(description))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def parameters_markdown() -> str:
+    """`jaxgear.PARAMETERS` as the Markdown table of `docs/parameters.md`."""
+    lines = [
+        "| name | SI unit | rule | design-file key | meaning |",
+        "|---|---|---|---|---|",
+    ]
+    for p in PARAMETERS.values():
+        if p.section:
+            key = next(k for k in PLANETARY_SECTIONS[p.section] if k.name == p.key)
+            where = f"`[{p.section}] {key.file_key()}`"
+        else:
+            where = "the same key in `[sun]`, `[planet]`, `[ring]`"
+        doc = p.description + (" (planet 1's entry where per planet)" if p.per_planet else "")
+        lines.append(f"| `{p.name}` | {p.unit} | {_cell(p.rule.short)} | {where} | {_cell(doc)} |")
+    return "\n".join(lines) + "\n"

@@ -30,6 +30,7 @@ from .._core.checks import concrete_values
 from .._core.custom_types import Array, MeshName, Scalar
 from .._core.program import program
 from .._gears.contact import check_mesh_name
+from .._gears.material import Material
 from .._gears.mesh import cycle_mean, pair_positions, rigid_mesh_stiffness_at
 from .._gears.pair_table import PairTable, pair_table
 from .._gears.planetary import mesh_geometry
@@ -64,14 +65,20 @@ def ring_structural_stiffness(
     return _ring_structural_stiffness(*_ring_inputs(system), angle, rigid_rim, rigid_sleeve, None)
 
 
+def _elastic(material: Material) -> Material:
+    # A stiffness reads the elastic constants only: its programs get the material with a fixed
+    # density, so a design that changes the density alone shares their tables.
+    return eqx.tree_at(lambda m: m.density, material, jnp.ones_like(material.density))
+
+
 def _ring_inputs(system: PlanetarySystem) -> tuple:
     # All the ring's structural stiffness reads of a system.
-    return (system.gears.ring, system.material, system.ring_structure)
+    return (system.gears.ring, _elastic(system.material), system.ring_structure)
 
 
 def _pair_inputs(system: PlanetarySystem) -> tuple:
     # All a mesh's pair table reads of a system.
-    return (system.gears, system.material, system.quadrature_order, system.tooth_model)
+    return (system.gears, _elastic(system.material), system.quadrature_order, system.tooth_model)
 
 
 @program
