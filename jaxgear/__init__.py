@@ -19,7 +19,6 @@ from ._analysis.chunks import host_cores as host_cores
 from ._analysis.coefficients import LoadSharing as LoadSharing
 from ._analysis.coefficients import coefficients as coefficients
 from ._analysis.coefficients import load_sharing as load_sharing
-from ._analysis.coefficients import smooth_max as smooth_max
 from ._analysis.constrained import ConstrainedDesign as ConstrainedDesign
 from ._analysis.design import Calibration as Calibration
 from ._analysis.design import DesignResult as DesignResult
@@ -37,7 +36,6 @@ from ._analysis.ring_response import ring_mesh_stiffness as ring_mesh_stiffness
 from ._analysis.ring_response import ring_stress as ring_stress
 from ._analysis.ring_response import ring_stress_at as ring_stress_at
 from ._analysis.sensitivity import Sensitivity as Sensitivity
-from ._analysis.sensitivity import coefficient_function as coefficient_function
 from ._analysis.sensitivity import finite_difference as finite_difference
 from ._analysis.sensitivity import sensitivity as sensitivity
 from ._analysis.speed import SPEED_OUTPUTS as SPEED_OUTPUTS
@@ -58,8 +56,6 @@ from ._analysis.terms import SleeveStress as SleeveStress
 from ._analysis.terms import Term as Term
 from ._analysis.tolerance import Tolerance as Tolerance
 from ._analysis.tolerance import ToleranceStudy as ToleranceStudy
-from ._analysis.tolerance import draw_tolerances as draw_tolerances
-from ._analysis.tolerance import harrell_davis as harrell_davis
 from ._analysis.tolerance import robust_coefficient as robust_coefficient
 from ._analysis.tolerance import tolerance_study as tolerance_study
 from ._core.cache import enable_compilation_cache as enable_compilation_cache
@@ -68,7 +64,6 @@ from ._core.status import STATUS as STATUS
 from ._dynamics.campbell import Campbell as Campbell
 from ._dynamics.campbell import Crossing as Crossing
 from ._dynamics.campbell import campbell as campbell
-from ._dynamics.campbell import phasing_excites as phasing_excites
 from ._dynamics.grid import fundamental_period as fundamental_period
 from ._dynamics.grid import jump_phases as jump_phases
 from ._dynamics.grid import time_grid as time_grid
@@ -81,44 +76,28 @@ from ._dynamics.model import nominal_mesh_force as nominal_mesh_force
 from ._dynamics.modes import Modes as Modes
 from ._dynamics.modes import modes as modes
 from ._dynamics.periodic import Periodic as Periodic
-from ._dynamics.periodic import spectral_radius as spectral_radius
 from ._dynamics.runge_kutta import StagedTsit5 as StagedTsit5
 from ._dynamics.simulate import simulate as simulate
 from ._dynamics.simulation import Simulation as Simulation
 from ._dynamics.transient import Transient as Transient
 from ._gears.contact import MeshGeometry as MeshGeometry
 from ._gears.cutters import ShaperCutter as ShaperCutter
-from ._gears.cutters import inverse_involute as inverse_involute
-from ._gears.cutters import involute as involute
-from ._gears.cutters import rack_undercut as rack_undercut
 from ._gears.gear import SpurGear as SpurGear
 from ._gears.material import Material as Material
 from ._gears.material import steel as steel
 from ._gears.mesh import pair_stiffness as pair_stiffness
 from ._gears.phasing import mesh_phases as mesh_phases
 from ._gears.planetary import PlanetaryGears as PlanetaryGears
-from ._gears.planetary import contact_radii as contact_radii
 from ._gears.planetary import contact_ratio as contact_ratio
 from ._gears.planetary import mesh_geometry as mesh_geometry
 from ._gears.profile import Fillet as Fillet
 from ._gears.profile import ToothProfile as ToothProfile
 from ._gears.profile import fillet as fillet
 from ._gears.profile import tooth_profile as tooth_profile
-from ._gears.rim import rim_root_compliance as rim_root_compliance
-from ._gears.rim import rim_root_compliances as rim_root_compliances
 from ._gears.tooth import ToothModel as ToothModel
-from ._gears.tooth import hertz_compliance as hertz_compliance
-from ._gears.tooth import sainsot_coefficient as sainsot_coefficient
 from ._gears.tooth import tooth_compliances as tooth_compliances
-from ._ring.beam import RingSection as RingSection
-from ._ring.beam import arc_compliance as arc_compliance
-from ._ring.beam import bolted_ring_compliance as bolted_ring_compliance
-from ._ring.beam import free_ring_response as free_ring_response
-from ._ring.beam import transfer_matrix as transfer_matrix
 from ._ring.stress import RingStress as RingStress
 from ._ring.structure import RingStructure as RingStructure
-from ._ring.structure import ring_sections as ring_sections
-from ._ring.structure import ring_structural_compliance as ring_structural_compliance
 from ._system.budget import BUDGET_PARTS as BUDGET_PARTS
 from ._system.budget import ComplianceBudget as ComplianceBudget
 from ._system.budget import compliance_budget as compliance_budget
@@ -149,6 +128,123 @@ from ._system.stiffness import mesh_stiffness_at as mesh_stiffness_at
 from ._system.stiffness import ring_structural_stiffness as ring_structural_stiffness
 from ._system.stiffness import sleeve_study as sleeve_study
 from ._system.system import PlanetarySystem as PlanetarySystem
+
+__all__ = [
+    "AbstractMethod",
+    "Assumption",
+    "BUDGET_PARTS",
+    "calibrate",
+    "Calibration",
+    "Campbell",
+    "campbell",
+    "carrier_speed",
+    "CentralMember",
+    "Coefficient",
+    "coefficients",
+    "compiler_options",
+    "compliance_budget",
+    "ComplianceBudget",
+    "ConstrainedDesign",
+    "contact_ratio",
+    "ContactMargin",
+    "Crossing",
+    "design_to_toml",
+    "DesignFileError",
+    "DesignResult",
+    "enable_compilation_cache",
+    "ErrorModel",
+    "Fillet",
+    "fillet",
+    "finite_difference",
+    "FrequencyMargin",
+    "fundamental_period",
+    "get_parameter",
+    "host_cores",
+    "HYPOTHESES",
+    "jump_phases",
+    "Limit",
+    "lin_parker_1999",
+    "load_design",
+    "load_sharing",
+    "LoadSharing",
+    "lumped_stage",
+    "LumpedStage",
+    "Material",
+    "mean_mesh_stiffness",
+    "mesh_geometry",
+    "mesh_period",
+    "mesh_phases",
+    "mesh_stiffness",
+    "mesh_stiffness_at",
+    "MeshGeometry",
+    "MeshStiffness",
+    "Modes",
+    "modes",
+    "nominal_mesh_force",
+    "OperatingPoint",
+    "optimise",
+    "OUTPUTS",
+    "override_design",
+    "pair_stiffness",
+    "PAPER_ASSUMPTIONS",
+    "paper_system",
+    "paper_table",
+    "PAPER_TABLE_II",
+    "Parameter",
+    "PARAMETERS",
+    "pareto",
+    "ParetoFront",
+    "Periodic",
+    "PlanetaryGears",
+    "PlanetaryModel",
+    "PlanetarySystem",
+    "PlanetMember",
+    "replace",
+    "RimStress",
+    "ring_deflection",
+    "ring_mesh_stiffness",
+    "ring_stress",
+    "ring_stress_at",
+    "ring_structural_stiffness",
+    "RingDeflection",
+    "RingMeshStiffness",
+    "RingStress",
+    "RingStructure",
+    "robust_coefficient",
+    "RobustCoefficient",
+    "save_design",
+    "Sensitivity",
+    "sensitivity",
+    "ShaperCutter",
+    "simulate",
+    "Simulation",
+    "sleeve_study",
+    "SleeveMass",
+    "SleeveStress",
+    "SleeveStudy",
+    "SPEED_OUTPUTS",
+    "speed_sweep",
+    "SpeedSweep",
+    "SpurGear",
+    "StagedTsit5",
+    "StageDynamics",
+    "STATUS",
+    "steel",
+    "sweep",
+    "SweepTable",
+    "TableII",
+    "Term",
+    "time_grid",
+    "Tolerance",
+    "tolerance_study",
+    "ToleranceStudy",
+    "tooth_compliances",
+    "tooth_profile",
+    "ToothModel",
+    "ToothProfile",
+    "Transient",
+    "__version__",
+]
 
 try:
     __version__ = importlib.metadata.version("jaxgear")

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._gears.planetary import contact_radii
 
 from helpers import assert_close
 
@@ -42,13 +43,13 @@ def test_radii_of_paper_gears(paper):
 
 
 def test_contact_path_ends_on_tip_circles(paper):
-    r1, r2 = jg.contact_radii(
+    r1, r2 = contact_radii(
         paper.gears, "sun", np.array([0.0, float(jg.mesh_geometry(paper.gears, "sun").length)])
     )
     assert float(r2[0]) == pytest.approx(float(paper.gears.planet.tip_radius), rel=1e-12)
     assert float(r1[1]) == pytest.approx(float(paper.gears.sun.tip_radius), rel=1e-12)
     geo = jg.mesh_geometry(paper.gears, "ring")
-    r1, r2 = jg.contact_radii(paper.gears, "ring", np.array([0.0, float(geo.length)]))
+    r1, r2 = contact_radii(paper.gears, "ring", np.array([0.0, float(geo.length)]))
     assert float(r2[0]) == pytest.approx(float(paper.gears.ring.tip_radius), rel=1e-12)
     assert float(r1[1]) == pytest.approx(float(paper.gears.planet.tip_radius), rel=1e-12)
 
@@ -56,7 +57,7 @@ def test_contact_path_ends_on_tip_circles(paper):
 def test_pitch_point_lies_on_pitch_circles(paper):
     for mesh, (i, name) in (("sun", (0, "sun")), ("ring", (0, "planet"))):
         geo = jg.mesh_geometry(paper.gears, mesh)
-        r1, _ = jg.contact_radii(paper.gears, mesh, geo.pitch_position)
+        r1, _ = contact_radii(paper.gears, mesh, geo.pitch_position)
         assert float(r1) == pytest.approx(float(getattr(paper.gears, name).pitch_radius), rel=1e-12)
         del i
 

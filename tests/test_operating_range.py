@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
-from jaxgear._dynamics.campbell import _quadratic_modes
+from jaxgear._dynamics.campbell import _quadratic_modes, phasing_excites
 
 from helpers import assert_close, paper_ring_system, rejects
 
@@ -118,7 +118,7 @@ def test_crossings_lie_on_their_lines(stage, diagram):
     ],
 )
 def test_phasing_rule(order, n, kind, expected):
-    assert jg.phasing_excites(order, n, kind) is expected
+    assert phasing_excites(order, n, kind) is expected
 
 
 @pytest.mark.parametrize(

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._dynamics.periodic import spectral_radius
 
 from helpers import assert_close, paper_ring_system, rejects
 
@@ -60,9 +61,9 @@ def test_floquet_multipliers(periodic):
 
 def test_spectral_radius_estimate():
     a = jnp.array([[0.5, 10.0], [0.0, -0.9]])
-    assert float(jg.spectral_radius(a)) == pytest.approx(0.9, rel=1e-3)
+    assert float(spectral_radius(a)) == pytest.approx(0.9, rel=1e-3)
     rot = 1.2 * jnp.array([[0.0, -1.0], [1.0, 0.0]])
-    assert float(jg.spectral_radius(rot)) == pytest.approx(1.2, rel=1e-3)  # error log(sqrt 2)/2^20
+    assert float(spectral_radius(rot)) == pytest.approx(1.2, rel=1e-3)  # error log(sqrt 2)/2^20
 
 
 @pytest.mark.slow  # the default suite's compiled periodic solve (damping is a leaf, not a shape)

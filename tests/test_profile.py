@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._gears.cutters import rack_undercut
 from jaxgear._gears.mesh import cycle_mean, rigid_mesh_stiffness_at
 
 ALPHA = math.radians(20.0)
@@ -93,9 +94,9 @@ def test_shaper_cut_ring_root_and_form_circle(z, x):
 
 def test_undercut_is_flagged_and_refused():
     # Issue 18 acceptance: z = 12 at zero shift is undercut (standard 20 deg rack: z < 17.1).
-    assert bool(jg.rack_undercut(12, ALPHA)) and bool(jg.rack_undercut(17, ALPHA))
-    assert not bool(jg.rack_undercut(18, ALPHA))
-    assert not bool(jg.rack_undercut(12, ALPHA, profile_shift=0.3))  # 1.0 - 0.3 < 6 sin^2(20 deg)
+    assert bool(rack_undercut(12, ALPHA)) and bool(rack_undercut(17, ALPHA))
+    assert not bool(rack_undercut(18, ALPHA))
+    assert not bool(rack_undercut(12, ALPHA, profile_shift=0.3))  # 1.0 - 0.3 < 6 sin^2(20 deg)
     with pytest.raises(ValueError, match="undercut"):
         _gear(12, fillet_radius_coefficient=0.38)
     assert not bool(jg.fillet(_gear(18, fillet_radius_coefficient=0.38)).undercut)

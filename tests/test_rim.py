@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._gears.rim import rim_root_compliance, rim_root_compliances
 from jaxgear._gears.tooth import _involute_point
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -20,7 +21,7 @@ from tooth_fe import gears  # noqa: E402
 
 RIM = jg.ToothModel("generated", "strain", ring_root="rim")
 FE = {row["gear"]: row for row in json.loads((ROOT / "benchmarks" / "tooth_fe.json").read_text())["results"]}
-_compliances = jax.jit(jg.rim_root_compliances, static_argnums=3)
+_compliances = jax.jit(rim_root_compliances, static_argnums=3)
 
 
 @jax.jit
@@ -75,7 +76,7 @@ def _foundation_of_annulus(gear, radii):
         _, beta, x, h, _ = _involute_point(gear, alpha_c)
         a1 = float(alpha_c - beta)
         lever = -(float(x) - float(h) * math.tan(a1) - rf) / rf
-        out.append(float(jg.rim_root_compliance(c, a1, lever, mat.shear_modulus, gear.face_width)))
+        out.append(float(rim_root_compliance(c, a1, lever, mat.shear_modulus, gear.face_width)))
     return np.array(out)
 
 

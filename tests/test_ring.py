@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._ring.beam import bolted_ring_compliance
+from jaxgear._ring.structure import ring_sections
 
 from helpers import rejects
 
@@ -80,16 +82,16 @@ def test_k_fr_periodic_in_bolt_angle(paper):
 
 @pytest.mark.extended  # ~30 s: the solid ring at mirrored angles
 def test_ring_compliance_mirror_symmetry(paper):
-    rim, sleeve = jg.ring_sections(paper.gears.ring, paper.material, paper.ring_structure)
+    rim, sleeve = ring_sections(paper.gears.ring, paper.material, paper.ring_structure)
     nb = paper.ring_structure.n_bolts
     span = 2 * math.pi / nb
     flip = np.array([1.0, -1.0, -1.0])
     for sec in (rim, sleeve):
         for theta in (0.01, 0.05, 0.1):
-            c = np.asarray(jg.bolted_ring_compliance(sec, nb, theta))
-            cm = np.asarray(jg.bolted_ring_compliance(sec, nb, span - theta))
+            c = np.asarray(bolted_ring_compliance(sec, nb, theta))
+            cm = np.asarray(bolted_ring_compliance(sec, nb, span - theta))
             np.testing.assert_allclose(cm, c * np.outer(flip, flip), atol=1e-10 * np.abs(c).max())
-        mid = np.asarray(jg.bolted_ring_compliance(sec, nb, span / 2))
+        mid = np.asarray(bolted_ring_compliance(sec, nb, span / 2))
         assert abs(mid[0, 1]) < 1e-12 * np.abs(mid).max()
         assert abs(mid[0, 2]) < 1e-12 * np.abs(mid).max()
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._analysis.sensitivity import coefficient_function
 from jaxgear._core.status import status_codes
 
 from helpers import paper_ring_system
@@ -47,7 +48,7 @@ def test_no_silent_nan_over_two_thousand_random_designs():
     hi = np.array([RANGES[n][1] for n in names])
     u = np.random.default_rng(17).random((2000, len(names)))
     values = lo + (hi - lo) * u
-    f = jg.coefficient_function(system, names, OUTPUTS, **SETTINGS)
+    f = coefficient_function(system, names, OUTPUTS, **SETTINGS)
     batch = jax.jit(jax.vmap(f))
     coefs, codes = [], []
     for chunk in np.split(values, 20):
@@ -72,6 +73,7 @@ import json
 import numpy as np
 import jaxgear as jg
 from jaxgear._core.status import status_codes
+from jaxgear._analysis.sensitivity import coefficient_function
 names = ("external", "internal", "mean_based_external", "mean_based_internal")
 light = dict(steps_per_period=64, saves_per_period=8)
 out = {}

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
+from jaxgear._gears.tooth import hertz_compliance, sainsot_coefficient
 
 from helpers import paper_ring_system
 
@@ -31,12 +32,12 @@ TABLE_C = {
 def test_sainsot_polynomials_match_table(theta_f, h_f):
     for name, (a, b, c, d, e, f) in TABLE_C.items():
         expected = a / theta_f**2 + b * h_f**2 + c * h_f / theta_f + d / theta_f + e * h_f + f
-        assert float(jg.sainsot_coefficient(name, theta_f, h_f)) == pytest.approx(expected, rel=1e-13)
+        assert float(sainsot_coefficient(name, theta_f, h_f)) == pytest.approx(expected, rel=1e-13)
 
 
 def test_hertz_closed_form(paper):
     e, nu, b = 206e9, 0.3, 88e-3
-    assert float(1 / jg.hertz_compliance(paper.material, b)) == pytest.approx(
+    assert float(1 / hertz_compliance(paper.material, b)) == pytest.approx(
         math.pi * e * b / (4 * (1 - nu**2)), rel=1e-13
     )
 

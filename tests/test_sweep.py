@@ -14,6 +14,7 @@ import pytest
 import jaxgear as jg
 from jaxgear._analysis.chunks import default_chunk
 from jaxgear._analysis.evaluate import varying_tables
+from jaxgear._analysis.sensitivity import coefficient_function
 from jaxgear._system.stiffness import TABLE_PARTS, stiffness_tables
 
 from helpers import paper_ring_system
@@ -30,9 +31,7 @@ def table():
 def test_vmap_sweep_equals_loop(table):
     s = paper_ring_system()
     f = jax.jit(
-        jg.coefficient_function(
-            s, ["sleeve_thickness"], ["external", "internal"], method="periodic", **SETTINGS
-        )
+        coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], method="periodic", **SETTINGS)
     )
     loop = np.array([np.asarray(f(jnp.array([t]))[0]) for t in THICKNESSES])
     assert table.coefficients.shape == (32, 2) and np.all(table.ok)

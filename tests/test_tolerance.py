@@ -8,7 +8,7 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import cli
-from jaxgear._analysis.tolerance import _settings, draw_tolerances, evaluate_draws
+from jaxgear._analysis.tolerance import _settings, draw_tolerances, evaluate_draws, harrell_davis
 
 from helpers import assert_close, paper_ring_system, rejects
 
@@ -62,7 +62,7 @@ def test_same_key_same_numbers(system):
 def test_draws_follow_their_distributions(system):
     # No solve: the sampled fields themselves (10 000 draws).
     tol = (jg.Tolerance.uniform("pin_radial", 10e-6), jg.Tolerance.normal("tooth_thickness_error", 4e-6))
-    drawn = jg.draw_tolerances(system, tol, 10_000, jax.random.key(1))
+    drawn = draw_tolerances(system, tol, 10_000, jax.random.key(1))
     pin, thick = np.asarray(drawn["pin_radial"]), np.asarray(drawn["tooth_thickness_error"])
     assert pin.shape == thick.shape == (10_000, 3)
     assert np.all(np.abs(pin) <= 10e-6) and abs(pin.std() / (10e-6 / np.sqrt(3)) - 1) < 0.02
@@ -161,7 +161,7 @@ def test_robust_quantile_gradient_matches_finite_differences(system):
             **SETTINGS,
         )  # the default outputs: the same compiled chunk as the tests above
         internal = study.samples[:, study.outputs.index("internal")]
-        return float(jg.harrell_davis(jax.numpy.asarray(internal), 0.95))
+        return float(harrell_davis(jax.numpy.asarray(internal), 0.95))
 
     t0, h = 6e-3, 6e-7
     grad = float(jax.jacfwd(p95)(t0))
