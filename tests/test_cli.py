@@ -186,3 +186,23 @@ def test_design_command_is_the_constrained_optimiser(tmp_path, capsys):
         assert cli.main(["design", *bad, "--out", str(out)]) == 2
         assert not out.exists()
     assert "--vary 'thickness=3:18' is invalid" in capsys.readouterr().err
+
+
+def test_each_command_lists_only_the_options_it_takes(capsys):
+    # `jaxgear modes --help` lists the general options alone; a design option is refused there
+    # and listed by `design`.
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["modes", "--help"])
+    assert exit_.value.code == 0
+    text = capsys.readouterr().out
+    assert "--design" in text and "--set" in text and "--json" in text
+    for flag in ("--vary", "--robust", "--front", "--points", "--rpm", "--steps-per-period", "--n "):
+        assert flag not in text, flag
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["modes", "--vary", "sleeve_thickness_mm=3:18"])
+    assert exit_.value.code == 2
+    assert "unrecognized arguments: --vary" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["design", "--help"])
+    text = capsys.readouterr().out
+    assert all(flag in text for flag in ("--vary", "--robust", "--front", "--steps-per-period"))
