@@ -442,8 +442,9 @@ def _sweep(system, out: _Output, points: int, steps: int, saves: int) -> dict:
     import numpy as np
 
     import jaxgear as jg
+    from jaxgear._system.ranges import sleeve_range
 
-    t = np.linspace(3e-3, 18e-3, points)
+    t = np.linspace(*sleeve_range(system), points)
     _progress(f"sweep of {points} sleeve thicknesses")
     table = jg.sweep(system, sleeve_thickness=t, chunk_size=8, steps_per_period=steps, saves_per_period=saves)
     print("Load-sharing coefficients (max-based, periodic steady state) against sleeve thickness")
@@ -542,8 +543,9 @@ def _optimise(system, out: _Output, args) -> dict:
     import numpy as np
 
     import jaxgear as jg
+    from jaxgear._system.ranges import sleeve_range
 
-    lo, hi = (_mm_to_m(b) for b in args.bounds)
+    lo, hi = sleeve_range(system) if args.bounds is None else (_mm_to_m(b) for b in args.bounds)
     k_min = None
     if args.min_stiffness_at is not None:
         k_min = float(jg.ring_mesh_stiffness(system, "sleeve_thickness", _mm_to_m(args.min_stiffness_at)))
@@ -579,10 +581,12 @@ def _optimise(system, out: _Output, args) -> dict:
     }
 
 
-def _variables(specs: list[str]) -> dict:
+def _variables(specs: list[str], system) -> dict:
     from jaxgear._system.design_file import parameter_value
+    from jaxgear._system.ranges import sleeve_range
 
-    specs = specs or ["sleeve_thickness_mm=3:18", "sleeve_height_mm=40:100"]
+    if not specs:  # the sleeve's thickness over its default range and its height over 40-100 mm
+        return {"sleeve_thickness": sleeve_range(system), "sleeve_height": (40e-3, 100e-3)}
     variables = {}
     for spec in specs:
         key, sep, span = spec.partition("=")
@@ -670,7 +674,7 @@ def _design(system, out: _Output, args) -> dict:
     import jaxgear as jg
     from jaxgear import plots
 
-    variables = _variables(args.vary)
+    variables = _variables(args.vary, system)
     objective, constraints = _design_problem(system, args)
     if args.front is not None and args.front < 3:
         raise ValueError(f"--front {args.front} is invalid: a front needs >= 3 points")
@@ -911,9 +915,9 @@ def _options(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
             "--bounds",
             type=float,
             nargs=2,
-            default=d((3.0, 18.0)),
+            default=d(None),
             metavar=("MIN", "MAX"),
-            help="sleeve-thickness bounds in mm (optimise)",
+            help="sleeve-thickness bounds in mm (default: 3-18 mm, up to the stage's rim thickness)",
         )
     flag = "--min-stiffness-at"
     if flag in flags:
@@ -948,8 +952,9 @@ def _options(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
             action="append",
             default=d([]),
             metavar="NAME=MIN:MAX",
-            help="design: a variable and its bounds, a parameter name (SI) or a length with _mm, e.g. "
-            "sleeve_thickness_mm=3:18 (repeatable; default sleeve_thickness_mm=3:18 and sleeve_height_mm=40:100)",
+            help="design: a variable and its bounds, a parameter name in SI or with a unit suffix, e.g. "
+            "sleeve_thickness_mm=3:18 (repeatable; default: the sleeve thickness over 3-18 mm, up to the rim's "
+            "thickness, and sleeve_height_mm=40:100)",
         )
     flag = "--objective"
     if flag in flags:

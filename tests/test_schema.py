@@ -133,7 +133,7 @@ def test_the_command_line_set_is_override_design():
     args = argparse.Namespace(set=[f"{key}={text}"], sleeve_thickness=None, ring_model=None)
     args.command, args.design = "stiffness", None
     assert _leaves_equal(cli._system(args), jg.replace(PAPER, planet_bearing_stiffness=5e7))
-    assert cli._variables(["sleeve_thickness_mm=3:18", "pin_tangential_um=0:50"]) == {
+    assert cli._variables(["sleeve_thickness_mm=3:18", "pin_tangential_um=0:50"], PAPER) == {
         "sleeve_thickness": (3e-3, 18e-3),
         "pin_tangential": (0.0, 50e-6),
     }

@@ -222,3 +222,36 @@ def test_grid_of_two_parameters_and_errors():
         jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], workers=0)
     with pytest.raises(ValueError, match=r"outputs: 'worst'"):
         jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], outputs=["worst"])
+
+
+def _thin_rim_stage():
+    # The paper's stage (its in-plane ring model) with a 12 mm rim: sleeves of 12 mm and less fit.
+    s = paper_ring_system()
+    root = float(s.gears.ring.root_radius)
+    return jg.replace(s, ring_rim_outer_radius=root + 12e-3)
+
+
+def test_designs_the_stage_refuses_are_marked_with_its_rule():
+    # A sleeve thicker than this stage's 12 mm rim passes its own rule (> 0) but breaks the
+    # stage's: the row is STATUS.invalid_input with the rim rule's message, not a NaN from the
+    # solve; a sleeve as thick as the rim up to rounding is a valid design.
+    s = _thin_rim_stage()
+    h = float(s.gears.ring.rim_radius - s.gears.ring.root_radius)
+    values = np.array([6e-3, 12e-3, 12.5e-3, 16e-3])
+    assert abs(h - 12e-3) < 1e-15 and h != 12e-3  # the rim's thickness as computed, within rounding
+    t = jg.sweep(s, sleeve_thickness=values, chunk_size=4, **SETTINGS)
+    assert list(t.status_codes) == [0, 0, 4, 4]
+    assert "must not exceed the rim thickness" in t.messages[2] and "0.0125" in t.messages[2]
+    assert np.all(np.isfinite(t.coefficients[:2])) and np.all(np.isnan(t.coefficients[2:]))
+
+
+def test_default_study_ranges_follow_the_stage():
+    from jaxgear._system.ranges import PAPER_SLEEVE_RANGE, sleeve_range, sleeve_thicknesses
+
+    assert sleeve_range(jg.paper_system()) == PAPER_SLEEVE_RANGE == (3e-3, 18e-3)
+    s = _thin_rim_stage()
+    lo, hi = sleeve_range(s)
+    assert lo == 3e-3 and abs(hi - 12e-3) < 1e-15
+    assert sleeve_thicknesses(s) == (3e-3, 6e-3, 9e-3, 12e-3)
+    study = jg.sleeve_study(s, n=16)
+    np.testing.assert_array_equal(np.asarray(study.thickness), [3e-3, 6e-3, 9e-3, 12e-3])

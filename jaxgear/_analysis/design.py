@@ -34,6 +34,7 @@ import optax
 from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
+from .._system.ranges import sleeve_range
 from .._system.registry import check_value, get_parameter, replace_value
 from .._system.system import PlanetarySystem
 from .constrained import ConstrainedDesign, lbfgs_init, lbfgs_update, optimise_design
@@ -118,7 +119,7 @@ def optimise(
     system: PlanetarySystem,
     *,
     param: str = "sleeve_thickness",
-    bounds=(3e-3, 18e-3),
+    bounds=None,
     output: str = "internal",
     speeds=None,
     min_stiffness=None,
@@ -140,7 +141,8 @@ def optimise(
 
     **Arguments:**
 
-    - `param` (default the sleeve thickness, m) and its `bounds`.
+    - `param` (default the sleeve thickness, m) and its `bounds` (default, for the sleeve
+      thickness: the paper's 3-18 mm up to the stage's rim thickness).
     - `output` (a `LoadSharing` coefficient name).
     - `speeds` (rad/s; default the system's own).
     - `min_stiffness` (N/m, or None for no constraint).
@@ -185,6 +187,10 @@ def optimise(
         raise ValueError("objective= and constraints= need variables={name: (lower, upper)}.")
     penalty = 100.0 if penalty is None else penalty
     check_names((param,), (output,))
+    if bounds is None:
+        if param != "sleeve_thickness":
+            raise ValueError(f"bounds=None is invalid for param={param!r}: give (lower, upper) in SI units.")
+        bounds = sleeve_range(system)
     lo, hi = float(bounds[0]), float(bounds[1])
     check_value(param, lo)
     if not hi > lo:

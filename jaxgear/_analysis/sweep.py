@@ -51,7 +51,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from .._core.program import Chain, program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
-from .._system.registry import PARAMETERS, check_value, get_parameter
+from .._system.registry import PARAMETERS, check_value, get_parameter, replace_values, validate
 from .._system.system import PlanetarySystem
 from .chunks import CHUNK_SIZES, check_workers, default_chunk, fill_rows
 from .evaluate import check_names, design_tables, evaluate, join_tables, split_tables, varying_tables
@@ -272,6 +272,16 @@ def sweep(
             except ValueError as err:
                 messages[i] = (messages[i] + "; " if messages[i] else "") + str(err)
                 compute[i, j] = base
+    # A design whose values each pass their rule may still break the stage's own checks (a
+    # sleeve thicker than the rim): each is built and checked, only the parts it changes.
+    for i in range(n_designs):
+        if not messages[i]:
+            try:
+                validate(replace_values(system, params, grid[i]), like=system)
+            except ValueError as err:
+                messages[i] = str(err)
+        if messages[i]:
+            compute[i] = [float(np.asarray(get_parameter(system, name))) for name in params]
 
     n_dev = len(devices)
     _, count = process_layout()

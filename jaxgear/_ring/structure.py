@@ -145,12 +145,16 @@ class RingStructure(eqx.Module):
 
 
 def check_sleeve_fits(ring_gear: SpurGear, structure: RingStructure) -> None:
-    """ValueError unless $0 < t \\le h_r$: the sleeve is a wall of the rim's outer cylinder."""
+    """ValueError unless $0 < t \\le h_r$: the sleeve is a wall of the rim's outer cylinder.
+
+    A thickness equal to $h_r$ up to rounding (a few float64 ulps) is $h_r$: a sleeve as thick as
+    the rim is allowed, however the two were computed.
+    """
     t = concrete_values(structure.sleeve_thickness)
     h = concrete_values(ring_gear.rim_radius - ring_gear.root_radius)
     if t is None or h is None:
         return
-    if np.any(t > h):
+    if np.any((t > h) & ~np.isclose(t, h, rtol=8 * np.finfo(float).eps, atol=0.0)):
         raise ValueError(
             f"sleeve_thickness={float(t):.6g} m is invalid: it must not exceed the rim thickness "
             f"h_r = rim_radius - root_radius = {float(h):.6g} m (the sleeve shares the rim's outer "

@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -197,10 +198,11 @@ def replace(system: PlanetarySystem, **values) -> PlanetarySystem:
             # Under jit / vmap / grad the same rule is a runtime check (`eqx.error_if`).
             values[name] = traced_check(name, value, entry.rule)
             concrete = False
+    original = system
     for name, value in values.items():
         system = replace_value(system, name, value)
     if concrete:
-        validate(system)
+        validate(system, like=original)
     return system
 
 
@@ -231,15 +233,30 @@ def check_value(name: str, value) -> None:
     check_rule(name, value, parameter(name).rule)
 
 
-def validate(system: PlanetarySystem) -> None:
-    """Re-run the construction checks of every module in `system` (concrete values); ValueError if any fails."""
+def validate(system: PlanetarySystem, like: PlanetarySystem | None = None) -> None:
+    """Re-run the construction checks of every module in `system` (concrete values); ValueError if any fails.
 
-    def walk(node):
+    With `like`, a system already known to be valid, a part whose leaves are the same
+    objects as `like`'s (what `eqx.tree_at` leaves alone) is not checked again: after a
+    change of the sleeve thickness only the ring structure and the system are.
+    """
+
+    def same(node, old) -> bool:
+        if old is None:
+            return False
+        a, tree_a = jax.tree_util.tree_flatten(node)
+        b, tree_b = jax.tree_util.tree_flatten(old)
+        return tree_a == tree_b and all(x is y for x, y in zip(a, b))
+
+    def walk(node, old):
         if isinstance(node, eqx.Module):
+            if same(node, old):
+                return
             for field in dataclasses.fields(node):
-                walk(getattr(node, field.name))
+                child = getattr(old, field.name, None) if type(old) is type(node) else None
+                walk(getattr(node, field.name), child)
             check = getattr(type(node), "__check_init__", None)
             if check is not None:
                 check(node)
 
-    walk(system)
+    walk(system, like)

@@ -35,6 +35,7 @@ from .._gears.mesh import cycle_mean, pair_positions, rigid_mesh_stiffness_at
 from .._gears.pair_table import PairTable, pair_table
 from .._gears.planetary import mesh_geometry
 from .._ring.structure import element_scale, ring_structural_compliance
+from .ranges import sleeve_thicknesses
 from .system import PlanetarySystem
 
 RING_DEGREE = 24  # Chebyshev degree of K_fr over one bolt span (the dynamics' ring table)
@@ -342,14 +343,18 @@ def _with_sleeve_thickness(system: PlanetarySystem, t) -> PlanetarySystem:
 
 def sleeve_study(
     system: PlanetarySystem,
-    thicknesses=(3e-3, 6e-3, 9e-3, 12e-3, 15e-3, 18e-3),
+    thicknesses=None,
     n: int = 200,
     bolt_angle=None,
 ) -> SleeveStudy:
     """Ring–planet mesh stiffness for several sleeve thicknesses (paper Fig. 7, t = 3…18 mm).
 
-    `bolt_angle` defaults to mid-span between two bolts ($\\pi/n_b$).
+    `thicknesses` (m) default to the paper's 3, 6, ..., 18 mm, those up to the stage's rim
+    thickness (`jaxgear/_system/ranges.py`); `bolt_angle` defaults to mid-span between two
+    bolts ($\\pi/n_b$).
     """
+    if thicknesses is None:
+        thicknesses = sleeve_thicknesses(system)
     thicknesses = jnp.asarray(thicknesses, dtype=jnp.result_type(float))
     if bolt_angle is None:
         bolt_angle = jnp.pi / system.ring_structure.n_bolts
