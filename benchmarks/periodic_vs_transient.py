@@ -1,4 +1,4 @@
-"""Periodic shooting against the transient march, scipy and a hand-written loop (issue 5).
+"""Periodic shooting against the transient march, scipy and a hand-written loop.
 
 Run: `.venv/bin/python benchmarks/periodic_vs_transient.py [--json out.json]`
 
@@ -77,7 +77,7 @@ def main():
 
     s = jg.paper_system()
     tf = jg.fundamental_period(s)
-    fine = jg.load_sharing(s, method="periodic", steps_per_period=256)
+    fine = jg.load_sharing(s, method=jg.Periodic(steps_per_period=256))
     per, per_compile, per_time = timed(lambda: jg.load_sharing(s, method="periodic"), args.repeats)
     disc = error(per, fine)
     print(
@@ -89,7 +89,9 @@ def main():
     rows = []
     equal = within = None
     for k in range(1, args.max_fundamental_periods + 1):
-        ls, _, t = timed(lambda k=k: jg.load_sharing(s, transient_periods=k * tf), max(1, args.repeats // 2))
+        ls, _, t = timed(
+            lambda k=k: jg.load_sharing(s, method=jg.Transient(periods=k * tf)), max(1, args.repeats // 2)
+        )
         e = error(ls, ref)
         rows.append({"transient_periods": k * tf, "seconds": t, "error": e})
         print(f"transient {k * tf:4d} + {tf} periods: {t * 1e3:6.0f} ms, error {e:.2e}")
@@ -109,8 +111,10 @@ def main():
         tp = equal["transient_periods"]
         runs = {
             "periodic": lambda: jg.load_sharing(s, method="periodic"),
-            "transient_staged_tsit5": lambda: jg.load_sharing(s, transient_periods=tp),
-            "transient_tsit5": lambda: jg.load_sharing(s, transient_periods=tp, solver=diffrax.Tsit5()),
+            "transient_staged_tsit5": lambda: jg.load_sharing(s, method=jg.Transient(periods=tp)),
+            "transient_tsit5": lambda: jg.load_sharing(
+                s, method=jg.Transient(periods=tp, solver=diffrax.Tsit5())
+            ),
         }
         for fn in runs.values():
             jax.block_until_ready(fn())

@@ -41,7 +41,7 @@ TOLERANCES = (
     jg.Tolerance.normal("tooth_thickness_error", 5e-6),
 )
 VARIABLES = {"sleeve_thickness": (3e-3, 18e-3), "sleeve_height": (40e-3, 100e-3)}
-SETTINGS = dict(steps_per_period=64, saves_per_period=8)
+SETTINGS = dict(method=jg.Periodic(steps_per_period=64, saves_per_period=8))
 
 
 def main():

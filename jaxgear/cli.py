@@ -446,7 +446,8 @@ def _sweep(system, out: _Output, points: int, steps: int, saves: int) -> dict:
 
     t = np.linspace(*sleeve_range(system), points)
     _progress(f"sweep of {points} sleeve thicknesses")
-    table = jg.sweep(system, sleeve_thickness=t, chunk_size=8, steps_per_period=steps, saves_per_period=saves)
+    method = jg.Periodic(steps_per_period=steps, saves_per_period=saves)
+    table = jg.sweep(system, sleeve_thickness=t, chunk_size=8, method=method)
     print("Load-sharing coefficients (max-based, periodic steady state) against sleeve thickness")
     print(f"{'t (mm)':>7}{'external':>10}{'internal':>10}{'status':>8}")
     for i in range(len(t)):
@@ -550,7 +551,9 @@ def _optimise(system, out: _Output, args) -> dict:
     if args.min_stiffness_at is not None:
         k_min = float(jg.ring_mesh_stiffness(system, "sleeve_thickness", _mm_to_m(args.min_stiffness_at)))
     _progress(f"optimise the sleeve thickness in [{lo * 1e3:g}, {hi * 1e3:g}] mm, {args.steps} steps")
-    settings = dict(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
+    settings = dict(
+        method=jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
+    )
     res = jg.optimise(system, bounds=(lo, hi), min_stiffness=k_min, steps=args.steps, **settings)
     assert isinstance(res, jg.DesignResult)  # the one-variable form
     if not bool(res.status == jg.STATUS.successful):
@@ -686,7 +689,9 @@ def _design(system, out: _Output, args) -> dict:
         raise ValueError(
             f"--starts {args.starts} --max-evaluations {args.max_evaluations} is invalid: both must be >= 1"
         )
-    settings = dict(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
+    settings = dict(
+        method=jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
+    )
     solve = dict(starts=args.starts, max_evaluations=args.max_evaluations, **settings)
     names = ", ".join(f"{p} in [{lo:g}, {hi:g}]" for p, (lo, hi) in variables.items())
     _progress(f"design: minimise {objective.name} over {names} (SI), {len(constraints)} limit(s)")
@@ -767,8 +772,7 @@ def _tolerance(system, out: _Output, args) -> dict:
         tolerances,
         args.samples,
         jax.random.key(args.seed),
-        steps_per_period=args.steps_per_period,
-        saves_per_period=args.saves_per_period,
+        method=jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period),
         progress=True,
     )
     print("Load-sharing coefficients over the tolerances (Monte Carlo)")

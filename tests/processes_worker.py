@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 import jaxgear as jg  # noqa: E402
 from jaxgear._core.status import status_codes  # noqa: E402
 
-SETTINGS = dict(steps_per_period=64, saves_per_period=8)
+SETTINGS = dict(method=jg.Periodic(steps_per_period=64, saves_per_period=8))
 THICKNESSES = [3e-3, 6e-3, -1e-3, *(9e-3 + 0.5e-3 * i for i in range(15))]
 TOLERANCES = (jg.Tolerance.uniform("pin_tangential", 20e-6),)
 

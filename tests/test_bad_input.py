@@ -309,7 +309,7 @@ CATALOGUE = [
     Case(
         "adjoint",
         "an unknown adjoint",
-        lambda: jg.load_sharing(paper_ring_system(), adjoint="backward"),
+        lambda: jg.load_sharing(paper_ring_system(), method=jg.Periodic(adjoint="backward")),
         r"adjoint='backward' is invalid",
     ),
     Case(

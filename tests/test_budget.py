@@ -1,4 +1,4 @@
-"""The compliance budget of a planet's load path (issue 13, item 5)."""
+"""The compliance budget of a planet's load path."""
 
 import equinox as eqx
 import jax
@@ -35,7 +35,7 @@ def test_parts_are_their_sources(system):
     mid = np.pi / 24
     assert_close(c["ring_structure"], 1 / float(jg.ring_structural_stiffness(system, mid)), rtol=1e-12)
     assert_close(c["sun_mesh_teeth"], 1 / float(jg.mean_mesh_stiffness(system, "sun")), rtol=1e-12)
-    # The bearing dominates the paper stage's path at t = 6 mm (the issue's finding).
+    # The bearing dominates the paper stage's path at t = 6 mm.
     assert 0.5 < b.as_dict()["planet_bearing"] < 0.7
 
 

@@ -248,7 +248,7 @@ def test_bad_design_problems_are_rejected(system, call, match, name, value):
         call(system)
 
 
-SETTINGS = dict(steps_per_period=64, saves_per_period=8)
+SETTINGS = dict(method=jg.Periodic(steps_per_period=64, saves_per_period=8))
 
 
 @pytest.mark.slow  # ~25 s for the design (35 forward-mode solves), ~15 s for the grid

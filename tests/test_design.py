@@ -1,4 +1,4 @@
-"""optax design optimisation and calibration (issue 5)."""
+"""optax design optimisation and calibration."""
 
 import json
 
@@ -10,7 +10,9 @@ from jaxgear import cli
 
 from helpers import paper_ring_system
 
-SETTINGS = dict(steps_per_period=64, saves_per_period=8)  # the same objective for optimiser and sweep
+SETTINGS = dict(
+    method=jg.Periodic(steps_per_period=64, saves_per_period=8)
+)  # the same objective for optimiser and sweep
 
 
 @pytest.mark.slow  # ~100 s on 2 cores: 25 forward-mode steps + a 31-point sweep
@@ -33,7 +35,7 @@ def test_optimiser_matches_brute_force_sweep():
     assert res.violation < 1e-3  # penalty 100 on the squared relative violation
     assert bool(res.status == jg.STATUS.successful)
     # The objective at the optimum is the swept coefficient there (same settings).
-    ref = jg.load_sharing(jg.replace(s, sleeve_thickness=res.value), method="periodic", **SETTINGS)
+    ref = jg.load_sharing(jg.replace(s, sleeve_thickness=res.value), **SETTINGS)
     assert res.objective == pytest.approx(float(ref.internal), rel=1e-10)
 
 
@@ -44,7 +46,7 @@ def test_calibration_recovers_a_known_error(monkeypatch):
 
     s = paper_ring_system()
     truth = jg.replace(s, pin_tangential=45e-6)
-    ls = jg.load_sharing(truth, method="periodic", **SETTINGS)
+    ls = jg.load_sharing(truth, **SETTINGS)
     targets = {"external": float(ls.external), "internal": float(ls.internal)}
     traced = []
     real = design._misfit

@@ -288,7 +288,7 @@ def test_failed_solve_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
 
 def test_docs_list_every_key():
     text = (pathlib.Path(__file__).resolve().parent.parent / "docs" / "design_files.md").read_text()
-    for kind, section, key, units, default, description in df.keys_table():
+    for kind, section, key, units, default, rule, description in df.keys_table():
         assert f"| {kind} | [{section}] | `{key}` |" in text, (kind, section, key)
 
 

@@ -62,8 +62,8 @@ def test_grid_converged():
     # Doubling the steps per mesh period moves the coefficients by < 1e-8
     # (on the periodic orbit, so no transient enters the comparison).
     s = paper_ring_system()
-    a = jg.load_sharing(s, method="periodic", steps_per_period=128)
-    b = jg.load_sharing(s, method="periodic", steps_per_period=256)
+    a = jg.load_sharing(s, method=jg.Periodic(steps_per_period=128))
+    b = jg.load_sharing(s, method=jg.Periodic(steps_per_period=256))
     assert_close(a.external, b.external, atol=1e-8)
     assert_close(a.internal, b.internal, atol=1e-8)
 
@@ -73,7 +73,7 @@ def test_matches_scipy_dop853():
     # Same vector field, same y0, 27 mesh periods from rest; scipy restarts at
     # every stiffness jump (the RHS is discontinuous there).
     s = paper_ring_system()
-    sim = jg.simulate(s, method=jg.Transient(periods=0), steps_per_period=256)
+    sim = jg.simulate(s, method=jg.Transient(periods=0, steps_per_period=256))
     model = sim.model
     f = jax.jit(lambda t, y: model.vector_field(t, y))
     rhs = lambda t, y: np.asarray(f(t, jnp.asarray(y)))  # noqa: E731
@@ -141,7 +141,7 @@ def test_gradient_with_respect_to_sleeve_thickness():
     _, tangent = jax.jvp(
         lambda t: (
             jg.load_sharing(
-                paper_ring_system(sleeve_thickness=t), method=jg.Transient(periods=54), adjoint="forward"
+                paper_ring_system(sleeve_thickness=t), method=jg.Transient(periods=54, adjoint="forward")
             ).internal
         ),
         (6e-3,),

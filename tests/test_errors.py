@@ -261,7 +261,7 @@ def test_run_outs_are_member_displacements_seen_through_the_mesh_rows():
 
 
 def test_table_ii_hypotheses_set_the_stated_errors():
-    # jaxgear.paper_table's error hypotheses (issue 14 item 4): each is the stated error
+    # jaxgear.paper_table's error hypotheses: each is the stated error
     # pattern times the one fitted amplitude, nothing else.
     from jaxgear._analysis.paper_table import hypothesis_system
 
@@ -297,7 +297,9 @@ def test_ring_run_out_excites_once_per_carrier_turn_in_each_planet_in_turn():
     s = paper_ring_system(errors=errors(ring_eccentricity=5e-6))
     s0 = paper_ring_system(errors=errors())
     assert jg.fundamental_period(s) == 162 and jg.fundamental_period(s0) == 27
-    sims = [jg.simulate(x, periods=162, saves_per_period=8, fundamental=162) for x in (s, s0)]
+    sims = [
+        jg.simulate(x, method=jg.Periodic(saves_per_period=8), periods=162, fundamental=162) for x in (s, s0)
+    ]
     assert all(bool(x.status == jg.STATUS.successful) for x in sims)
     f = np.asarray(sims[0].mesh_forces_ring) - np.asarray(sims[1].mesh_forces_ring)
     spectrum = np.fft.rfft(f - f.mean(axis=0), axis=0)[1:81]  # 1 to 80 cycles per carrier turn

@@ -1,4 +1,4 @@
-"""The 3-D finite-element reference of the ring structure (`jaxgear.fe`, issue 13; docs/validation.md G)."""
+"""The 3-D finite-element reference of the ring structure (`jaxgear.fe`; docs/validation.md G)."""
 
 import dataclasses
 

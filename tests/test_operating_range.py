@@ -1,4 +1,4 @@
-"""The operating range (issue 14 item 3): Campbell diagram and speed sweep, docs/validation.md J."""
+"""The operating range: Campbell diagram and speed sweep, docs/validation.md J."""
 
 import math
 

@@ -19,7 +19,7 @@ def periodic():
 
 def test_periodic_equals_long_transient(periodic):
     # The default transient (216 mesh periods, slowest mode down to 1.6e-6)
-    # against the orbit itself: every coefficient within 1e-7 (issue 5), and
+    # against the orbit itself: every coefficient within 1e-7, and
     # the transient has died, so the window is the same periodic orbit.
     transient = jg.load_sharing(paper_ring_system(), method="transient")
     for name in COEFFICIENTS:
@@ -36,7 +36,7 @@ def test_periodic_equals_long_transient(periodic):
 def test_orbit_is_periodic():
     # Shooting over two fundamental periods (54 mesh periods) finds the same
     # orbit: its second period repeats its first.
-    sim = jg.simulate(paper_ring_system(), method="periodic", periods=54, saves_per_period=8)
+    sim = jg.simulate(paper_ring_system(), method=jg.Periodic(saves_per_period=8), periods=54)
     half = sim.ys.shape[0] // 2
     assert float(sim.window[1]) == 54.0
     ys = np.asarray(sim.ys)
@@ -88,7 +88,7 @@ def test_method_is_checked():
     with rejects(r"method='shoot'.*'transient' or 'periodic'", "method", "shoot"):
         jg.simulate(paper_ring_system(), method="shoot")
     with rejects(r"adjoint='sideways'", "adjoint", "sideways"):
-        jg.simulate(paper_ring_system(), adjoint="sideways")
+        jg.simulate(paper_ring_system(), method=jg.Periodic(adjoint="sideways"))
 
 
 @pytest.mark.extended  # ~170 s on 2 cores: Newton shooting compile + a 500-period transient
@@ -97,8 +97,8 @@ def test_newton_shooting_with_tooth_separation():
     # periodically. Newton shooting on the nonlinear map equals a 500-period
     # transient with the same contact-loss law.
     s = paper_ring_system(input_torque=100.0)
-    p = jg.load_sharing(s, method="periodic", tooth_separation=True, saves_per_period=16)
-    t = jg.load_sharing(s, method=jg.Transient(periods=500), tooth_separation=True, saves_per_period=16)
+    p = jg.load_sharing(s, method=jg.Periodic(tooth_separation=True, saves_per_period=16))
+    t = jg.load_sharing(s, method=jg.Transient(periods=500, tooth_separation=True, saves_per_period=16))
     assert bool(p.contact_lost) and bool(p.status == jg.STATUS.successful)
     # At some instants every ring mesh is open: no sharing ratio exists there,
     # those instants are counted and left out (not a silent NaN).
@@ -122,8 +122,8 @@ def test_periodic_without_planet_symmetry_equals_transient():
     from jaxgear._dynamics.symmetry import cyclic_symmetric
 
     assert not cyclic_symmetric(s.gears, s.ring_structure.n_bolts) and jg.fundamental_period(s) == 81
-    periodic = jg.load_sharing(s, method="periodic", saves_per_period=16)
-    transient = jg.load_sharing(s, method=jg.Transient(periods=324), saves_per_period=16)
+    periodic = jg.load_sharing(s, method=jg.Periodic(saves_per_period=16))
+    transient = jg.load_sharing(s, method=jg.Transient(periods=324, saves_per_period=16))
     assert bool(periodic.status == jg.STATUS.successful)
     for name in COEFFICIENTS:
         assert_close(getattr(periodic, name), getattr(transient, name), atol=1e-7, name=name)
@@ -148,11 +148,10 @@ def test_periodic_with_other_solvers():
 
     s = paper_ring_system()
     # base: the default suite's compiled solve (test_periodic_equals_long_transient).
-    kw = dict(method="periodic")
-    base = jg.load_sharing(s, **kw)
-    tsit5 = jg.load_sharing(s, solver=diffrax.Tsit5(), **kw)
-    whole = jg.load_sharing(s, steps_per_period=130, **kw)
-    evaluated = jg.load_sharing(s, steps_per_period=130, solver=TableauTsit5(), **kw)
+    base = jg.load_sharing(s, method=jg.Periodic())
+    tsit5 = jg.load_sharing(s, method=jg.Periodic(solver=diffrax.Tsit5()))
+    whole = jg.load_sharing(s, method=jg.Periodic(steps_per_period=130))
+    evaluated = jg.load_sharing(s, method=jg.Periodic(steps_per_period=130, solver=TableauTsit5()))
     assert all(bool(r.status == jg.STATUS.successful) for r in (tsit5, whole, evaluated))
     for name in COEFFICIENTS:
         assert_close(getattr(tsit5, name), getattr(base, name), atol=1e-12, name=name)

@@ -26,7 +26,7 @@ def coefficients(n_planets, pin_error):
         n_planets=n_planets, input_speed=SPEED, pin_tangential=pin_error, mesh_error=0.0
     )
     system = jg.replace(system, sun_support_stiffness=0.0)  # a floating sun
-    result = jg.load_sharing(system, steps_per_period=STEPS)
+    result = jg.load_sharing(system, method=jg.Periodic(steps_per_period=STEPS))
     assert result.status == jg.STATUS.successful, result.message
     assert not bool(result.contact_lost)
     return result

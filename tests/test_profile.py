@@ -42,7 +42,7 @@ INTERNAL = [(100, 0.0), (162, 0.2), (162, -0.1)]
 )
 @pytest.mark.parametrize("rho", [0.25, 0.38])
 def test_fillet_meets_the_involute_with_a_continuous_tangent(z, x, internal, rho):
-    # Issue 18 acceptance: at the form circle the generated fillet and the involute share the point
+    # at the form circle the generated fillet and the involute share the point
     # and the tangent (angle mismatch < 1e-9 rad), and the fillet is tangent to the root circle.
     g = _gear(z, internal=internal, profile_shift=x, fillet_radius_coefficient=rho)
     f = jg.fillet(g)
@@ -93,7 +93,7 @@ def test_shaper_cut_ring_root_and_form_circle(z, x):
 
 
 def test_undercut_is_flagged_and_refused():
-    # Issue 18 acceptance: z = 12 at zero shift is undercut (standard 20 deg rack: z < 17.1).
+    # z = 12 at zero shift is undercut (standard 20 deg rack: z < 17.1).
     assert bool(rack_undercut(12, ALPHA)) and bool(rack_undercut(17, ALPHA))
     assert not bool(rack_undercut(18, ALPHA))
     assert not bool(rack_undercut(12, ALPHA, profile_shift=0.3))  # 1.0 - 0.3 < 6 sin^2(20 deg)
@@ -149,7 +149,7 @@ def test_generated_mean_stiffness_within_iso_band():
     # (rho_fP = 0.25 m, the preset's), bore r_f / 2 (h_f = 2), for 48/57 m3.5 b88, 20/40 m4 b40,
     # 30/30 m2 b20. A theoretical model (this one agrees with the 2-D FE tooth to 10 %,
     # tests/test_tooth_fe.py) is compared with ISO's theoretical stiffness (C_M = 1): within
-    # 0.85-1.15. Against c_gamma_alpha with C_M = 0.8 it is 1.10, 1.17, 1.19 (the issue's
+    # 0.85-1.15. Against c_gamma_alpha with C_M = 0.8 it is 1.10, 1.17, 1.19 (the stated
     # 0.85-1.15 band is missed there by the factor ISO puts between theory and measurement).
     # (Before: the involute carried to the root, plane stress: 0.93, 0.91, 0.93 of c_gamma_alpha.)
     mat = jg.steel()
@@ -176,7 +176,7 @@ GRAD_PARAMS = ("module", "pressure_angle", "profile_shift", "fillet_radius_coeff
 @pytest.mark.slow  # ~10 s: two reverse-mode compilations
 @pytest.mark.parametrize("internal", [False, True])
 def test_generated_compliance_gradients_match_finite_differences(internal):
-    # Issue 18 acceptance: d(compliance)/d(module, pressure angle, shift, tip radius), float64,
+    # d(compliance)/d(module, pressure angle, shift, tip radius), float64,
     # against central differences, 1e-5 relative. The internal tooth with its root on its rim
     # (ToothModel(ring_root="rim"), jaxgear/_gears/rim.py), so the rim radius (the rim's
     # thickness) is a parameter too.

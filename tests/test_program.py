@@ -186,16 +186,16 @@ def test_first_periodic_solve_compiles_its_program_once():
     # compiles `_periodic` once, in the first pass, not again when it runs.
     system = jg.paper_system()
     with _CompileLog() as log:
-        ls = jg.load_sharing(system, saves_per_period=3)
+        ls = jg.load_sharing(system, method=jg.Periodic(saves_per_period=3))
     assert log.names.count("_periodic") == 1, log.names
     # The coefficients' program compiled beside it (`load_sharing`'s first pass holds the
     # solve's), and the solve's own signature counts as seen: `simulate` compiles nothing more.
     assert log.names.count("coefficients") <= 1, log.names
     assert bool(ls.status == jg.STATUS.successful)
     with _CompileLog() as again:
-        sim = jg.simulate(system, saves_per_period=3)
+        sim = jg.simulate(system, method=jg.Periodic(saves_per_period=3))
     assert "_periodic" not in again.names
-    assert P._signature((system, solve_plan(system, saves_per_period=3)[1])) in P._SEEN
+    assert P._signature((system, solve_plan(system, method=jg.Periodic(saves_per_period=3))[1])) in P._SEEN
     assert float(jg.coefficients(sim).internal) == float(ls.internal)
 
 

@@ -97,7 +97,7 @@ def test_rim_root_matches_the_fe_rigid_tooth_share():
 
 
 def test_ring_tooth_on_its_rim_within_ten_percent_of_fe():
-    # Issue 18 acceptance for the ring tooth: the PE compliance (beam + root on its rim) within 10 %
+    # The ring tooth: the PE compliance (beam + root on its rim) within 10 %
     # of the 2-D FE gear (rim held at its outer radius; benchmarks/tooth_fe.json, m/20) at every
     # load position: 0.950-1.060. Without the root term the PE is 0.044-0.643 of it.
     fe_total = np.array(FE["ring z=162"]["fe_m_per_N"][-1])

@@ -1,7 +1,7 @@
 """The default ring model: rim, sleeve and bolted flange as a solid of revolution (anchor G).
 
 Anchor G (docs/validation.md): the 3-D finite-element reference `jaxgear.fe`
-(Richardson estimates from three meshes, benchmarks/ring_fe.json). The issue's
+(Richardson estimates from three meshes, benchmarks/ring_fe.json). The stated
 acceptance is 15 %; the model (default mesh, 96 harmonics) is within 2.7 % of
 every K_fr, so the tests hold it to 4 % (a change that loses accuracy shows).
 """

@@ -1,4 +1,4 @@
-"""No silently wrong numbers over many random designs, and float32 against float64 (issue 17).
+"""No silently wrong numbers over many random designs, and float32 against float64.
 
 Both are long: they run in the extended tier (`.ci/extended`).
 """
@@ -19,7 +19,7 @@ from jaxgear._core.status import status_codes
 
 from helpers import paper_ring_system
 
-SETTINGS = dict(steps_per_period=64, saves_per_period=8)
+SETTINGS = dict(method=jg.Periodic(steps_per_period=64, saves_per_period=8))
 OUTPUTS = ("external", "internal", "mean_based_external", "mean_based_internal")
 # Random designs: every named parameter that keeps the excitation's fundamental period (run-outs
 # would change it), over wide ranges (SI units).
@@ -75,7 +75,7 @@ import jaxgear as jg
 from jaxgear._core.status import status_codes
 from jaxgear._analysis.sensitivity import coefficient_function
 names = ("external", "internal", "mean_based_external", "mean_based_internal")
-light = dict(steps_per_period=64, saves_per_period=8)
+light = dict(method=jg.Periodic(steps_per_period=64, saves_per_period=8))
 out = {}
 for key, system, settings in (
     ("paper_case", jg.paper_system(), {}),
@@ -111,9 +111,9 @@ def test_float32_agrees_with_float64():
     # Both close their orbit in float32, and so does a sweep of the paper case over t = 3-18 mm:
     # the orbit is formed from the segment maps, and the gap checked is the closure of the
     # linear solve (measured 2.2e-7 and 3.6e-7 of the largest state, against the join
-    # tolerance of 1e3 float32 eps, 1.2e-4). Until session 26 a second float32 solve marched
-    # the orbit, and on the paper's ring model its segments missed each other by more than
-    # that (status 6, not_closed), with the same coefficients within 2e-5.
+    # tolerance of 1e3 float32 eps, 1.2e-4). A second float32 solve marching the orbit would
+    # miss the segments' joins on the paper's ring model by more than that (status 6,
+    # not_closed).
     assert got["paper_case"]["status"] == 0
     assert got["paper_ring"]["status"] == 0
     # A SweepTable holds numpy float64 columns (the float32 results, widened) for its CSV / NPZ.

@@ -1,4 +1,4 @@
-"""Gradients of the load-sharing coefficients (issue 5): AD against finite differences, float64."""
+"""Gradients of the load-sharing coefficients: AD against finite differences, float64."""
 
 import numpy as np
 import pytest

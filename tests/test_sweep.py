@@ -1,4 +1,4 @@
-"""Batch sweeps (issues 5, 12): chunks (mapped or vmapped) equal a loop; sharded over 4 host devices equals 1 device."""
+"""Batch sweeps: chunks (mapped or vmapped) equal a loop; sharded over 4 host devices equals 1 device."""
 
 import csv
 import os
@@ -20,7 +20,9 @@ from jaxgear._system.stiffness import TABLE_PARTS, stiffness_tables
 from helpers import paper_ring_system
 
 THICKNESSES = np.linspace(3e-3, 18e-3, 32)
-SETTINGS = dict(steps_per_period=64, saves_per_period=8)  # lighter than the defaults; same for every path
+SETTINGS = dict(
+    method=jg.Periodic(steps_per_period=64, saves_per_period=8)
+)  # lighter than the defaults; same for every path
 
 
 @pytest.fixture(scope="module")
@@ -30,9 +32,7 @@ def table():
 
 def test_vmap_sweep_equals_loop(table):
     s = paper_ring_system()
-    f = jax.jit(
-        coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], method="periodic", **SETTINGS)
-    )
+    f = jax.jit(coefficient_function(s, ["sleeve_thickness"], ["external", "internal"], **SETTINGS))
     loop = np.array([np.asarray(f(jnp.array([t]))[0]) for t in THICKNESSES])
     assert table.coefficients.shape == (32, 2) and np.all(table.ok)
     np.testing.assert_allclose(table.coefficients, loop, rtol=1e-10, atol=0)
@@ -90,7 +90,7 @@ import numpy as np, jaxgear as jg
 assert len(jax.local_devices()) == 4, jax.local_devices()
 for batch in ("map", "vmap"):  # each device maps (the CPU default) or vmaps its share of a chunk
     t = jg.sweep(jg.paper_system(ring_model="paper"), sleeve_thickness=np.linspace(3e-3, 18e-3, 32),
-                 chunk_size=8, steps_per_period=64, saves_per_period=8, progress=False, batch=batch)
+                 chunk_size=8, method=jg.Periodic(steps_per_period=64, saves_per_period=8), progress=False, batch=batch)
     assert t.devices == 4
     t.to_npz(sys.argv[1] + batch + ".npz")
 """

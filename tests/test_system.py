@@ -74,7 +74,10 @@ s = jg.paper_system()
 cases = [
     (lambda: jg.paper_system(n_bolts=12.0), "n_bolts=12.0 is invalid: it must be a Python int"),
     (lambda: jg.simulate(s, method="shoot"), "method='shoot' is invalid: it must be 'transient' or 'periodic'"),
-    (lambda: jg.simulate(s, adjoint="sideways"), "adjoint='sideways' is invalid: it must be 'reverse', 'forward'"),
+    (
+            lambda: jg.simulate(s, method=jg.Periodic(adjoint="sideways")),
+            "adjoint='sideways' is invalid: it must be 'reverse', 'forward'",
+        ),
     (lambda: jg.sensitivity(s, ["sleeve_thickness"], mode="sideways"), "mode='sideways' is invalid"),
     (lambda: jg.Transient(periods=-1), "Transient.periods=-1 is invalid: it must be >= 0"),
     (

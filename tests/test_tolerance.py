@@ -14,7 +14,7 @@ from helpers import assert_close, paper_ring_system, rejects
 
 # Lighter than the defaults (same for every path here): the study's statistics, not the orbit's
 # last digits, are under test.
-SETTINGS = dict(steps_per_period=64, saves_per_period=8)
+SETTINGS = dict(method=jg.Periodic(steps_per_period=64, saves_per_period=8))
 TOLERANCES = (
     jg.Tolerance.uniform("pin_tangential", 20e-6),
     jg.Tolerance.uniform("ring_mesh_error", 2e-6),
@@ -149,7 +149,14 @@ def test_robust_quantile_gradient_matches_finite_differences(system):
 
     def p95(t):
         s = jg.replace(system, sleeve_thickness=t)
-        return jg.robust_coefficient(s, TOLERANCES, n, key, chunk_size=64, adjoint="forward", **SETTINGS)
+        return jg.robust_coefficient(
+            s,
+            TOLERANCES,
+            n,
+            key,
+            chunk_size=64,
+            method=jg.Periodic(steps_per_period=64, saves_per_period=8, adjoint="forward"),
+        )
 
     def p95_from_study(t):
         study = jg.tolerance_study(
@@ -205,8 +212,7 @@ def test_tolerance_command_equals_the_study(tmp_path, capsys):
         tolerances,
         64,
         jax.random.key(3),
-        steps_per_period=64,
-        saves_per_period=8,
+        method=jg.Periodic(steps_per_period=64, saves_per_period=8),
     )
     np.testing.assert_allclose(result["p95"], study.p95, rtol=1e-12)
     np.testing.assert_allclose(result["mean"], study.mean, rtol=1e-12)

@@ -40,7 +40,7 @@ def _pe(gear, radii):
     ],
 )
 def test_energy_method_tooth_within_ten_percent_of_fe(name):
-    # Issue 18 acceptance: the PE single-tooth compliance (generated profile, plane strain) within
+    # the PE single-tooth compliance (generated profile, plane strain) within
     # 10 % of the 2-D FE tooth at five load positions; the FE's own mesh change below 1 %. The
     # ring's rim is held at its outer radius in the FE, so its PE tooth has its root on that rim
     # (ToothModel(ring_root="rim"); 0.950-1.060 of the FE at m/20, benchmarks/tooth_fe.json).

@@ -13,13 +13,9 @@ inputs as one after another, so the results are equal bit for bit. (From
 one thread the calls would not overlap: `eqx.filter_jit` waits for each
 call's result before it returns.)
 
-Measured on two cores, float64, the paper's stage, 64 sleeve thicknesses,
-the chunks' designs mapped (`benchmarks/sweep_throughput.py`, whose table
-is in `benchmarks/README.md`): against one solve's 94-114 ms, chunks of 8
-cost 73-75 ms a design one at a time and 41-43 ms two at a time; chunks of
-32 (`default_chunk`'s choice there), two at a time, 37-42 ms. With the
-faster ring solve (session 27), against one solve's 62.7 ms: chunks of 8
-62.2 ms one at a time, 31.9 ms two at a time; chunks of 32, 29.5 ms.
+On two cores two chunks in flight halve the time a design of a mapped
+chunk takes (`benchmarks/sweep_throughput.py`; the table is in
+docs/benchmarks.md).
 """
 
 import functools

@@ -131,7 +131,10 @@ def load_sharing(system: PlanetarySystem, **simulate_kwargs) -> LoadSharing:
     **Arguments:**
 
     - `system`.
-    - keywords of `simulate` (`method=` default `jaxgear.Periodic()`, the periodic orbit; `jaxgear.Transient(periods=...)` for a transient march; `steps_per_period`, `saves_per_period`, `adjoint`, ...).
+    - keywords of `simulate`: `method=` (default `jaxgear.Periodic()`, the periodic orbit;
+      `jaxgear.Transient(periods=...)` for a transient march; each with its integration
+      settings, `jaxgear.Periodic(steps_per_period=64)`), `periods`, `rigid_ring`,
+      `fundamental`, `throw`.
 
     **Returns:** a `LoadSharing`. Differentiable in every float leaf of
     `system`, e.g.

@@ -45,6 +45,7 @@ from scipy.stats import qmc
 from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
+from .._dynamics.simulate import with_adjoint_in
 from .._system.registry import check_value, get_parameter, replace_values
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
@@ -163,7 +164,7 @@ def problem_of(system, variables, objective, constraints, **load_sharing_kwargs)
     terms = _terms_of(objective, tuple(constraints))
     kwargs = dict(load_sharing_kwargs)
     if any(t.dynamic or isinstance(t, RobustCoefficient) for t in terms):
-        kwargs.setdefault("adjoint", "forward")
+        kwargs = with_adjoint_in(kwargs, "forward", override=False)
         kwargs.setdefault("fundamental", fundamental_period(system))
     return params, lo, hi, terms, tuple(sorted(kwargs.items()))
 
@@ -270,7 +271,7 @@ def optimise_design(
       round; the best converged design is returned, the others in its
       `candidates` (the terms need not be convex: a coefficient over sleeve
       thickness is not, docs/validation.md M).
-    - other keywords go to `load_sharing` (`method=`, `steps_per_period`, ...).
+    - other keywords go to `load_sharing` (`method=jaxgear.Periodic(steps_per_period=64)`, ...).
 
     **Returns:** a `ConstrainedDesign`.
 

@@ -34,6 +34,7 @@ import optax
 from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
+from .._dynamics.simulate import with_adjoint_in
 from .._system.ranges import sleeve_range
 from .._system.registry import check_value, get_parameter, replace_value
 from .._system.system import PlanetarySystem
@@ -205,7 +206,7 @@ def optimise(
 
     # One parameter: forward mode (one tangent) is the cheap derivative. The
     # fundamental period is read here, from the concrete system.
-    load_sharing_kwargs.setdefault("adjoint", "forward")
+    load_sharing_kwargs = with_adjoint_in(load_sharing_kwargs, "forward", override=False)
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     problem = (param, lo, hi, output, min_stiffness, penalty, tuple(sorted(load_sharing_kwargs.items())))
     speeds_arg = None if speeds is None else jnp.asarray(speeds, dtype=jnp.result_type(float))
@@ -317,7 +318,7 @@ def calibrate(
     sc = np.where(np.abs(x0) > 0, np.abs(x0), 1e-5) if scale is None else np.asarray(scale, dtype=np.float64)
     kwargs = dict(load_sharing_kwargs)
     kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs.setdefault("adjoint", "forward")  # few unknowns: forward mode
+    kwargs = with_adjoint_in(kwargs, "forward", override=False)  # few unknowns: forward mode
     kwargs = tuple(sorted(kwargs.items()))
 
     scale_arg = jnp.asarray(sc)

@@ -22,6 +22,7 @@ from jaxtyping import Array, Float
 from .._core.program import compile_ahead, program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
+from .._dynamics.simulate import with_adjoint_in
 from .._system.registry import PARAMETERS, get_parameter, replace_value
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
@@ -51,7 +52,7 @@ def coefficient_function(
     """
     params, outputs = _named(params, outputs)
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs = tuple(sorted(dict(load_sharing_kwargs, adjoint=adjoint).items()))
+    kwargs = tuple(sorted(with_adjoint_in(load_sharing_kwargs, adjoint).items()))
     return lambda values: evaluate(system, values, params, outputs, kwargs)
 
 
@@ -204,7 +205,7 @@ def sensitivity(
         raise ValueError(f"mode={mode!r} is invalid: it must be 'forward' or 'reverse'.")
     values = jnp.stack([jnp.asarray(get_parameter(system, p), dtype=jnp.result_type(float)) for p in params])
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs = tuple(sorted(dict(load_sharing_kwargs, adjoint=mode).items()))
+    kwargs = tuple(sorted(with_adjoint_in(load_sharing_kwargs, mode).items()))
     jacobian = _forward_jacobian if mode == "forward" else _reverse_jacobian
     coef, deriv, status = jacobian(system, values, params, outputs, kwargs)
     elasticity = deriv * values[None, :] / coef[:, None]

@@ -221,7 +221,7 @@ def tolerance_study(
     - `workers`: chunk calls in flight at once, as in `sweep` (default: the
       host's cores on a one-device CPU, else 1); the same numbers bit for bit.
     - `progress`: a line per chunk on stderr (default: more than 4 chunks).
-    - other keywords go to `load_sharing` (e.g. `steps_per_period`).
+    - other keywords go to `load_sharing` (e.g. `method=jaxgear.Periodic(steps_per_period=64)`).
 
     **Returns:** a `ToleranceStudy`.
     """

@@ -35,8 +35,8 @@ def enable_compilation_cache(
     - `path`: the cache folder (default `default_cache_dir()`); created if missing.
     - `min_compile_time_secs`: programs that compile faster than this are not stored
       (default 0: every program, the small op-by-op ones too; a cache hit costs
-      milliseconds. The command line's main job with the cache filled: 12.8 s, against
-      16.6 s with JAX's own threshold of 0.5 s, on two cores).
+      milliseconds, and the command line's main job with the cache filled starts about a
+      quarter sooner than with JAX's own threshold of 0.5 s).
 
     **Returns:** the cache folder.
     """

@@ -78,10 +78,9 @@ def grouped_vmap(fn, *args, group: int = _GROUP):
     with copies of the final entry, whose results are dropped. Many small
     systems batched all at once stream every step's operands of all of them
     through memory before the next step; a group's working set stays in
-    the core's cache. The solid ring's 97 harmonic systems (285 unknowns,
-    half-bandwidth 50, 11 right-hand sides, `banded_spd_gram`; one core,
-    float64): 57-60 ms all at once, 30-31 ms in 7 groups of 14 (groups of
-    4 to 25 within 10 % of that); the numbers are the same bit for bit.
+    the core's cache: for the solid ring's 97 harmonic systems the groups
+    halve the time (docs/benchmarks.md, "Measurements behind design
+    choices"); the numbers are the same bit for bit.
     """
     leaves = jax.tree_util.tree_leaves(args)
     n = leaves[0].shape[0]
@@ -298,9 +297,8 @@ def banded_spd_gram(band, b):
     flexibility matrices) need only this, not $A^{-1} b$ itself: computed as
     $y^\\top y$, $y = L^{-1} b$, the forward substitution fused into the
     Cholesky sweep, no factor stored and no back substitution (the solid
-    ring's 97 harmonic systems, 285 unknowns, half-bandwidth 50, 11
-    right-hand sides: 45-48 ms against 66 ms for factor, solve and product;
-    2 cores, float64). Its derivative,
+    ring's harmonic systems it takes about two thirds of the time of factor,
+    solve and product; docs/benchmarks.md). Its derivative,
     $\\dot b^\\top x + x^\\top \\dot b - x^\\top \\dot A x$ with $x = A^{-1} b$,
     takes the solve `banded_spd_solve` (differentiable again, in both modes).
     """

@@ -3,22 +3,13 @@
 On the CPU, XLA's MLIR fusion emitters (jaxlib 0.10's default) spend
 far longer generating code for jaxgear's programs (hundreds of small
 fusions: the Runge-Kutta stages, the pair tables, the ring's banded solves)
-than its elemental loop emitters, for kernels about as fast. Measured on
-two cores, float64, the paper's stage, fresh process, no cache (jaxlib
-0.10.2), the option against XLA's defaults in the same run (set for the
-whole process through `XLA_FLAGS`): the first periodic `load_sharing` 9.8 s
-against 16.1 s, the transient 9.4 against 14.3 s, a 1-parameter
-`sensitivity` 15.3 against 20.9 s, a 16-design `sweep` 15.4 against 21.2 s.
-Per program, as here, `benchmarks/cold_start.py` (which times both ways)
-gave the periodic 9.8 against 17.8 s and 15.1 against 21.2 s in two phases
-of the machine, and the command line's main job 21.3 against 27.6 s.
-Warm, interleaved in one process (min of 3 x 3-7 calls), with the options
-over without: ring stiffness 0.98, `mesh_stiffness` 0.87, `modes` 0.97,
-periodic 0.90, transient 1.02, 1-parameter `sensitivity` 1.14, `sweep` 0.98,
-`tolerance_study` (64 vmapped samples) 0.92, `speed_sweep` 1.05, `optimise`
-1.10, the constrained design's evaluation 1.05 (1 variable) and 1.14 (2).
-A 5-parameter `sensitivity` (`jacfwd`, 5 tangents vmapped) ran 1.23x, so it
-keeps XLA's defaults (`program(..., xla_defaults=True)`).
+than its elemental loop emitters, for kernels about as fast: a first
+periodic `load_sharing` compiles in about two thirds of the time with the
+loop emitters, and warm calls run within about 15 % either way, except
+multi-tangent programs (a `jacfwd` over several parameters), which run
+slower warm with the option and so keep XLA's defaults
+(`program(..., xla_defaults=True)`). `benchmarks/cold_start.py` times every
+entry point both ways (docs/benchmarks.md).
 
 So every jaxgear program is compiled with `COMPILER_OPTIONS`
 (`xla_cpu_use_fusion_emitters=False`), given to that program alone
@@ -243,9 +234,8 @@ def compile_ahead(fn: Callable[[], Any], key) -> Any:
     values are the same programs' either way. Should the first pass fail
     (a check on the zeros, say), `fn` just runs.
 
-    The paper stage's first periodic `load_sharing` (2 cores, fresh
-    processes, no cache, before and after alternating): 9.7-10.0 s against
-    8.8-9.0 s; the transient 11.1 against 10.3 s.
+    It shortens a first periodic `load_sharing` by about a tenth
+    (docs/benchmarks.md, cold start).
     """
     if not _runs_on_its_own():
         return fn()

@@ -7,11 +7,13 @@ shooting with the monodromy matrix). `SolveSettings` carries what both need.
 """
 
 import abc
+import dataclasses
 from typing import Literal, NamedTuple
 
 import diffrax
 import equinox as eqx
 
+from .._core.checks import require_int
 from .._system.stiffness import StiffnessTables
 from .._system.system import PlanetarySystem
 from .simulation import Simulation
@@ -39,8 +41,24 @@ class SolveSettings(NamedTuple):
     throw: bool
 
 
+#: Solver steps per mesh period, and saved points per mesh period, by default.
+DEFAULT_STEPS_PER_PERIOD = 128
+DEFAULT_SAVES_PER_PERIOD = 64
+
+
 class AbstractMethod(eqx.Module):
-    """A way of finding the stage's steady-state window (abstract: use `Transient` or `Periodic`)."""
+    """A way of finding the stage's steady-state window (abstract: use `Transient` or `Periodic`).
+
+    Every method carries how it integrates: `steps_per_period`,
+    `saves_per_period`, `solver`, `adjoint`, `tooth_separation` (see
+    `Periodic`).
+    """
+
+    steps_per_period: eqx.AbstractVar[int]
+    saves_per_period: eqx.AbstractVar[int]
+    solver: eqx.AbstractVar[diffrax.AbstractSolver | None]
+    adjoint: eqx.AbstractVar[diffrax.AbstractAdjoint | AdjointName | None]
+    tooth_separation: eqx.AbstractVar[bool]
 
     @abc.abstractmethod
     def solve(
@@ -52,6 +70,28 @@ class AbstractMethod(eqx.Module):
         (default: computed here, in their own programs).
         """
         raise NotImplementedError
+
+
+def check_integration(method: AbstractMethod) -> None:
+    """ValueError naming the field of `method` that is not a valid integration setting."""
+    name = type(method).__name__
+    require_int(f"{name}.steps_per_period", method.steps_per_period, 1)
+    require_int(f"{name}.saves_per_period", method.saves_per_period, 1)
+    if method.solver is not None and not isinstance(method.solver, diffrax.AbstractSolver):
+        raise ValueError(f"{name}.solver={method.solver!r} is invalid: it must be a diffrax solver or None.")
+    if method.adjoint is not None:
+        to_adjoint(method.adjoint)
+    if not isinstance(method.tooth_separation, bool):
+        raise ValueError(
+            f"{name}.tooth_separation={method.tooth_separation!r} is invalid: it must be a bool."
+        )
+
+
+def with_adjoint(method: AbstractMethod, adjoint, *, override: bool = True) -> AbstractMethod:
+    """`method` differentiating by `adjoint`; with `override=False` only where it names none itself."""
+    if not override and method.adjoint is not None:
+        return method
+    return dataclasses.replace(method, adjoint=adjoint)
 
 
 def to_adjoint(adjoint: diffrax.AbstractAdjoint | AdjointName | None) -> diffrax.AbstractAdjoint:

@@ -21,7 +21,14 @@ from .._core.status import STATUS
 from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
 from .grid import time_grid
-from .methods import AbstractMethod, SolveSettings
+from .methods import (
+    DEFAULT_SAVES_PER_PERIOD,
+    DEFAULT_STEPS_PER_PERIOD,
+    AbstractMethod,
+    AdjointName,
+    SolveSettings,
+    check_integration,
+)
 from .model import PlanetaryModel
 from .simulation import Simulation, window_simulation
 
@@ -33,14 +40,34 @@ class Transient(AbstractMethod):
 
     **Arguments:**
 
-    - `periods`, the mesh periods discarded before the window (static; rounded up to whole fundamental periods; default 200). The run starts from the static deflection under the mean stiffness.
-    - `Simulation.transient_decay` says how much of the slowest mode can be left.
+    - `periods`, the mesh periods discarded before the window (static; rounded up to whole
+      fundamental periods; default 200). The run starts from the static deflection under the
+      mean stiffness; `Simulation.transient_decay` says how much of the slowest mode can be left.
+    - `steps_per_period`: solver steps per mesh period (default 128), on a grid that holds
+      every stiffness jump (`time_grid`): the integrator never steps across a jump, so it keeps
+      its order.
+    - `saves_per_period`: saved points per mesh period in the window (default 64).
+    - `solver`: a diffrax solver (default None: `jaxgear.StagedTsit5()`, Tsit5 with its stages
+      unrolled; the same numbers as `diffrax.Tsit5()` to rounding, faster on the CPU).
+    - `adjoint`: how to differentiate through the solves: `"reverse"`
+      (`diffrax.RecursiveCheckpointAdjoint`, for `jax.grad`), `"forward"` (`diffrax.ForwardMode`,
+      for `jax.jvp` / `jax.jacfwd`, far cheaper with few parameters) or a diffrax adjoint;
+      default None: reverse, unless the entry point (`sensitivity`, `optimise`, `calibrate`)
+      picks forward mode.
+    - `tooth_separation`: mesh forces never tensile (nonlinear; the periodic orbit is then
+      found by Newton shooting).
     """
 
     periods: int = eqx.field(static=True, default=DEFAULT_TRANSIENT_PERIODS)
+    steps_per_period: int = eqx.field(static=True, default=DEFAULT_STEPS_PER_PERIOD)
+    saves_per_period: int = eqx.field(static=True, default=DEFAULT_SAVES_PER_PERIOD)
+    solver: diffrax.AbstractSolver | None = eqx.field(static=True, default=None)
+    adjoint: diffrax.AbstractAdjoint | AdjointName | None = eqx.field(static=True, default=None)
+    tooth_separation: bool = eqx.field(static=True, default=False)
 
     def __check_init__(self):
         require_int("Transient.periods", self.periods, 0)
+        check_integration(self)
 
     def solve(
         self, system: PlanetarySystem, settings: SolveSettings, tables: StiffnessTables | None = None
