@@ -60,7 +60,7 @@ ENTRY_POINTS = {
         "jg.sensitivity(s, ['sleeve_thickness', 'pin_tangential', 'mesh_damping_ratio', "
         "'input_speed', 'input_torque']).derivative"
     ),
-    "sweep 16 designs": "jg.sweep(s, sleeve_thickness=np.linspace(3e-3, 18e-3, 16)).coefficients",
+    "sweep 16 designs": "jg.sweep(s, {'sleeve_thickness': np.linspace(3e-3, 18e-3, 16)}).coefficients",
     "optimise": "jg.optimise(s, steps=5).value",
 }
 

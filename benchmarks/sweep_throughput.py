@@ -82,12 +82,12 @@ def run(dtype: str, sizes, repeats: int, param: str = "sleeve_thickness") -> lis
             def sweep(ts=ts, chunk=chunk, batch=batch, workers=workers):
                 return jg.sweep(
                     s,
+                    {param: ts},
                     outputs=("internal",),
                     chunk_size=chunk,
                     batch=batch,
                     workers=workers,
                     progress=False,
-                    **{param: ts},
                 )
 
             t_batch = _time(sweep, max(1, repeats // 2))

@@ -447,7 +447,7 @@ def _sweep(system, out: _Output, points: int, steps: int, saves: int) -> dict:
     t = np.linspace(*sleeve_range(system), points)
     _progress(f"sweep of {points} sleeve thicknesses")
     method = jg.Periodic(steps_per_period=steps, saves_per_period=saves)
-    table = jg.sweep(system, sleeve_thickness=t, chunk_size=8, method=method)
+    table = jg.sweep(system, {"sleeve_thickness": t}, chunk_size=8, method=method)
     print("Load-sharing coefficients (max-based, periodic steady state) against sleeve thickness")
     print(f"{'t (mm)':>7}{'external':>10}{'internal':>10}{'status':>8}")
     for i in range(len(t)):
@@ -551,10 +551,8 @@ def _optimise(system, out: _Output, args) -> dict:
     if args.min_stiffness_at is not None:
         k_min = float(jg.ring_mesh_stiffness(system, "sleeve_thickness", _mm_to_m(args.min_stiffness_at)))
     _progress(f"optimise the sleeve thickness in [{lo * 1e3:g}, {hi * 1e3:g}] mm, {args.steps} steps")
-    settings = dict(
-        method=jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
-    )
-    res = jg.optimise(system, bounds=(lo, hi), min_stiffness=k_min, steps=args.steps, **settings)
+    method = jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
+    res = jg.optimise(system, bounds=(lo, hi), min_stiffness=k_min, steps=args.steps, method=method)
     assert isinstance(res, jg.DesignResult)  # the one-variable form
     if not bool(res.status == jg.STATUS.successful):
         raise _SolveFailed(f"a solve in the optimisation failed: {jg.STATUS[res.status]}")
@@ -689,13 +687,19 @@ def _design(system, out: _Output, args) -> dict:
         raise ValueError(
             f"--starts {args.starts} --max-evaluations {args.max_evaluations} is invalid: both must be >= 1"
         )
-    settings = dict(
-        method=jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
-    )
-    solve = dict(starts=args.starts, max_evaluations=args.max_evaluations, **settings)
+    method = jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
+    starts, evaluations = args.starts, args.max_evaluations
     names = ", ".join(f"{p} in [{lo:g}, {hi:g}]" for p, (lo, hi) in variables.items())
     _progress(f"design: minimise {objective.name} over {names} (SI), {len(constraints)} limit(s)")
-    design = jg.optimise(system, variables=variables, objective=objective, constraints=constraints, **solve)
+    design = jg.optimise(
+        system,
+        variables=variables,
+        objective=objective,
+        constraints=constraints,
+        starts=starts,
+        max_evaluations=evaluations,
+        method=method,
+    )
     assert isinstance(design, jg.ConstrainedDesign)
     print(f"Constrained design (augmented Lagrangian, optax L-BFGS inside; objective: {objective.name})")
     print(design.summary())
@@ -707,7 +711,14 @@ def _design(system, out: _Output, args) -> dict:
     if args.front is not None:
         _progress(f"design: the front of {objective.name} against the sleeve mass, {args.front} points")
         front = jg.pareto(
-            system, (objective, jg.SleeveMass()), variables, constraints, points=args.front, **solve
+            system,
+            (objective, jg.SleeveMass()),
+            variables,
+            constraints,
+            points=args.front,
+            starts=starts,
+            max_evaluations=evaluations,
+            method=method,
         )
         print(f"\nPareto front: {objective.name} against the sleeve mass (kg)")
         print(front.format())

@@ -27,7 +27,7 @@ THICKNESSES = [3e-3, 6e-3, -1e-3, *(9e-3 + 0.5e-3 * i for i in range(15))]
 TOLERANCES = (jg.Tolerance.uniform("pin_tangential", 20e-6),)
 
 system = jg.paper_system(ring_model="paper")
-table = jg.sweep(system, sleeve_thickness=THICKNESSES, chunk_size=8, progress=True, **SETTINGS)
+table = jg.sweep(system, {"sleeve_thickness": THICKNESSES}, chunk_size=8, progress=True, **SETTINGS)
 study = jg.tolerance_study(system, TOLERANCES, 10, jax.random.key(3), chunk_size=4, progress=True, **SETTINGS)
 np.savez(
     sys.argv[1],

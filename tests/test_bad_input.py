@@ -315,25 +315,25 @@ CATALOGUE = [
     Case(
         "sweep_chunk",
         "a sweep chunk size of 0",
-        lambda: jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], chunk_size=0),
+        lambda: jg.sweep(paper_ring_system(), {"sleeve_thickness": [6e-3]}, chunk_size=0),
         r"chunk_size=0 is invalid",
     ),
     Case(
         "sweep_output",
         "an unknown sweep output",
-        lambda: jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], outputs=["worst"]),
+        lambda: jg.sweep(paper_ring_system(), {"sleeve_thickness": [6e-3]}, outputs=["worst"]),
         r"outputs: 'worst'",
     ),
     Case(
         "sweep_batch",
         "an unknown way of batching a sweep",
-        lambda: jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], batch="pmap"),
+        lambda: jg.sweep(paper_ring_system(), {"sleeve_thickness": [6e-3]}, batch="pmap"),
         r"batch='pmap' is invalid: it must be one of \['auto', 'map', 'vmap'\]",
     ),
     Case(
         "sweep_workers",
         "no chunk calls at once in a sweep",
-        lambda: jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], workers=0),
+        lambda: jg.sweep(paper_ring_system(), {"sleeve_thickness": [6e-3]}, workers=0),
         r"workers=0 is invalid: it must be an integer >= 1",
     ),
     Case(

@@ -84,7 +84,7 @@ for key, system, settings in (
     ls = jg.load_sharing(system, **settings)
     out[key] = {"dtype": str(ls.internal.dtype), "status": int(status_codes(ls.status)),
                 "values": [float(getattr(ls, n)) for n in names]}
-t = jg.sweep(jg.paper_system(), sleeve_thickness=np.linspace(3e-3, 18e-3, 4), chunk_size=4)
+t = jg.sweep(jg.paper_system(), {"sleeve_thickness": np.linspace(3e-3, 18e-3, 4)}, chunk_size=4)
 out["sweep"] = {"dtype": str(t.coefficients.dtype), "values": t.coefficients.tolist(), "status": t.status_codes.tolist()}
 print(json.dumps(out))
 """
@@ -102,7 +102,7 @@ def test_float32_agrees_with_float64():
     got = json.loads(r.stdout.strip().splitlines()[-1])
     case = jg.load_sharing(jg.paper_system())
     ring = jg.load_sharing(paper_ring_system(), **SETTINGS)
-    sweep = jg.sweep(jg.paper_system(), sleeve_thickness=np.linspace(3e-3, 18e-3, 4), chunk_size=4)
+    sweep = jg.sweep(jg.paper_system(), {"sleeve_thickness": np.linspace(3e-3, 18e-3, 4)}, chunk_size=4)
     for key, ref in (("paper_case", case), ("paper_ring", ring)):
         assert got[key]["dtype"] == "float32"
         np.testing.assert_allclose(

@@ -27,7 +27,7 @@ SETTINGS = dict(
 
 @pytest.fixture(scope="module")
 def table():
-    return jg.sweep(paper_ring_system(), sleeve_thickness=THICKNESSES, chunk_size=8, **SETTINGS)
+    return jg.sweep(paper_ring_system(), {"sleeve_thickness": THICKNESSES}, chunk_size=8, **SETTINGS)
 
 
 def test_vmap_sweep_equals_loop(table):
@@ -47,13 +47,13 @@ def test_chunks_on_several_threads_equal_one_after_another_bit_for_bit(table):
     # device; chunks.py), each from its own thread; one after another in this thread, the same
     # compiled chunk gives every coefficient and status bit for bit.
     assert table.workers == jg.host_cores() and table.chunk_size == 8
-    one = jg.sweep(paper_ring_system(), sleeve_thickness=THICKNESSES, chunk_size=8, workers=1, **SETTINGS)
+    one = jg.sweep(paper_ring_system(), {"sleeve_thickness": THICKNESSES}, chunk_size=8, workers=1, **SETTINGS)
     assert one.workers == 1
     np.testing.assert_array_equal(one.coefficients.view(np.uint64), table.coefficients.view(np.uint64))
     np.testing.assert_array_equal(one.status_codes, table.status_codes)
     # With no chunk size the sweep takes `default_chunk`'s (16 designs on >= 2 cores: 8, the
     # table's compiled chunk), with the same numbers.
-    auto = jg.sweep(paper_ring_system(), sleeve_thickness=THICKNESSES[:16], **SETTINGS)
+    auto = jg.sweep(paper_ring_system(), {"sleeve_thickness": THICKNESSES[:16]}, **SETTINGS)
     assert auto.chunk_size == default_chunk(16, jg.host_cores(), "map")
     np.testing.assert_allclose(auto.coefficients, table.coefficients[:16], rtol=1e-12, atol=0)
 
@@ -77,7 +77,7 @@ def test_vmapped_chunks_equal_the_mapped_ones(table):
     # program; the side-by-side batch (the default on a GPU) gives the same coefficients.
     assert table.batch == "map"
     v = jg.sweep(
-        paper_ring_system(), sleeve_thickness=THICKNESSES[:8], chunk_size=8, batch="vmap", **SETTINGS
+        paper_ring_system(), {"sleeve_thickness": THICKNESSES[:8]}, chunk_size=8, batch="vmap", **SETTINGS
     )
     assert np.all(v.ok) and v.batch == "vmap"
     np.testing.assert_allclose(v.coefficients, table.coefficients[:8], rtol=1e-12, atol=0)
@@ -89,7 +89,7 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np, jaxgear as jg
 assert len(jax.local_devices()) == 4, jax.local_devices()
 for batch in ("map", "vmap"):  # each device maps (the CPU default) or vmaps its share of a chunk
-    t = jg.sweep(jg.paper_system(ring_model="paper"), sleeve_thickness=np.linspace(3e-3, 18e-3, 32),
+    t = jg.sweep(jg.paper_system(ring_model="paper"), {"sleeve_thickness": np.linspace(3e-3, 18e-3, 32)},
                  chunk_size=8, method=jg.Periodic(steps_per_period=64, saves_per_period=8), progress=False, batch=batch)
     assert t.devices == 4
     t.to_npz(sys.argv[1] + batch + ".npz")
@@ -172,7 +172,7 @@ def test_pin_error_sweep_equals_single_solves():
     # same coefficients as one solve each (paper ring model, lighter settings).
     s = paper_ring_system()
     errors = np.array([0.0, 10e-6, 35e-6])
-    table = jg.sweep(s, pin_tangential=errors, **SETTINGS)
+    table = jg.sweep(s, {"pin_tangential": errors}, **SETTINGS)
     assert np.all(table.ok)
     for e, row in zip(errors, table.coefficients, strict=True):
         ls = jg.load_sharing(jg.replace(s, pin_tangential=e), **SETTINGS)
@@ -181,7 +181,7 @@ def test_pin_error_sweep_equals_single_solves():
 
 def test_failed_and_invalid_designs_are_marked(tmp_path):
     values = np.array([6e-3, -1e-3, np.nan, 9e-3, 6e-3, 7e-3, 8e-3, 9e-3])
-    t = jg.sweep(paper_ring_system(), sleeve_thickness=values, chunk_size=8, **SETTINGS)
+    t = jg.sweep(paper_ring_system(), {"sleeve_thickness": values}, chunk_size=8, **SETTINGS)
     assert list(t.status_codes) == [0, 4, 4, 0, 0, 0, 0, 0]
     assert "sleeve_thickness=-0.001 is invalid: it must be > 0" in t.messages[1]
     assert "must be finite" in t.messages[2]
@@ -203,7 +203,7 @@ def test_failed_designs_do_not_change_the_rest_of_the_batch(table):
     values = THICKNESSES.copy()
     for i, v in bad.items():
         values[i] = v
-    t = jg.sweep(paper_ring_system(), sleeve_thickness=values, chunk_size=8, **SETTINGS)
+    t = jg.sweep(paper_ring_system(), {"sleeve_thickness": values}, chunk_size=8, **SETTINGS)
     good = np.setdiff1d(np.arange(32), list(bad))
     np.testing.assert_array_equal(t.coefficients[good], table.coefficients[good])
     np.testing.assert_array_equal(t.status_codes[good], table.status_codes[good])
@@ -215,13 +215,13 @@ def test_failed_designs_do_not_change_the_rest_of_the_batch(table):
 
 def test_grid_of_two_parameters_and_errors():
     with pytest.raises(ValueError, match="name at least one parameter"):
-        jg.sweep(paper_ring_system())
+        jg.sweep(paper_ring_system(), {})
     with pytest.raises(ValueError, match=r"chunk_size=0"):
-        jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], chunk_size=0)
+        jg.sweep(paper_ring_system(), {"sleeve_thickness": [6e-3]}, chunk_size=0)
     with pytest.raises(ValueError, match=r"workers=0 is invalid"):
-        jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], workers=0)
+        jg.sweep(paper_ring_system(), {"sleeve_thickness": [6e-3]}, workers=0)
     with pytest.raises(ValueError, match=r"outputs: 'worst'"):
-        jg.sweep(paper_ring_system(), sleeve_thickness=[6e-3], outputs=["worst"])
+        jg.sweep(paper_ring_system(), {"sleeve_thickness": [6e-3]}, outputs=["worst"])
 
 
 def _thin_rim_stage():
@@ -239,7 +239,7 @@ def test_designs_the_stage_refuses_are_marked_with_its_rule():
     h = float(s.gears.ring.rim_radius - s.gears.ring.root_radius)
     values = np.array([6e-3, 12e-3, 12.5e-3, 16e-3])
     assert abs(h - 12e-3) < 1e-15 and h != 12e-3  # the rim's thickness as computed, within rounding
-    t = jg.sweep(s, sleeve_thickness=values, chunk_size=4, **SETTINGS)
+    t = jg.sweep(s, {"sleeve_thickness": values}, chunk_size=4, **SETTINGS)
     assert list(t.status_codes) == [0, 0, 4, 4]
     assert "must not exceed the rim thickness" in t.messages[2] and "0.0125" in t.messages[2]
     assert np.all(np.isfinite(t.coefficients[:2])) and np.all(np.isnan(t.coefficients[2:]))

@@ -21,7 +21,8 @@ from jaxtyping import Array, Bool, Float
 
 from .._core.program import compile_ahead, program
 from .._core.status import STATUS
-from .._dynamics.simulate import solve_plan
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_plan
 from .._dynamics.simulation import Simulation
 from .._system.system import PlanetarySystem
 
@@ -125,22 +126,35 @@ def coefficients(sim: Simulation) -> LoadSharing:
     )
 
 
-def load_sharing(system: PlanetarySystem, **simulate_kwargs) -> LoadSharing:
+def load_sharing(
+    system: PlanetarySystem,
+    *,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
+    fundamental: int | None = None,
+    throw: bool = False,
+) -> LoadSharing:
     """Dynamic load-sharing coefficients of `system` (a `PlanetarySystem`).
 
-    **Arguments:**
+    **Arguments:** as `simulate`'s:
 
     - `system`.
-    - keywords of `simulate`: `method=` (default `jaxgear.Periodic()`, the periodic orbit;
-      `jaxgear.Transient(periods=...)` for a transient march; each with its integration
-      settings, `jaxgear.Periodic(steps_per_period=64)`), `periods`, `rigid_ring`,
-      `fundamental`, `throw`.
+    - `method`: `jaxgear.Periodic()` (default, the periodic orbit) or
+      `jaxgear.Transient(periods=...)` (a transient march), each with its
+      integration settings, e.g. `jaxgear.Periodic(steps_per_period=64)`.
+    - `periods`: the window in mesh periods (default one fundamental period).
+    - `rigid_ring`: ring without its structural compliance.
+    - `fundamental`: the fundamental period in mesh periods (give it when `system` is traced).
+    - `throw`: raise on failure instead of returning a `status`.
 
     **Returns:** a `LoadSharing`. Differentiable in every float leaf of
     `system`, e.g.
     `jax.grad(lambda t: load_sharing(paper_system(sleeve_thickness=t)).internal)(6e-3)`.
     """
-    method, settings = solve_plan(system, **simulate_kwargs)
+    method, settings = solve_plan(
+        system, method=method, periods=periods, rigid_ring=rigid_ring, fundamental=fundamental, throw=throw
+    )
     # The coefficients' program compiles beside the solve's on a first call (`compile_ahead`).
     return compile_ahead(
         lambda: coefficients(method.solve(system, settings)), ("load_sharing", system, method, settings)

@@ -45,7 +45,8 @@ from scipy.stats import qmc
 from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
-from .._dynamics.simulate import with_adjoint_in
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
 from .._system.registry import check_value, get_parameter, replace_values
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
@@ -247,7 +248,9 @@ def optimise_design(
     penalty: float = 10.0,
     choices: Mapping[str, Sequence[int]] | None = None,
     starts: int = 1,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> ConstrainedDesign:
     """Minimise a design term over several named parameters within bounds, subject to `Limit`s.
 
@@ -277,6 +280,7 @@ def optimise_design(
 
     **Raises:** `ValueError` naming a bad variable, bound, term, limit, choice or start value.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     if choices:
         return _enumerate(
             system,

@@ -34,7 +34,8 @@ import optax
 from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
-from .._dynamics.simulate import with_adjoint_in
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
 from .._system.ranges import sleeve_range
 from .._system.registry import check_value, get_parameter, replace_value
 from .._system.system import PlanetarySystem
@@ -135,7 +136,10 @@ def optimise(
     tol: float = 1e-4,
     max_evaluations: int = 120,
     choices=None,
-    **load_sharing_kwargs,
+    starts: int = 1,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> "DesignResult | ConstrainedDesign":
     """Minimise the worst-case load-sharing coefficient over `speeds` within `bounds`, subject to
     the ring–planet mesh stiffness $\\bar k_{rp} \\ge$ `min_stiffness` (N/m).
@@ -161,12 +165,14 @@ def optimise(
     solver of `jaxgear/_analysis/constrained.py` runs instead (`initial` a
     `{name: value}` mapping, `tol` its KKT tolerance, `max_evaluations` its
     budget, `penalty` its first $\\mu$, `choices` integer choices to
-    enumerate, e.g. `{"n_bolts": (16, 24)}`; the single-variable keywords unused)
+    enumerate, e.g. `{"n_bolts": (16, 24)}`, `starts` its start points; the
+    single-variable keywords unused)
     and a `ConstrainedDesign` is returned.
 
     **Raises:** `ValueError` for an unknown `param` or `output`, bounds or an
     initial value outside them, or a non-positive `min_stiffness`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     if variables is not None:
         if objective is None:
             raise ValueError(
@@ -182,6 +188,7 @@ def optimise(
             max_evaluations=max_evaluations,
             penalty=10.0 if penalty is None else penalty,
             choices=choices,
+            starts=starts,
             **load_sharing_kwargs,
         )
     if objective is not None or constraints:
@@ -290,7 +297,9 @@ def calibrate(
     scale=None,
     max_iterations: int = 40,
     tol: float = 1e-12,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> Calibration:
     """Fit the named parameters so that `load_sharing` reproduces `targets`.
 
@@ -306,6 +315,7 @@ def calibrate(
 
     **Returns:** a `Calibration`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     params, outputs = check_names(tuple(params), tuple(targets))
     target = jnp.asarray([float(targets[o]) for o in outputs])
     x0 = np.array(

@@ -32,6 +32,8 @@ from collections.abc import Callable
 import equinox as eqx
 import numpy as np
 
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.errors import ErrorModel
 from .._system.presets import paper_system
 from .._system.registry import replace
@@ -158,7 +160,9 @@ def paper_table(
     hypothesis: str = "pin",
     tol: float = 1e-5,
     max_iter: int = 8,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> TableII:
     """Reproduce Table II: fit one error amplitude to t = 6 mm internal, predict the rest.
 
@@ -176,6 +180,7 @@ def paper_table(
 
     **Raises:** `ValueError` for an unknown `hypothesis`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     if hypothesis not in HYPOTHESES:
         raise ValueError(f"hypothesis={hypothesis!r} is invalid: it must be one of {list(HYPOTHESES)}.")
     if system_factory is None:

@@ -20,6 +20,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.registry import replace_values
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
@@ -111,7 +113,9 @@ def pareto(
     max_evaluations: int = 120,
     penalty: float = 10.0,
     starts: int = 1,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> ParetoFront:
     """The Pareto front of two design terms over `variables`, subject to `constraints` (ε-constraint).
 
@@ -133,6 +137,7 @@ def pareto(
 
     **Raises:** `ValueError` naming a bad objective, variable, constraint, `points` or `epsilons`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     if not (isinstance(objectives, (tuple, list)) and len(objectives) == 2):
         raise ValueError(f"objectives={objectives!r} is invalid: it must be a pair of design terms (a, b).")
     a, b = objectives

@@ -22,7 +22,8 @@ from jaxtyping import Array, Float
 from .._core.program import compile_ahead, program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
-from .._dynamics.simulate import with_adjoint_in
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
 from .._system.registry import PARAMETERS, get_parameter, replace_value
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
@@ -42,7 +43,9 @@ def coefficient_function(
     outputs: Sequence[str] = ("external", "internal"),
     *,
     adjoint: Literal["reverse", "forward"] = "reverse",
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ):
     """`f(values) -> (coefficients, status)`: the chosen `outputs` of `load_sharing` as a pure function
     of the named parameters' values (shape `(len(params),)`, SI units), for jit / grad / vmap.
@@ -50,6 +53,7 @@ def coefficient_function(
     The fundamental period is read from the concrete `system` once, so `f`
     may be traced over any of the parameters.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     params, outputs = _named(params, outputs)
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     kwargs = tuple(sorted(with_adjoint_in(load_sharing_kwargs, adjoint).items()))
@@ -183,7 +187,9 @@ def sensitivity(
     *,
     outputs: str | Sequence[str] = ("external", "internal"),
     mode: Literal["forward", "reverse"] = "forward",
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> Sensitivity:
     """d(coefficient)/d(parameter) for named parameters, in physical units and as elasticities.
 
@@ -200,6 +206,7 @@ def sensitivity(
 
     **Returns:** a `Sensitivity`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     params, outputs = _named(params, outputs)
     if mode not in ("forward", "reverse"):
         raise ValueError(f"mode={mode!r} is invalid: it must be 'forward' or 'reverse'.")
@@ -219,7 +226,9 @@ def finite_difference(
     output: str = "internal",
     *,
     rel_step: float = 1e-4,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> float:
     """Central finite difference of one coefficient (for checking gradients; eager).
 
@@ -233,6 +242,7 @@ def finite_difference(
 
     **Returns:** the derivative, 1/unit of `param`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     _named((param,), (output,))
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     p0 = float(get_parameter(system, param))

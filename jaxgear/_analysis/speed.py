@@ -14,6 +14,8 @@ import equinox as eqx
 import numpy as np
 
 from .._dynamics.campbell import LINES, Campbell, Crossing, campbell
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.system import PlanetarySystem
 from .sweep import SweepTable, sweep
 
@@ -101,7 +103,9 @@ def speed_sweep(
     chunk_size: int | None = None,
     workers: int | None = None,
     progress: bool | None = None,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> SpeedSweep:
     """Load-sharing coefficients and dynamic factors against input speed, resonances flagged.
 
@@ -125,6 +129,7 @@ def speed_sweep(
 
     **Raises:** `ValueError` naming a bad `speeds`, `harmonics`, `margin` or `lines`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     speeds = np.asarray(speeds, dtype=np.float64)
     if speeds.ndim != 1 or speeds.size == 0:
         raise ValueError(f"speeds: must be a non-empty 1-D sequence (rad/s), got shape {speeds.shape}.")
@@ -142,7 +147,7 @@ def speed_sweep(
     diagram = campbell(system, speeds, harmonics=harmonics)
     table = sweep(
         system,
-        input_speed=speeds,
+        {"input_speed": speeds},
         outputs=SPEED_OUTPUTS,
         chunk_size=chunk_size,
         workers=workers,

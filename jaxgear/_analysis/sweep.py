@@ -1,6 +1,6 @@
 """Batch sweeps over designs: vmap in memory-bounded chunks, sharded over local devices and processes.
 
-`sweep(system, sleeve_thickness=[...], input_speed=[...])` evaluates the
+`sweep(system, {"sleeve_thickness": [...], "input_speed": [...]})` evaluates the
 load-sharing coefficients on the Cartesian grid of the given values. Each
 chunk of `chunk_size` designs is one call of two compiled programs (the last
 chunk is padded): the designs' stiffness tables (pair tables and ring), then
@@ -8,9 +8,7 @@ their solves, which solve the designs side by side (`batch="vmap"`) or one
 after another inside the program (`batch="map"`, `jax.lax.map`); with
 several local devices the chunk is split across them (`jax.shard_map` over
 a 1-D mesh of the design axis), each device taking its share. The two
-programs compile side by side on a first call (`Chain`: a 16-design sweep of
-the paper stage, 2 cores, fresh process, 9.7-10.4 s against 13.1-13.3 s as
-one program), and a table the swept values leave alone (the pair tables over
+programs compile side by side on a first call (`Chain`), and a table the swept values leave alone (the pair tables over
 the sleeve, all three over an error or the speed; `varying_tables`) is
 computed once a chunk and shared by its designs, so that what depends on it
 alone stays outside the solves' loop.
@@ -18,19 +16,16 @@ alone stays outside the solves' loop.
 Which batch pays depends on the machine. On a CPU the periodic solve is
 arithmetic-bound (GEMMs over all segments) and a vmapped batch of solid-ring
 designs factorises all their harmonic systems at once, which leaves the
-caches: the batch costs about as much per design as one solve (64 designs,
-2 cores: 0.95x), while the designs one after another in one program save
-the dispatch of every call and share the work that does not depend on the
-swept values (0.56x). On a GPU the side-by-side batch is the point.
-`batch="auto"` (default) maps on CPUs and vmaps elsewhere. On one CPU
+caches: the batch costs about as much per design as one solve, while the
+designs one after another in one program save the dispatch of every call
+and share the work that does not depend on the swept values. On a GPU the
+side-by-side batch is the point. `batch="auto"` (default) maps on CPUs and vmaps elsewhere. On one CPU
 device the chunks themselves run side by side, `workers` calls at once from
 their own host threads (default: the host's cores; `chunks.py`): one call
-keeps one core busy, so that is where a CPU batch gains (64 designs on two
-cores, two chunks of 32 at once: 29.5 ms a design, 0.47x of one solve of
-62.7 ms; 0.41-0.45x of the slower single solves of two runs before the
-ring's solve got faster; `benchmarks/README.md`).
-Every value is checked first (`ValueError` rules of `PARAMETERS`): an
-invalid design is kept in the table with `STATUS.invalid_input` and its
+keeps one core busy, so that is where a CPU batch gains (docs/benchmarks.md,
+sweep throughput).
+Every value is checked first (the rules of `PARAMETERS`, then the stage's
+own checks on each design): an invalid design is kept in the table with `STATUS.invalid_input` and its
 reason, and a design whose solve fails keeps its status and NaN
 coefficients; neither stops the sweep. Under `jax.distributed` the chunks
 are shared out over the processes and the rows gathered on every process
@@ -40,7 +35,8 @@ are shared out over the processes and the rows gathered on every process
 import csv
 import itertools
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import equinox as eqx
 import jax
@@ -51,6 +47,8 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from .._core.program import Chain, program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.registry import PARAMETERS, check_value, get_parameter, replace_values, validate
 from .._system.system import PlanetarySystem
 from .chunks import CHUNK_SIZES, check_workers, default_chunk, fill_rows
@@ -194,6 +192,7 @@ def _chunk_solve(system, values, params, outputs, kwargs, batch, mesh, varying, 
 
 def sweep(
     system: PlanetarySystem,
+    axes: Mapping[str, Any],
     *,
     outputs: str | Sequence[str] = ("external", "internal"),
     chunk_size: int | None = None,
@@ -201,16 +200,19 @@ def sweep(
     batch: str = "auto",
     workers: int | None = None,
     progress: bool | None = None,
-    **values_and_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> SweepTable:
     """Load-sharing coefficients on the Cartesian grid of named parameter values.
 
     **Arguments:**
 
     - `system`: the base `PlanetarySystem`.
-    - parameter names as keywords (see `jaxgear.PARAMETERS`), each with a
-      1-D sequence of values (SI units); the grid is their product, the
-      last name varying fastest.
+    - `axes`: `{name: values}`, names of `jaxgear.PARAMETERS`, each with a
+      1-D sequence of values (SI units), e.g. `{"sleeve_thickness":
+      np.linspace(4e-3, 12e-3, 16)}`; the grid is their product, the last
+      name varying fastest.
     - `outputs`: `LoadSharing` coefficient names (default max-based both meshes).
     - `chunk_size`: designs per call (rounded up to a multiple of the device
       count). Default: 8 for a vmapped chunk (its memory grows with it); for a
@@ -231,8 +233,8 @@ def sweep(
       with the same numbers bit for bit; memory grows to `workers` chunks.
     - `progress`: print a line per chunk to stderr; default on when there are
       more than 4 chunks.
-    - other keywords (not parameter names) go to `load_sharing` (e.g.
-      `method=`, default the periodic orbit).
+    - `method`, `periods`, `rigid_ring`: as `load_sharing`'s (default the
+      periodic orbit with its default settings).
 
     **Returns:** a `SweepTable`.
 
@@ -240,8 +242,13 @@ def sweep(
     `chunk_size` or `workers` (invalid parameter values become rows with
     `STATUS.invalid_input`, not errors).
     """
-    axes = {k: v for k, v in values_and_kwargs.items() if k in PARAMETERS}
-    kwargs = {k: v for k, v in values_and_kwargs.items() if k not in PARAMETERS}
+    if not isinstance(axes, Mapping):
+        raise ValueError(
+            f"axes={axes!r} is invalid: it must be a mapping {{name: values}}, e.g. "
+            '{"sleeve_thickness": [4e-3, 6e-3]}.'
+        )
+    axes = dict(axes)
+    kwargs = solve_keywords(method, periods, rigid_ring)
     if not axes:
         raise ValueError(f"sweep: name at least one parameter to sweep, from {sorted(PARAMETERS)}.")
     params, outputs = check_names(tuple(axes), outputs)

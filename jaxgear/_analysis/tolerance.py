@@ -36,6 +36,8 @@ import numpy as np
 from .._core.program import program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
+from .._dynamics.methods import AbstractMethod
+from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.errors import AMPLITUDES, MESH_ERRORS, PER_PLANET, PINS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
 from .chunks import check_workers, fill_rows
@@ -206,7 +208,9 @@ def tolerance_study(
     chunk_size: int = 64,
     workers: int | None = None,
     progress: bool | None = None,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ) -> ToleranceStudy:
     """Monte Carlo load sharing over manufacturing tolerances.
 
@@ -225,6 +229,7 @@ def tolerance_study(
 
     **Returns:** a `ToleranceStudy`.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     start = time.perf_counter()
     tolerances = _check_tolerances(system, tolerances)
     _, outputs = check_names((), outputs)
@@ -306,7 +311,9 @@ def robust_coefficient(
     output: str = "internal",
     chunk_size: int = 64,
     fundamental: int | None = None,
-    **load_sharing_kwargs,
+    method: AbstractMethod | MethodName | None = None,
+    periods: int | None = None,
+    rigid_ring: bool = False,
 ):
     """The `q` quantile of `output` over the tolerance distribution: a pure, differentiable function of `system`.
 
@@ -318,6 +325,7 @@ def robust_coefficient(
     (`adjoint="forward"` with `jax.jacfwd`) is the cheap derivative for one
     design parameter.
     """
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     tolerances = _check_tolerances(system, tolerances)
     _, (output,) = check_names((), (output,))
     if not 0.0 < float(q) < 1.0:

@@ -1,10 +1,12 @@
 """One declaration per physical parameter: quantity (so its SI unit), rule, default and doc.
 
-Every continuous field of a parameter set is declared once, with
-`quantity_field(...)`, on its `eqx.Module`:
+Every continuous field of a parameter set is declared once, in the metadata
+of its `eqx.field` on its `eqx.Module`:
 
 ```python
-sleeve_thickness: Array = quantity_field("length", POSITIVE, "sleeve wall thickness t")
+sleeve_thickness: Array = eqx.field(
+    converter=as_float, metadata=declare("length", POSITIVE, "sleeve wall thickness t")
+)
 ```
 
 The declaration is kept in the field's metadata (`Spec`). From it come the
@@ -23,7 +25,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .checks import as_float, concrete_values, fmt
+from .checks import concrete_values, fmt
 
 #: SI unit of each quantity a parameter may have.
 SI_UNITS: dict[str, str] = {
@@ -113,25 +115,18 @@ _SPEC = "jaxgear_spec"
 SHAPES = ("scalar", "planets", "pins", "table")
 
 
-def quantity_field(
-    quantity: str,
-    rule: Rule,
-    doc: str,
-    *,
-    default: Any = dataclasses.MISSING,
-    shape: str = "scalar",
-    label: str | None = None,
-) -> Any:
-    """An `eqx.field` for a float leaf, declared with its `Spec` (and default, if any)."""
+def declare(quantity: str, rule: Rule, doc: str, *, shape: str = "scalar", label: str | None = None) -> dict:
+    """A float field's declaration, as the metadata of its `eqx.field`:
+
+    ```python
+    t: Array = eqx.field(converter=as_float, metadata=declare("length", POSITIVE, "sleeve wall thickness"))
+    ```
+    """
     if quantity not in SI_UNITS:
         raise ValueError(f"quantity={quantity!r} is invalid: it must be one of {sorted(SI_UNITS)}.")
     if shape not in SHAPES:
         raise ValueError(f"shape={shape!r} is invalid: it must be one of {SHAPES}.")
-    spec = Spec(quantity, rule, doc, shape, label)
-    kwargs: dict[str, Any] = {"converter": as_float, "metadata": {_SPEC: spec}}
-    if default is not dataclasses.MISSING:
-        kwargs["default"] = default
-    return eqx.field(**kwargs)
+    return {_SPEC: Spec(quantity, rule, doc, shape, label)}
 
 
 def field_specs(cls_or_module) -> dict[str, Spec]:

@@ -29,6 +29,12 @@ def to_method(method: AbstractMethod | MethodName | None) -> AbstractMethod:
     )
 
 
+def solve_keywords(method: AbstractMethod | MethodName | None, periods: int | None, rigid_ring: bool) -> dict:
+    """The keywords an entry point hands to `load_sharing` (the method checked now, not at the first solve)."""
+    to_method(method)
+    return {"method": method, "periods": periods, "rigid_ring": rigid_ring}
+
+
 def with_adjoint_in(simulate_kwargs: dict, adjoint, *, override: bool = True) -> dict:
     """`simulate`'s keywords with their method differentiating by `adjoint`.
 

@@ -17,9 +17,9 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import concrete_all, require_int
+from .._core.checks import as_float, concrete_all, require_int
 from .._core.custom_types import Array, Scalar
-from .._core.schema import NONNEGATIVE, POSITIVE, below_abs, between, check_fields, quantity_field
+from .._core.schema import NONNEGATIVE, POSITIVE, below_abs, between, check_fields, declare
 from .cutters import ShaperCutter, involute, shaper_cutter, shaper_form_radius
 
 
@@ -57,22 +57,38 @@ class SpurGear(eqx.Module):
     """
 
     n_teeth: int = eqx.field(static=True)
-    module: Array = quantity_field("length", POSITIVE, "module m")
-    pressure_angle: Array = quantity_field(
-        "angle", between(0.0, math.pi / 3, "it must lie in (0, pi/3) rad"), "standard pressure angle"
+    module: Array = eqx.field(converter=as_float, metadata=declare("length", POSITIVE, "module m"))
+    pressure_angle: Array = eqx.field(
+        converter=as_float,
+        metadata=declare(
+            "angle", between(0.0, math.pi / 3, "it must lie in (0, pi/3) rad"), "standard pressure angle"
+        ),
     )
-    face_width: Array = quantity_field("length", POSITIVE, "face width B")
-    rim_radius: Array = quantity_field(
-        "length", POSITIVE, "bore radius (external gear) or the rim's outer radius (internal gear)"
+    face_width: Array = eqx.field(converter=as_float, metadata=declare("length", POSITIVE, "face width B"))
+    rim_radius: Array = eqx.field(
+        converter=as_float,
+        metadata=declare(
+            "length", POSITIVE, "bore radius (external gear) or the rim's outer radius (internal gear)"
+        ),
     )
     internal: bool = eqx.field(static=True, default=False)
-    addendum_coefficient: Array = quantity_field("one", POSITIVE, "addendum coefficient h_a*", default=1.0)
-    dedendum_coefficient: Array = quantity_field("one", POSITIVE, "dedendum coefficient h_f*", default=1.25)
-    profile_shift: Array = quantity_field(
-        "one", below_abs(1.5, "|profile_shift| must be < 1.5"), "profile shift coefficient x", default=0.0
+    addendum_coefficient: Array = eqx.field(
+        converter=as_float, default=1.0, metadata=declare("one", POSITIVE, "addendum coefficient h_a*")
     )
-    fillet_radius_coefficient: Array = quantity_field(
-        "one", NONNEGATIVE, "basic-rack tip radius coefficient rho*", default=0.38
+    dedendum_coefficient: Array = eqx.field(
+        converter=as_float, default=1.25, metadata=declare("one", POSITIVE, "dedendum coefficient h_f*")
+    )
+    profile_shift: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare(
+            "one", below_abs(1.5, "|profile_shift| must be < 1.5"), "profile shift coefficient x"
+        ),
+    )
+    fillet_radius_coefficient: Array = eqx.field(
+        converter=as_float,
+        default=0.38,
+        metadata=declare("one", NONNEGATIVE, "basic-rack tip radius coefficient rho*"),
     )
     cutter_teeth: int = eqx.field(static=True, default=28)
 

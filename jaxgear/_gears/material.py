@@ -2,8 +2,9 @@
 
 import equinox as eqx
 
+from .._core.checks import as_float
 from .._core.custom_types import Array, Scalar
-from .._core.schema import POSITIVE, between, check_fields, quantity_field
+from .._core.schema import POSITIVE, between, check_fields, declare
 
 
 class Material(eqx.Module):
@@ -16,11 +17,16 @@ class Material(eqx.Module):
     - `density`: $\\rho$ (kg/m³).
     """
 
-    youngs_modulus: Array = quantity_field("modulus", POSITIVE, "Young's modulus E")
-    poisson_ratio: Array = quantity_field(
-        "one", between(-1.0, 0.5, "it must lie in (-1, 0.5)"), "Poisson's ratio nu"
+    youngs_modulus: Array = eqx.field(
+        converter=as_float, metadata=declare("modulus", POSITIVE, "Young's modulus E")
     )
-    density: Array = quantity_field("density", POSITIVE, "density rho", default=7850.0)
+    poisson_ratio: Array = eqx.field(
+        converter=as_float,
+        metadata=declare("one", between(-1.0, 0.5, "it must lie in (-1, 0.5)"), "Poisson's ratio nu"),
+    )
+    density: Array = eqx.field(
+        converter=as_float, default=7850.0, metadata=declare("density", POSITIVE, "density rho")
+    )
 
     def __check_init__(self):
         check_fields(self)

@@ -61,9 +61,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import concrete_values, require_int
+from .._core.checks import as_float, concrete_values, require_int
 from .._core.custom_types import Array
-from .._core.schema import POSITIVE, check_fields, quantity_field
+from .._core.schema import POSITIVE, check_fields, declare
 from .._gears.gear import SpurGear
 from .._gears.material import Material
 from . import solid
@@ -104,23 +104,37 @@ class RingStructure(eqx.Module):
     its root radius.
     """
 
-    sleeve_thickness: Array = quantity_field("length", POSITIVE, "wall thickness t of the thin-walled sleeve")
-    sleeve_height: Array = quantity_field("length", POSITIVE, "axial height H of the sleeve")
+    sleeve_thickness: Array = eqx.field(
+        converter=as_float, metadata=declare("length", POSITIVE, "wall thickness t of the thin-walled sleeve")
+    )
+    sleeve_height: Array = eqx.field(
+        converter=as_float, metadata=declare("length", POSITIVE, "axial height H of the sleeve")
+    )
     n_bolts: int = eqx.field(static=True)
-    shear_coefficient: Array = quantity_field(
-        "one", POSITIVE, "Timoshenko shear coefficient kappa (paper ring model)", default=5.0 / 6.0
+    shear_coefficient: Array = eqx.field(
+        converter=as_float,
+        default=5.0 / 6.0,
+        metadata=declare("one", POSITIVE, "Timoshenko shear coefficient kappa (paper ring model)"),
     )
-    flange_thickness: Array = quantity_field(
-        "length", POSITIVE, "axial thickness of the sleeve's bolted flange", default=12e-3
+    flange_thickness: Array = eqx.field(
+        converter=as_float,
+        default=12e-3,
+        metadata=declare("length", POSITIVE, "axial thickness of the sleeve's bolted flange"),
     )
-    bolt_offset: Array = quantity_field(
-        "length", POSITIVE, "bolt-circle radius minus the rim's outer radius", default=11.125e-3
+    bolt_offset: Array = eqx.field(
+        converter=as_float,
+        default=11.125e-3,
+        metadata=declare("length", POSITIVE, "bolt-circle radius minus the rim's outer radius"),
     )
-    flange_width: Array = quantity_field(
-        "length", POSITIVE, "flange outer radius minus the rim's outer radius", default=26.125e-3
+    flange_width: Array = eqx.field(
+        converter=as_float,
+        default=26.125e-3,
+        metadata=declare("length", POSITIVE, "flange outer radius minus the rim's outer radius"),
     )
-    bolt_patch: Array = quantity_field(
-        "length", POSITIVE, "side of the square each bolt holds on the flange", default=14e-3
+    bolt_patch: Array = eqx.field(
+        converter=as_float,
+        default=14e-3,
+        metadata=declare("length", POSITIVE, "side of the square each bolt holds on the flange"),
     )
     model: Literal["solid", "paper"] = eqx.field(static=True, default="solid")
     n_harmonics: int = eqx.field(static=True, default=96)

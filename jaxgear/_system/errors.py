@@ -4,8 +4,9 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .._core.checks import as_float
 from .._core.custom_types import Array
-from .._core.schema import FINITE, NONNEGATIVE, check_fields, field_specs, quantity_field
+from .._core.schema import FINITE, NONNEGATIVE, check_fields, declare, field_specs
 
 
 class ErrorModel(eqx.Module):
@@ -52,50 +53,82 @@ class ErrorModel(eqx.Module):
     frame, the carrier's and the tooth thickness statically. Defaults: zero.
     """
 
-    sun_mesh_error: Array = quantity_field(
-        "small_length", NONNEGATIVE, "sun-mesh comprehensive error amplitude", shape="table"
+    sun_mesh_error: Array = eqx.field(
+        converter=as_float,
+        metadata=declare(
+            "small_length", NONNEGATIVE, "sun-mesh comprehensive error amplitude", shape="table"
+        ),
     )
-    ring_mesh_error: Array = quantity_field(
-        "small_length", NONNEGATIVE, "ring-mesh comprehensive error amplitude", shape="table"
+    ring_mesh_error: Array = eqx.field(
+        converter=as_float,
+        metadata=declare(
+            "small_length", NONNEGATIVE, "ring-mesh comprehensive error amplitude", shape="table"
+        ),
     )
-    sun_mesh_error_phase: Array = quantity_field(
-        "angle", FINITE, "sun-mesh error phase, broadcast against its amplitude", shape="table"
+    sun_mesh_error_phase: Array = eqx.field(
+        converter=as_float,
+        metadata=declare(
+            "angle", FINITE, "sun-mesh error phase, broadcast against its amplitude", shape="table"
+        ),
     )
-    ring_mesh_error_phase: Array = quantity_field(
-        "angle", FINITE, "ring-mesh error phase, broadcast against its amplitude", shape="table"
+    ring_mesh_error_phase: Array = eqx.field(
+        converter=as_float,
+        metadata=declare(
+            "angle", FINITE, "ring-mesh error phase, broadcast against its amplitude", shape="table"
+        ),
     )
-    pin_radial: Array = quantity_field(
-        "small_length", FINITE, "pin-hole position error, radial", shape="pins"
+    pin_radial: Array = eqx.field(
+        converter=as_float,
+        metadata=declare("small_length", FINITE, "pin-hole position error, radial", shape="pins"),
     )
-    pin_tangential: Array = quantity_field(
-        "small_length", FINITE, "pin-hole position error, tangential", shape="pins"
+    pin_tangential: Array = eqx.field(
+        converter=as_float,
+        metadata=declare("small_length", FINITE, "pin-hole position error, tangential", shape="pins"),
     )
-    sun_eccentricity: Array = quantity_field("small_length", NONNEGATIVE, "sun run-out", default=0.0)
-    sun_eccentricity_phase: Array = quantity_field(
-        "angle", FINITE, "sun run-out's angle from the carrier's x axis at t = 0", default=0.0
+    sun_eccentricity: Array = eqx.field(
+        converter=as_float, default=0.0, metadata=declare("small_length", NONNEGATIVE, "sun run-out")
     )
-    planet_eccentricity: Array = quantity_field(
-        "small_length", NONNEGATIVE, "planet run-out", default=0.0, shape="planets"
-    )
-    planet_eccentricity_phase: Array = quantity_field(
-        "angle",
-        FINITE,
-        "planet run-out's angle from the planet's radial direction",
+    sun_eccentricity_phase: Array = eqx.field(
+        converter=as_float,
         default=0.0,
-        shape="planets",
+        metadata=declare("angle", FINITE, "sun run-out's angle from the carrier's x axis at t = 0"),
     )
-    ring_eccentricity: Array = quantity_field("small_length", NONNEGATIVE, "ring run-out", default=0.0)
-    ring_eccentricity_phase: Array = quantity_field(
-        "angle", FINITE, "ring run-out's angle from the carrier's x axis at t = 0", default=0.0
+    planet_eccentricity: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare("small_length", NONNEGATIVE, "planet run-out", shape="planets"),
     )
-    carrier_eccentricity: Array = quantity_field(
-        "small_length", NONNEGATIVE, "offset of the pin circle from the carrier axis", default=0.0
+    planet_eccentricity_phase: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare(
+            "angle", FINITE, "planet run-out's angle from the planet's radial direction", shape="planets"
+        ),
     )
-    carrier_eccentricity_phase: Array = quantity_field(
-        "angle", FINITE, "that offset's angle from the carrier's x axis", default=0.0
+    ring_eccentricity: Array = eqx.field(
+        converter=as_float, default=0.0, metadata=declare("small_length", NONNEGATIVE, "ring run-out")
     )
-    tooth_thickness_error: Array = quantity_field(
-        "small_length", FINITE, "planet tooth-thickness deviation (+ thicker)", default=0.0, shape="planets"
+    ring_eccentricity_phase: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare("angle", FINITE, "ring run-out's angle from the carrier's x axis at t = 0"),
+    )
+    carrier_eccentricity: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare("small_length", NONNEGATIVE, "offset of the pin circle from the carrier axis"),
+    )
+    carrier_eccentricity_phase: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare("angle", FINITE, "that offset's angle from the carrier's x axis"),
+    )
+    tooth_thickness_error: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare(
+            "small_length", FINITE, "planet tooth-thickness deviation (+ thicker)", shape="planets"
+        ),
     )
 
     def __check_init__(self):

@@ -2,8 +2,9 @@
 
 import equinox as eqx
 
+from .._core.checks import as_float
 from .._core.custom_types import Array
-from .._core.schema import FINITE, NONNEGATIVE, check_fields, quantity_field
+from .._core.schema import FINITE, NONNEGATIVE, check_fields, declare
 from .members import StageDynamics
 
 
@@ -20,12 +21,22 @@ class LumpedStage(eqx.Module):
     """
 
     dynamics: StageDynamics
-    sun_mesh_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "sun-planet mesh stiffness")
-    ring_mesh_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "ring-planet mesh stiffness")
-    sun_pressure_angle: Array = quantity_field("angle", FINITE, "sun mesh operating pressure angle")
-    ring_pressure_angle: Array = quantity_field("angle", FINITE, "ring mesh operating pressure angle")
+    sun_mesh_stiffness: Array = eqx.field(
+        converter=as_float, metadata=declare("stiffness", NONNEGATIVE, "sun-planet mesh stiffness")
+    )
+    ring_mesh_stiffness: Array = eqx.field(
+        converter=as_float, metadata=declare("stiffness", NONNEGATIVE, "ring-planet mesh stiffness")
+    )
+    sun_pressure_angle: Array = eqx.field(
+        converter=as_float, metadata=declare("angle", FINITE, "sun mesh operating pressure angle")
+    )
+    ring_pressure_angle: Array = eqx.field(
+        converter=as_float, metadata=declare("angle", FINITE, "ring mesh operating pressure angle")
+    )
     n_planets: int = eqx.field(static=True)
-    carrier_speed: Array = quantity_field("speed", FINITE, "carrier speed Omega_c", default=0.0)
+    carrier_speed: Array = eqx.field(
+        converter=as_float, default=0.0, metadata=declare("speed", FINITE, "carrier speed Omega_c")
+    )
 
     def __check_init__(self):
         check_fields(self)

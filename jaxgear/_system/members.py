@@ -8,8 +8,9 @@ gears, centre distance for the carrier. So inertias enter as the
 
 import equinox as eqx
 
+from .._core.checks import as_float
 from .._core.custom_types import Array
-from .._core.schema import NONNEGATIVE, POSITIVE, check_fields, quantity_field
+from .._core.schema import NONNEGATIVE, POSITIVE, check_fields, declare
 
 
 class CentralMember(eqx.Module):
@@ -23,12 +24,19 @@ class CentralMember(eqx.Module):
     - `torsional_stiffness` on $u$ (N/m).
     """
 
-    mass: Array = quantity_field("mass", POSITIVE, "mass")
-    rotational_mass: Array = quantity_field(
-        "mass", POSITIVE, "rotational mass I/r^2 (r: base radius; centre distance for the carrier)"
+    mass: Array = eqx.field(converter=as_float, metadata=declare("mass", POSITIVE, "mass"))
+    rotational_mass: Array = eqx.field(
+        converter=as_float,
+        metadata=declare(
+            "mass", POSITIVE, "rotational mass I/r^2 (r: base radius; centre distance for the carrier)"
+        ),
     )
-    support_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "radial support stiffness")
-    torsional_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "torsional stiffness on u")
+    support_stiffness: Array = eqx.field(
+        converter=as_float, metadata=declare("stiffness", NONNEGATIVE, "radial support stiffness")
+    )
+    torsional_stiffness: Array = eqx.field(
+        converter=as_float, metadata=declare("stiffness", NONNEGATIVE, "torsional stiffness on u")
+    )
 
     def __check_init__(self):
         check_fields(self)
@@ -44,11 +52,16 @@ class PlanetMember(eqx.Module):
     - `bearing_stiffness` $k_p$, isotropic (N/m).
     """
 
-    mass: Array = quantity_field("mass", POSITIVE, "mass", label="planet mass")
-    rotational_mass: Array = quantity_field(
-        "mass", POSITIVE, "rotational mass I/r_b^2", label="planet rotational_mass"
+    mass: Array = eqx.field(
+        converter=as_float, metadata=declare("mass", POSITIVE, "mass", label="planet mass")
     )
-    bearing_stiffness: Array = quantity_field("stiffness", NONNEGATIVE, "bearing stiffness k_p, isotropic")
+    rotational_mass: Array = eqx.field(
+        converter=as_float,
+        metadata=declare("mass", POSITIVE, "rotational mass I/r_b^2", label="planet rotational_mass"),
+    )
+    bearing_stiffness: Array = eqx.field(
+        converter=as_float, metadata=declare("stiffness", NONNEGATIVE, "bearing stiffness k_p, isotropic")
+    )
 
     def __check_init__(self):
         check_fields(self)
@@ -72,9 +85,11 @@ class StageDynamics(eqx.Module):
     ring: CentralMember
     carrier: CentralMember
     planet: PlanetMember
-    mesh_damping_ratio: Array = quantity_field("one", NONNEGATIVE, "mesh damping ratio zeta_m")
-    support_damping_ratio: Array = quantity_field(
-        "one", NONNEGATIVE, "support and bearing damping ratio zeta_b"
+    mesh_damping_ratio: Array = eqx.field(
+        converter=as_float, metadata=declare("one", NONNEGATIVE, "mesh damping ratio zeta_m")
+    )
+    support_damping_ratio: Array = eqx.field(
+        converter=as_float, metadata=declare("one", NONNEGATIVE, "support and bearing damping ratio zeta_b")
     )
     ring_rotation_held: bool = eqx.field(static=True, default=True)
 
@@ -91,8 +106,12 @@ class OperatingPoint(eqx.Module):
     - `input_torque` on the sun (N·m). The carrier carries the load torque $T_{in}(1 + z_r/z_s)$.
     """
 
-    input_speed: Array = quantity_field("speed", POSITIVE, "sun speed, ring fixed")
-    input_torque: Array = quantity_field("torque", POSITIVE, "torque on the sun")
+    input_speed: Array = eqx.field(
+        converter=as_float, metadata=declare("speed", POSITIVE, "sun speed, ring fixed")
+    )
+    input_torque: Array = eqx.field(
+        converter=as_float, metadata=declare("torque", POSITIVE, "torque on the sun")
+    )
 
     def __check_init__(self):
         check_fields(self)

@@ -61,9 +61,7 @@ class Parameter(NamedTuple):
 
 def _entry(name: str, section: str, key: str, path: Callable, spec: Spec, description: str) -> Parameter:
     if not spec.per_planet:
-
-        def get(s):
-            return path(s)
+        get = path
 
         def set_(s, v):
             return eqx.tree_at(path, s, v)

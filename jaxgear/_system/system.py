@@ -7,8 +7,9 @@ tooth counts, planet and bolt counts and the quadrature order are static.
 
 import equinox as eqx
 
+from .._core.checks import as_float
 from .._core.custom_types import Array
-from .._core.schema import FINITE, check_fields, quantity_field
+from .._core.schema import FINITE, check_fields, declare
 from .._gears.material import Material
 from .._gears.planetary import PlanetaryGears
 from .._gears.tooth import ToothModel
@@ -40,7 +41,11 @@ class PlanetarySystem(eqx.Module):
     dynamics: StageDynamics
     operating: OperatingPoint
     errors: ErrorModel
-    bolt_phase: Array = quantity_field("angle", FINITE, "angle of planet 1 from bolt 0 at t = 0", default=0.0)
+    bolt_phase: Array = eqx.field(
+        converter=as_float,
+        default=0.0,
+        metadata=declare("angle", FINITE, "angle of planet 1 from bolt 0 at t = 0"),
+    )
     quadrature_order: int = eqx.field(static=True, default=16)
     tooth_model: ToothModel = ToothModel()
 
