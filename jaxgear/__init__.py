@@ -9,28 +9,18 @@ involute gear, planetary set, contact path, tooth and mesh stiffness) →
 `_ring` (curved beam, bolted rim and sleeve) → `_system` (member parameter
 sets, `PlanetarySystem`, its mesh stiffness, presets, named parameters) →
 `_dynamics` (matrices, model, modes, time grid, transient and periodic
-solves) → `_analysis` (coefficients, sensitivity, sweeps, design, the
-paper's table) → `cli`, `plots`. This module is the only public surface.
+solves) → `_analysis` (coefficients, design evaluation, sensitivity, ring
+response) → `_studies` (sweeps, tolerance studies, speed sweeps) → `_design`
+(design terms, optimisers, Pareto fronts) and `_paper` (Table II) → `plots`,
+`cli`. This module is the only public surface.
 """
 
 import importlib.metadata
 
-from ._analysis.chunks import host_cores as host_cores
 from ._analysis.coefficients import LoadSharing as LoadSharing
 from ._analysis.coefficients import coefficients as coefficients
 from ._analysis.coefficients import load_sharing as load_sharing
-from ._analysis.constrained import ConstrainedDesign as ConstrainedDesign
-from ._analysis.design import Calibration as Calibration
-from ._analysis.design import DesignResult as DesignResult
-from ._analysis.design import calibrate as calibrate
-from ._analysis.design import optimise as optimise
 from ._analysis.evaluate import OUTPUTS as OUTPUTS
-from ._analysis.paper_table import HYPOTHESES as HYPOTHESES
-from ._analysis.paper_table import PAPER_TABLE_II as PAPER_TABLE_II
-from ._analysis.paper_table import TableII as TableII
-from ._analysis.paper_table import paper_table as paper_table
-from ._analysis.pareto import ParetoFront as ParetoFront
-from ._analysis.pareto import pareto as pareto
 from ._analysis.ring_response import ring_deflection as ring_deflection
 from ._analysis.ring_response import ring_mesh_stiffness as ring_mesh_stiffness
 from ._analysis.ring_response import ring_stress as ring_stress
@@ -38,29 +28,27 @@ from ._analysis.ring_response import ring_stress_at as ring_stress_at
 from ._analysis.sensitivity import Sensitivity as Sensitivity
 from ._analysis.sensitivity import finite_difference as finite_difference
 from ._analysis.sensitivity import sensitivity as sensitivity
-from ._analysis.speed import SPEED_OUTPUTS as SPEED_OUTPUTS
-from ._analysis.speed import SpeedSweep as SpeedSweep
-from ._analysis.speed import speed_sweep as speed_sweep
-from ._analysis.sweep import SweepTable as SweepTable
-from ._analysis.sweep import sweep as sweep
-from ._analysis.terms import Coefficient as Coefficient
-from ._analysis.terms import ContactMargin as ContactMargin
-from ._analysis.terms import FrequencyMargin as FrequencyMargin
-from ._analysis.terms import Limit as Limit
-from ._analysis.terms import RimStress as RimStress
-from ._analysis.terms import RingDeflection as RingDeflection
-from ._analysis.terms import RingMeshStiffness as RingMeshStiffness
-from ._analysis.terms import RobustCoefficient as RobustCoefficient
-from ._analysis.terms import SleeveMass as SleeveMass
-from ._analysis.terms import SleeveStress as SleeveStress
-from ._analysis.terms import Term as Term
-from ._analysis.tolerance import Tolerance as Tolerance
-from ._analysis.tolerance import ToleranceStudy as ToleranceStudy
-from ._analysis.tolerance import robust_coefficient as robust_coefficient
-from ._analysis.tolerance import tolerance_study as tolerance_study
 from ._core.cache import enable_compilation_cache as enable_compilation_cache
 from ._core.program import compiler_options as compiler_options
 from ._core.status import STATUS as STATUS
+from ._design.constrained import ConstrainedDesign as ConstrainedDesign
+from ._design.design import Calibration as Calibration
+from ._design.design import DesignResult as DesignResult
+from ._design.design import calibrate as calibrate
+from ._design.design import optimise as optimise
+from ._design.pareto import ParetoFront as ParetoFront
+from ._design.pareto import pareto as pareto
+from ._design.terms import Coefficient as Coefficient
+from ._design.terms import ContactMargin as ContactMargin
+from ._design.terms import FrequencyMargin as FrequencyMargin
+from ._design.terms import Limit as Limit
+from ._design.terms import RimStress as RimStress
+from ._design.terms import RingDeflection as RingDeflection
+from ._design.terms import RingMeshStiffness as RingMeshStiffness
+from ._design.terms import RobustCoefficient as RobustCoefficient
+from ._design.terms import SleeveMass as SleeveMass
+from ._design.terms import SleeveStress as SleeveStress
+from ._design.terms import Term as Term
 from ._dynamics.campbell import Campbell as Campbell
 from ._dynamics.campbell import Crossing as Crossing
 from ._dynamics.campbell import campbell as campbell
@@ -69,10 +57,6 @@ from ._dynamics.grid import jump_phases as jump_phases
 from ._dynamics.grid import time_grid as time_grid
 from ._dynamics.methods import AbstractMethod as AbstractMethod
 from ._dynamics.model import PlanetaryModel as PlanetaryModel
-from ._dynamics.model import carrier_speed as carrier_speed
-from ._dynamics.model import lumped_stage as lumped_stage
-from ._dynamics.model import mesh_period as mesh_period
-from ._dynamics.model import nominal_mesh_force as nominal_mesh_force
 from ._dynamics.modes import Modes as Modes
 from ._dynamics.modes import modes as modes
 from ._dynamics.periodic import Periodic as Periodic
@@ -96,8 +80,22 @@ from ._gears.profile import fillet as fillet
 from ._gears.profile import tooth_profile as tooth_profile
 from ._gears.tooth import ToothModel as ToothModel
 from ._gears.tooth import tooth_compliances as tooth_compliances
+from ._paper.paper_table import HYPOTHESES as HYPOTHESES
+from ._paper.paper_table import PAPER_TABLE_II as PAPER_TABLE_II
+from ._paper.paper_table import TableII as TableII
+from ._paper.paper_table import paper_table as paper_table
 from ._ring.stress import RingStress as RingStress
 from ._ring.structure import RingStructure as RingStructure
+from ._studies.chunks import host_cores as host_cores
+from ._studies.speed import SPEED_OUTPUTS as SPEED_OUTPUTS
+from ._studies.speed import SpeedSweep as SpeedSweep
+from ._studies.speed import speed_sweep as speed_sweep
+from ._studies.sweep import SweepTable as SweepTable
+from ._studies.sweep import sweep as sweep
+from ._studies.tolerance import Tolerance as Tolerance
+from ._studies.tolerance import ToleranceStudy as ToleranceStudy
+from ._studies.tolerance import robust_coefficient as robust_coefficient
+from ._studies.tolerance import tolerance_study as tolerance_study
 from ._system.budget import BUDGET_PARTS as BUDGET_PARTS
 from ._system.budget import ComplianceBudget as ComplianceBudget
 from ._system.budget import compliance_budget as compliance_budget
@@ -107,7 +105,11 @@ from ._system.design_file import load_design as load_design
 from ._system.design_file import override_design as override_design
 from ._system.design_file import save_design as save_design
 from ._system.errors import ErrorModel as ErrorModel
+from ._system.kinematics import carrier_speed as carrier_speed
+from ._system.kinematics import mesh_period as mesh_period
+from ._system.kinematics import nominal_mesh_force as nominal_mesh_force
 from ._system.lumped_stage import LumpedStage as LumpedStage
+from ._system.lumped_stage import lumped_stage as lumped_stage
 from ._system.members import CentralMember as CentralMember
 from ._system.members import OperatingPoint as OperatingPoint
 from ._system.members import PlanetMember as PlanetMember

@@ -15,8 +15,8 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import plots
-from jaxgear._analysis.constrained import _value_and_jacobian, problem_of
-from jaxgear._analysis.terms import Context
+from jaxgear._design.constrained import _value_and_jacobian, problem_of
+from jaxgear._design.terms import Context
 
 from helpers import paper_ring_system, rejects
 
@@ -276,7 +276,9 @@ def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     assert r.multipliers[0] > 0 and np.all(r.multipliers[1:] == 0.0)
 
     ts = np.linspace(*T_BOUNDS, 64)
-    table = jg.sweep(system, {"sleeve_thickness": ts}, chunk_size=8, **SETTINGS)  # test_sweep.py's compiled chunk
+    table = jg.sweep(
+        system, {"sleeve_thickness": ts}, chunk_size=8, **SETTINGS
+    )  # test_sweep.py's compiled chunk
     assert np.all(table.ok)
     stress = np.array([float(jg.ring_stress(jg.replace(system, sleeve_thickness=t)).sleeve) for t in ts])
     feasible = stress <= 40e6

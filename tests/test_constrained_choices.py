@@ -44,7 +44,7 @@ def test_bolt_count_by_enumeration_around_the_continuous_solve(system):
 def test_halton_starts_vary_in_every_dimension():
     # A design of 12 variables gets 12 varying start columns (bases: the first 12 primes);
     # column 12 is the base-37 radical inverse 1/37, 2/37, ...
-    from jaxgear._analysis.constrained import halton
+    from jaxgear._design.constrained import halton
 
     np.testing.assert_allclose(halton(3, 2), [[0.5, 1 / 3], [0.25, 2 / 3], [0.75, 1 / 9]], rtol=1e-15)
     points = halton(8, 12)
@@ -54,7 +54,7 @@ def test_halton_starts_vary_in_every_dimension():
 
 @pytest.mark.slow  # ~29 s: three starts (the default suite's 5-minute budget)
 def test_several_starts_return_the_best_and_keep_the_others(system):
-    from jaxgear._analysis.constrained import halton
+    from jaxgear._design.constrained import halton
 
     np.testing.assert_allclose(halton(3, 2), [[0.5, 1 / 3], [0.25, 2 / 3], [0.75, 1 / 9]], rtol=1e-15)
     constraints = [jg.Limit(jg.RingDeflection(), upper=25e-6), jg.Limit(jg.RingMeshStiffness(), lower=3e8)]

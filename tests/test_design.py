@@ -24,7 +24,9 @@ def test_optimiser_matches_brute_force_sweep():
     bounds = (3e-3, 18e-3)
     res = jg.optimise(s, bounds=bounds, min_stiffness=k_min, steps=25, **SETTINGS)
     grid = np.linspace(*bounds, 31)  # 0.5 mm resolution
-    table = jg.sweep(s, {"sleeve_thickness": grid}, chunk_size=8, **SETTINGS)  # shares test_sweep.py's compile
+    table = jg.sweep(
+        s, {"sleeve_thickness": grid}, chunk_size=8, **SETTINGS
+    )  # shares test_sweep.py's compile
     k = np.array([float(jg.ring_mesh_stiffness(s, "sleeve_thickness", t)) for t in grid])
     feasible = k >= k_min
     best = grid[feasible][np.argmin(table.column("internal")[feasible])]

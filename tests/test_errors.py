@@ -263,7 +263,7 @@ def test_run_outs_are_member_displacements_seen_through_the_mesh_rows():
 def test_table_ii_hypotheses_set_the_stated_errors():
     # jaxgear.paper_table's error hypotheses: each is the stated error
     # pattern times the one fitted amplitude, nothing else.
-    from jaxgear._analysis.paper_table import hypothesis_system
+    from jaxgear._paper.paper_table import hypothesis_system
 
     base = jg.paper_system()
     pin = hypothesis_system(base, "pin", 50e-6).errors

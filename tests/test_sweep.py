@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
-from jaxgear._analysis.chunks import default_chunk
 from jaxgear._analysis.evaluate import varying_tables
 from jaxgear._analysis.sensitivity import coefficient_function
+from jaxgear._studies.chunks import default_chunk
 from jaxgear._system.stiffness import TABLE_PARTS, stiffness_tables
 
 from helpers import paper_ring_system
@@ -47,7 +47,9 @@ def test_chunks_on_several_threads_equal_one_after_another_bit_for_bit(table):
     # device; chunks.py), each from its own thread; one after another in this thread, the same
     # compiled chunk gives every coefficient and status bit for bit.
     assert table.workers == jg.host_cores() and table.chunk_size == 8
-    one = jg.sweep(paper_ring_system(), {"sleeve_thickness": THICKNESSES}, chunk_size=8, workers=1, **SETTINGS)
+    one = jg.sweep(
+        paper_ring_system(), {"sleeve_thickness": THICKNESSES}, chunk_size=8, workers=1, **SETTINGS
+    )
     assert one.workers == 1
     np.testing.assert_array_equal(one.coefficients.view(np.uint64), table.coefficients.view(np.uint64))
     np.testing.assert_array_equal(one.status_codes, table.status_codes)

@@ -8,7 +8,7 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import cli
-from jaxgear._analysis.tolerance import _settings, draw_tolerances, evaluate_draws, harrell_davis
+from jaxgear._studies.tolerance import _settings, draw_tolerances, evaluate_draws, harrell_davis
 
 from helpers import assert_close, paper_ring_system, rejects
 

@@ -14,8 +14,8 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.program import program
-from .._dynamics.model import nominal_mesh_force
 from .._ring.stress import RingStress, solid_stress, solid_stress_at
+from .._system.kinematics import nominal_mesh_force
 from .._system.registry import replace_value
 from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
 from .._system.system import PlanetarySystem

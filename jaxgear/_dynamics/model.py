@@ -18,26 +18,21 @@ nominal load $F_{ref} = T_{in}/(N r_{b,s})$, forces in units of $F_{ref}$.
 The state is $y = (x, dx/d\\tau)$.
 """
 
-import math
-
 import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.chebyshev import Chebyshev
 from .._core.custom_types import Array, MeshName
 from .._core.linalg import solve
-from .._core.program import program
 from .._gears.mesh import cycle_mean
 from .._gears.pair_table import PairTable
 from .._gears.phasing import mesh_phases
 from .._system.errors import mesh_error_table, per_planet
-from .._system.lumped_stage import LumpedStage
+from .._system.kinematics import carrier_speed, mesh_period, nominal_mesh_force
 from .._system.members import StageDynamics
 from .._system.stiffness import (
     StiffnessTables,
-    ring_structural_stiffness,
     stiffness_tables,
-    table_mean,
 )
 from .._system.system import PlanetarySystem
 from .layout import Layout
@@ -48,22 +43,6 @@ from .matrices import (
     rotating_frame_matrices,
     support_stiffness_vector,
 )
-
-
-def carrier_speed(system: PlanetarySystem) -> Array:
-    """$\\Omega_c = \\omega_s z_s/(z_s + z_r)$ (rad/s), ring fixed."""
-    g = system.gears
-    return system.operating.input_speed * g.sun.n_teeth / (g.sun.n_teeth + g.ring.n_teeth)
-
-
-def mesh_period(system: PlanetarySystem) -> Array:
-    """Mesh period $T_m = 2\\pi/(z_r\\Omega_c)$ (s)."""
-    return 2 * jnp.pi / (system.gears.ring.n_teeth * carrier_speed(system))
-
-
-def nominal_mesh_force(system: PlanetarySystem) -> Array:
-    """$F_{ref} = T_{in}/(N r_{b,s})$ (N): each sun mesh's share of the input torque."""
-    return system.operating.input_torque / (system.n_planets * system.gears.sun.base_radius)
 
 
 def _mesh_equivalent_mass(dyn: StageDynamics, mesh: MeshName):
@@ -377,28 +356,3 @@ class PlanetaryModel(eqx.Module):
         """Static deflection under the mean mesh stiffness, at rest (nondimensional)."""
         x0 = solve(self.mean_stiffness_matrix(), self.f_const)
         return jnp.concatenate([x0, jnp.zeros_like(x0)])
-
-
-def lumped_stage(
-    system: PlanetarySystem, *, rigid_ring: bool = False, carrier_at_rest: bool = True
-) -> LumpedStage:
-    """The system with its meshes at their cycle-mean stiffness (ring mesh mid-way between bolts)."""
-    # The pair tables and the ring solve are their own compiled programs (shared with every
-    # other caller), the means one more (op by op they took ~2 s).
-    tables = stiffness_tables(system, rigid_ring=True)
-    k_fr = None if rigid_ring else ring_structural_stiffness(system, math.pi / system.ring_structure.n_bolts)
-    return _lumped_stage(system, tables.sun, tables.ring, k_fr, carrier_at_rest)
-
-
-@program
-def _lumped_stage(system, sun, ring, k_fr, carrier_at_rest) -> LumpedStage:
-    g, order = system.gears, system.quadrature_order
-    return LumpedStage(
-        system.dynamics,
-        table_mean(g, "sun", sun, None, order),
-        table_mean(g, "ring", ring, k_fr, order),
-        g.sun.pressure_angle,
-        g.ring.pressure_angle,
-        system.n_planets,
-        0.0 if carrier_at_rest else carrier_speed(system),
-    )

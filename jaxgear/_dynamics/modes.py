@@ -18,10 +18,9 @@ import numpy as np
 
 from .._core.custom_types import Array
 from .._core.program import program
-from .._system.lumped_stage import LumpedStage
+from .._system.lumped_stage import LumpedStage, lumped_stage
 from .._system.system import PlanetarySystem
 from .matrices import stage_layout, stage_matrices
-from .model import lumped_stage
 
 
 class Modes(eqx.Module):

@@ -42,6 +42,8 @@ import numpy as np
 import optax
 from scipy.stats import qmc
 
+from .._analysis.coefficients import load_sharing
+from .._analysis.evaluate import check_names
 from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
@@ -49,8 +51,6 @@ from .._dynamics.methods import AbstractMethod
 from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
 from .._system.registry import check_value, get_parameter, replace_values
 from .._system.system import PlanetarySystem
-from .coefficients import load_sharing
-from .evaluate import check_names
 from .terms import Limit, RobustCoefficient, Term, shared_context
 
 

@@ -28,14 +28,15 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._analysis.coefficients import LoadSharing, smooth_max
+from .._analysis.evaluate import OUTPUTS
+from .._analysis.ring_response import ring_deflection, ring_mesh_stiffness, ring_stress
 from .._dynamics.matrices import stage_matrices
-from .._dynamics.model import carrier_speed, lumped_stage, nominal_mesh_force
 from .._ring.stress import RingStress
+from .._studies.tolerance import Tolerance, robust_coefficient
+from .._system.kinematics import carrier_speed, nominal_mesh_force
+from .._system.lumped_stage import lumped_stage
 from .._system.system import PlanetarySystem
-from .coefficients import LoadSharing, smooth_max
-from .evaluate import OUTPUTS
-from .ring_response import ring_deflection, ring_mesh_stiffness, ring_stress
-from .tolerance import Tolerance, robust_coefficient
 
 
 class Context(NamedTuple):

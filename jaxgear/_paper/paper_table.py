@@ -32,13 +32,13 @@ from collections.abc import Callable
 import equinox as eqx
 import numpy as np
 
+from .._analysis.coefficients import load_sharing
 from .._dynamics.methods import AbstractMethod
 from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.errors import ErrorModel
 from .._system.presets import paper_system
 from .._system.registry import replace
 from .._system.system import PlanetarySystem
-from .coefficients import load_sharing
 
 #: The error hypotheses `paper_table` can fit (see the module docstring).
 HYPOTHESES = ("pin", "ring_mesh", "tolerance")

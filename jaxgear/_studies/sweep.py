@@ -44,6 +44,14 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from .._analysis.evaluate import (
+    check_names,
+    design_tables,
+    evaluate,
+    join_tables,
+    split_tables,
+    varying_tables,
+)
 from .._core.program import Chain, program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
@@ -52,7 +60,6 @@ from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.registry import PARAMETERS, check_value, get_parameter, replace_values, validate
 from .._system.system import PlanetarySystem
 from .chunks import CHUNK_SIZES, check_workers, default_chunk, fill_rows
-from .evaluate import check_names, design_tables, evaluate, join_tables, split_tables, varying_tables
 from .processes import process_layout
 
 

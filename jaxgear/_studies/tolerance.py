@@ -33,6 +33,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._analysis.coefficients import load_sharing
+from .._analysis.evaluate import check_names
 from .._core.program import program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
@@ -41,8 +43,6 @@ from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.errors import AMPLITUDES, MESH_ERRORS, PER_PLANET, PINS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
 from .chunks import check_workers, fill_rows
-from .coefficients import load_sharing
-from .evaluate import check_names
 
 #: Per-planet fields drawn as (n_planets,); mesh errors as (n_planets, harmonics).
 _PER_PLANET = PER_PLANET + PINS

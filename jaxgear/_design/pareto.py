@@ -20,11 +20,11 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .._analysis.coefficients import load_sharing
 from .._dynamics.methods import AbstractMethod
 from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.registry import replace_values
 from .._system.system import PlanetarySystem
-from .coefficients import load_sharing
 from .constrained import (
     ConstrainedDesign,
     al_steps,

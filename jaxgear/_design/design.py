@@ -31,6 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .._analysis.evaluate import check_names, evaluate
+from .._analysis.ring_response import ring_mesh_stiffness
 from .._core.program import program
 from .._core.status import STATUS
 from .._dynamics.grid import fundamental_period
@@ -40,8 +42,6 @@ from .._system.ranges import sleeve_range
 from .._system.registry import check_value, get_parameter, replace_value
 from .._system.system import PlanetarySystem
 from .constrained import ConstrainedDesign, lbfgs_init, lbfgs_update, optimise_design
-from .evaluate import check_names, evaluate
-from .ring_response import ring_mesh_stiffness
 
 
 def _forward_value_and_grad(fun):
@@ -162,7 +162,7 @@ def optimise(
     `variables={name: (lo, hi), ...}`, `objective=` a design term
     (`jaxgear.Coefficient`, `RobustCoefficient`, `SleeveMass`, ...) and
     `constraints=` a sequence of `jaxgear.Limit`s, the augmented-Lagrangian
-    solver of `jaxgear/_analysis/constrained.py` runs instead (`initial` a
+    solver of `jaxgear/_design/constrained.py` runs instead (`initial` a
     `{name: value}` mapping, `tol` its KKT tolerance, `max_evaluations` its
     budget, `penalty` its first $\\mu$, `choices` integer choices to
     enumerate, e.g. `{"n_bolts": (16, 24)}`, `starts` its start points; the
