@@ -8,7 +8,7 @@ that the files hold them as generated.
 import pathlib
 import re
 
-from jaxgear._system.design_file import keys_markdown, parameters_markdown
+from jaxgear._io.tables import keys_markdown, parameters_markdown
 
 DOCS = pathlib.Path(__file__).resolve().parent
 

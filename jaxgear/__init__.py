@@ -80,6 +80,11 @@ from ._gears.profile import fillet as fillet
 from ._gears.profile import tooth_profile as tooth_profile
 from ._gears.tooth import ToothModel as ToothModel
 from ._gears.tooth import tooth_compliances as tooth_compliances
+from ._io.keys import DesignFileError as DesignFileError
+from ._io.read import load_design as load_design
+from ._io.read import override_design as override_design
+from ._io.write import design_to_toml as design_to_toml
+from ._io.write import save_design as save_design
 from ._paper.paper_table import HYPOTHESES as HYPOTHESES
 from ._paper.paper_table import PAPER_TABLE_II as PAPER_TABLE_II
 from ._paper.paper_table import TableII as TableII
@@ -99,11 +104,6 @@ from ._studies.tolerance import tolerance_study as tolerance_study
 from ._system.budget import BUDGET_PARTS as BUDGET_PARTS
 from ._system.budget import ComplianceBudget as ComplianceBudget
 from ._system.budget import compliance_budget as compliance_budget
-from ._system.design_file import DesignFileError as DesignFileError
-from ._system.design_file import design_to_toml as design_to_toml
-from ._system.design_file import load_design as load_design
-from ._system.design_file import override_design as override_design
-from ._system.design_file import save_design as save_design
 from ._system.errors import ErrorModel as ErrorModel
 from ._system.kinematics import carrier_speed as carrier_speed
 from ._system.kinematics import mesh_period as mesh_period

@@ -583,7 +583,7 @@ def _optimise(system, out: _Output, args) -> dict:
 
 
 def _variables(specs: list[str], system) -> dict:
-    from jaxgear._system.design_file import parameter_value
+    from jaxgear._io.overrides import parameter_value
     from jaxgear._system.ranges import sleeve_range
 
     if not specs:  # the sleeve's thickness over its default range and its height over 40-100 mm

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import jaxgear as jg
 from jaxgear import cli
-from jaxgear._system import design_file as df
+from jaxgear._io import read, tables, units
 
 EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples"
 
@@ -37,7 +37,7 @@ def test_example_files_are_the_presets_bit_for_bit(name, preset):
     system = jg.load_design(path)
     assert_same_leaves(system, preset())
     # save_design(load_design(f)) is byte-identical to the (normalised) file.
-    meta = df.parse_design(path.read_text())["design"]
+    meta = read.parse_design(path.read_text())["design"]
     text = jg.design_to_toml(system, name=meta["name"], source=meta["source"])
     assert text == path.read_text()
 
@@ -82,17 +82,17 @@ def test_round_trip_is_exact_for_awkward_values(tmp_path):
 @given(
     x=st.floats(allow_nan=False, allow_infinity=False, width=64),
     unit=st.sampled_from(
-        [(q, u) for q, units in df.UNITS.items() for u in units]  # every unit of every quantity
+        [(q, u) for q, units in units.UNITS.items() for u in units]  # every unit of every quantity
     ),
 )
 def test_every_float_reads_back_exactly_in_a_power_of_ten_unit(x, unit):
     quantity, name = unit
-    conv = df.UNITS[quantity][name]
-    d = df._exact(x, conv)
+    conv = units.UNITS[quantity][name]
+    d = units.exact_decimal(x, conv)
     if conv[0] == "shift":
         assert d is not None
     if d is not None:  # degrees and rpm: only when one exists, and then exactly
-        back = df._to_si(d, conv)
+        back = units.to_si(d, conv)
         assert back == x and math.copysign(1.0, back) == math.copysign(1.0, x)
 
 
@@ -111,7 +111,7 @@ def test_random_designs_round_trip(t, speed, pin, damping):
         pin_tangential=pin,
         mesh_damping_ratio=damping,
     )
-    assert_same_leaves(df.design_from_document(df.parse_design(jg.design_to_toml(system))), system)
+    assert_same_leaves(read.design_from_document(read.parse_design(jg.design_to_toml(system))), system)
 
 
 def test_inertias_of_table_one_give_the_presets_rotational_masses(tmp_path):
@@ -288,7 +288,7 @@ def test_failed_solve_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
 
 def test_docs_list_every_key():
     text = (pathlib.Path(__file__).resolve().parent.parent / "docs" / "design_files.md").read_text()
-    for kind, section, key, units, default, rule, description in df.keys_table():
+    for kind, section, key, _units, _default, _rule, _description in tables.keys_table():
         assert f"| {kind} | [{section}] | `{key}` |" in text, (kind, section, key)
 
 

@@ -20,7 +20,7 @@ import pytest
 import jaxgear as jg
 from jaxgear import cli
 from jaxgear._core.schema import NONNEGATIVE, POSITIVE, field_specs
-from jaxgear._system import design_file as df
+from jaxgear._io import keys, overrides, read, tables, write
 
 PAPER = jg.paper_system()
 
@@ -55,9 +55,9 @@ def _file_text(name: str, value: float) -> tuple[str, str]:
     # a per-planet field whole, so its text is the whole field with planet 1's entry set.
     p = jg.PARAMETERS[name]
     section = p.section or "planet"
-    key = next(k for k in df.PLANETARY_SECTIONS[section] if k.name == (p.key or name))
+    key = next(k for k in keys.PLANETARY_SECTIONS[section] if k.name == (p.key or name))
     field = np.asarray(getattr(p.set(PAPER, jnp.asarray(value)).errors, p.key)) if p.per_planet else value
-    (file_key, number), *_ = df._write_number(key, np.asarray(field)).items()
+    (file_key, number), *_ = write.write_number(key, np.asarray(field)).items()
     text = "[" + ", ".join(str(x) for x in number) + "]" if isinstance(number, list) else str(number)
     return (f"{section}.{file_key}" if p.section else file_key), text
 
@@ -79,24 +79,16 @@ def test_every_float_leaf_has_a_name():
 def test_every_declared_field_is_in_a_design_file():
     # The design file's float keys are the declared fields, with the declaration's rule,
     # default and description.
-    for target, cls in df._CLASSES.items():
-        keys = {
-            k.attr: k for ks in (*df.PLANETARY_SECTIONS.values(), *df.LUMPED_SECTIONS.values()) for k in ks
-        }
+    sections = (*keys.PLANETARY_SECTIONS.values(), *keys.LUMPED_SECTIONS.values())
+    for target, cls in keys._CLASSES.items():
         for field, spec in field_specs(cls).items():
-            hits = [
-                k
-                for ks in (*df.PLANETARY_SECTIONS.values(), *df.LUMPED_SECTIONS.values())
-                for k in ks
-                if k.target == target and k.attr == field
-            ]
+            hits = [k for ks in sections for k in ks if k.target == target and k.attr == field]
             assert hits, (target, field)
             for k in hits:
                 assert k.rule is spec.rule
                 default = next(f.default for f in dataclasses.fields(cls) if f.name == field)
                 if default is not dataclasses.MISSING:
                     assert k.default == default, (target, field)
-        assert keys
 
 
 @pytest.mark.parametrize("name", list(jg.PARAMETERS))
@@ -106,7 +98,7 @@ def test_parameter_round_trips_and_rejects_bad_values_alike(name):
     system = jg.replace(PAPER, **{name: value})
     assert float(np.asarray(p.get(system))) == value
     # file -> system -> file: the design document of the new system builds it bit for bit.
-    back = df.design_from_document(df.parse_design(jg.design_to_toml(system)))
+    back = read.design_from_document(read.parse_design(jg.design_to_toml(system)))
     assert _leaves_equal(back, system)
     # The command line's --set (in file units; it goes through override_design, below) gives
     # the same system.
@@ -115,7 +107,7 @@ def test_parameter_round_trips_and_rejects_bad_values_alike(name):
     # --vary's NAME_UNIT=MIN:MAX reads the same value.
     unit_key = key.split(".")[-1].replace(p.key or name, name, 1)
     if not text.startswith("["):
-        assert df.parameter_value(unit_key, text) == (name, value)
+        assert overrides.parameter_value(unit_key, text) == (name, value)
     # A bad value: the rule's words in replace's, the file's and the Module's own message.
     bad = _bad(name)
     words = "it must be finite" if math.isnan(bad) else p.rule.text
@@ -185,5 +177,5 @@ def test_docs_tables_are_generated_from_the_schema():
     import pathlib
 
     docs = pathlib.Path(__file__).resolve().parent.parent / "docs"
-    assert df.keys_markdown() in (docs / "design_files.md").read_text()
-    assert df.parameters_markdown() in (docs / "parameters.md").read_text()
+    assert tables.keys_markdown() in (docs / "design_files.md").read_text()
+    assert tables.parameters_markdown() in (docs / "parameters.md").read_text()
