@@ -222,8 +222,6 @@ def _stiffness(system, out: _Output, n: int) -> dict:
 
 def _teeth(system, out: _Output) -> dict:
     # The generated tooth of each member: root, form and base circles, undercut; figure and CSV.
-    import matplotlib.pyplot as plt
-
     import jaxgear as jg
     from jaxgear import plots
 
@@ -233,13 +231,15 @@ def _teeth(system, out: _Output) -> dict:
         f"stiffness model: {model.profile} profile, plane {model.plane}"
     )
     print(f"{'member':<8}{'root r (mm)':>13}{'form r (mm)':>13}{'base r (mm)':>13}{'theta_f (rad)':>15}")
-    fig, axes = plt.subplots(1, 3, figsize=(12, 4.2))
-    result, columns, header = {}, [], []
-    for ax, (name, gear) in zip(
-        axes, (("sun", system.gears.sun), ("planet", system.gears.planet), ("ring", system.gears.ring))
+    result, columns, header, profiles, labels = {}, [], [], [], []
+    for name, gear in (
+        ("sun", system.gears.sun),
+        ("planet", system.gears.planet),
+        ("ring", system.gears.ring),
     ):
         profile = jg.tooth_profile(gear)
-        plots.plot_tooth_profile(profile, ax, teeth=3, label=f"{name}, z = {gear.n_teeth}")
+        profiles.append(profile)
+        labels.append(f"{name}, z = {gear.n_teeth}")
         result[name] = {
             "root_radius_m": float(profile.root_radius),
             "form_radius_m": float(profile.form_radius),
@@ -256,8 +256,7 @@ def _teeth(system, out: _Output) -> dict:
         columns += [[_mm(v) for v in x], [_mm(v) for v in y], [float(v) for v in _host(profile.segment)]]
         header += [f"{name}_x_mm", f"{name}_y_mm", f"{name}_segment"]
     result["model"] = {"profile": model.profile, "plane": model.plane}
-    fig.tight_layout()
-    out.figure(axes[0], "tooth_profiles.png")
+    out.figure(plots.plot_tooth_profiles(profiles, labels), "tooth_profiles.png")
     out.csv("tooth_profiles.csv", header, zip(*columns))
     return result
 
@@ -293,6 +292,7 @@ def _budget(system, out: _Output) -> dict:
     import numpy as np
 
     import jaxgear as jg
+    from jaxgear import plots
 
     budget = _host(jg.compliance_budget(system))
     t_mm = _mm(system.ring_structure.sleeve_thickness)
@@ -319,12 +319,7 @@ def _budget(system, out: _Output) -> dict:
             f"The {top.replace('_', ' ')} dominates: a thinner sleeve changes at most "
             f"{float(budget.share[2]):.1%} of this path."
         )
-    import matplotlib.pyplot as plt
-
-    _, ax = plt.subplots(figsize=(6, 3))
-    ax.barh([p.replace("_", " ") for p in budget.parts], np.asarray(budget.compliance) * 1e9)
-    ax.set_xlabel("compliance (10⁻⁹ m/N)")
-    ax.set_title(f"compliance budget, t = {t_mm:g} mm", fontsize=9)
+    ax = plots.plot_compliance_budget(budget, title=f"compliance budget, t = {t_mm:g} mm")
     out.figure(ax, "compliance_budget.png")
     with open(out.path("compliance_budget.csv"), "w") as fh:
         fh.write("part,compliance_m_per_N,share\n")
@@ -455,16 +450,9 @@ def _sweep(system, out: _Output, points: int, steps: int, saves: int) -> dict:
         print(f"{t[i] * 1e3:7.2f}{c[0]:10.5f}{c[1]:10.5f}{int(table.status_codes[i]):8d}")
     table.to_csv(out.path("sweep.csv"))
     table.to_npz(out.path("sweep.npz"))
-    import matplotlib.pyplot as plt
+    from jaxgear import plots
 
-    _, ax = plt.subplots(figsize=(6, 3.5))
-    for j, name in enumerate(("external", "internal")):
-        ax.plot(t * 1e3, table.coefficients[:, j], "-o", ms=3, label=name)
-    ax.set_xlabel("sleeve thickness t (mm)")
-    ax.set_ylabel("load-sharing coefficient (max-based)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    out.figure(ax, "sweep.png")
+    out.figure(plots.plot_sweep(table), "sweep.png")
     print(f"{len(t)} designs in {table.elapsed:.1f} s on {table.devices} device(s)")
     return {
         "sleeve_thickness_mm": (t * 1e3).tolist(),

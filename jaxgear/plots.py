@@ -237,6 +237,43 @@ def plot_load_sharing(ls, ax=None):
     return ax[1]
 
 
+def plot_tooth_profiles(profiles, labels, teeth: int = 3):
+    """The generated teeth of several gears side by side (`jaxgear.tooth_profile` of each), one panel
+    a gear, `teeth` teeth each; returns the first panel's axes (its figure holds them all)."""
+    plt = _plt()
+    _, axes = plt.subplots(1, len(profiles), figsize=(4 * len(profiles), 4.2), squeeze=False)
+    for ax, profile, label in zip(axes[0], profiles, labels):
+        plot_tooth_profile(profile, ax, teeth=teeth, label=label)
+    return axes[0][0]
+
+
+def plot_compliance_budget(budget, ax=None, title=None):
+    """A `ComplianceBudget` (`jaxgear.compliance_budget`) as bars: each part's compliance (10⁻⁹ m/N)."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 3))
+    ax.barh([p.replace("_", " ") for p in budget.parts], np.asarray(budget.compliance) * 1e9)
+    ax.set_xlabel("compliance (10⁻⁹ m/N)")
+    if title is not None:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def plot_sweep(table, ax=None, scale: float = 1e3, xlabel: str = "sleeve thickness t (mm)"):
+    """A one-parameter `SweepTable` (`jaxgear.sweep`): each output against the swept value (times `scale`)."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 3.5))
+    x = np.asarray(table.values)[:, 0] * scale
+    for j, name in enumerate(table.outputs):
+        ax.plot(x, np.asarray(table.coefficients)[:, j], "-o", ms=3, label=name)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("load-sharing coefficient (max-based)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
 def save(ax, path):
     fig = ax.figure
     fig.tight_layout()
