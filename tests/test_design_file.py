@@ -13,6 +13,8 @@ from hypothesis import strategies as st
 import jaxgear as jg
 from jaxgear import cli
 from jaxgear._io import read, tables, units
+from jaxgear.cli import _run as cli_run
+from jaxgear.cli._common import SolveFailed
 
 EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples"
 
@@ -277,9 +279,9 @@ def test_failed_solve_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
     # The CLI's failure path: a solve reports failure after the command staged a result file.
     def failing(system, out):
         out.path("modes.csv").write_text("staged\n")
-        raise cli._SolveFailed("the solve failed: the ODE solver failed before the end of its step grid")
+        raise SolveFailed("the solve failed: the ODE solver failed before the end of its step grid")
 
-    monkeypatch.setattr(cli, "_modes", failing)
+    monkeypatch.setattr(cli_run, "modes_report", failing)
     out = tmp_path / "out"
     assert cli.main(["run", str(EXAMPLES / "lin_parker_1999.toml"), "--out", str(out)]) == 1
     assert "error: the solve failed" in capsys.readouterr().err

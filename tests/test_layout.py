@@ -27,9 +27,9 @@ def test_no_module_imports_a_private_name_of_another():
     assert not bad, bad
 
 
-def test_imports_sit_at_module_level_except_the_clis_lazy_ones():
-    # Function-level imports hide cycles; only the command line defers its heavy
-    # imports (jax, matplotlib) until after argument parsing.
+def test_imports_sit_at_module_level_except_the_figures_lazy_ones():
+    # Function-level imports hide cycles; only the figures defer matplotlib's pyplot (the
+    # caller picks the backend first).
     late = []
     for path in PACKAGE.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
@@ -37,7 +37,7 @@ def test_imports_sit_at_module_level_except_the_clis_lazy_ones():
                 for inner in ast.walk(node):
                     if isinstance(inner, ast.Import | ast.ImportFrom):
                         late.append(f"{path.relative_to(PACKAGE)}:{inner.lineno}")
-    assert all(entry.startswith("cli.py:") or entry.startswith("plots.py:") for entry in late), late
+    assert all(entry.startswith("plots.py:") for entry in late), late
 
 
 def test_public_names_are_documented():

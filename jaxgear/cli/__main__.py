@@ -1,0 +1,5 @@
+"""`python -m jaxgear.cli`."""
+
+from ._run import main
+
+raise SystemExit(main())

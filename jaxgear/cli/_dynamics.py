@@ -1,0 +1,113 @@
+"""`modes`, `simulate`, `campbell`, `speed`: natural modes, the periodic orbit and the operating range."""
+
+import inspect
+
+import numpy as np
+
+import jaxgear as jg
+from jaxgear import plots
+
+from ._common import Output, SolveFailed, as_floats, progress_line
+
+
+def modes_report(system, out: Output) -> dict:
+
+    progress_line("natural modes")
+    m = jg.modes(system)
+    print("\nNatural frequencies (meshes at their cycle-mean stiffness, carrier at rest)")
+    print(f"{'mode':>5} {'kind':>14} {'f (Hz)':>10}")
+    for j, (f, kind) in enumerate(zip(m.frequencies, m.kinds)):
+        print(f"{j:5d} {kind:>14} {float(f):10.2f}")
+    return {"frequencies_Hz": as_floats(m.frequencies), "kinds": list(m.kinds)}
+
+
+def load_sharing_report(system, out: Output) -> dict:
+
+    progress_line("periodic steady state (first call compiles: seconds to a minute)")
+    ls = jg.load_sharing(system)
+    ok = bool(ls.status == jg.STATUS.successful)
+    # The coefficients and dynamic factors of both meshes: the names the speed sweep reports.
+    result: dict[str, object] = {name: float(getattr(ls, name)) for name in jg.SPEED_OUTPUTS}
+    result.update(
+        per_planet_external=as_floats(ls.per_planet_external),
+        per_planet_internal=as_floats(ls.per_planet_internal),
+        message=ls.message,
+        successful=ok,
+    )
+    if not ok:
+        raise SolveFailed(f"the load-sharing solve failed: {ls.message}")
+    print("\nLoad sharing (periodic steady state)")
+    print(f"{'':<22}{'external (sun)':>16}{'internal (ring)':>17}")
+    for label, a, b in (
+        ("max-based", ls.external, ls.internal),
+        ("mean-based", ls.mean_based_external, ls.mean_based_internal),
+        ("dynamic factor", ls.dynamic_factor_external, ls.dynamic_factor_internal),
+    ):
+        print(f"{label:<22}{float(a):16.5f}{float(b):17.5f}")
+    for n, (a, b) in enumerate(zip(ls.per_planet_external, ls.per_planet_internal)):
+        print(f"{f'planet {n + 1}, max':<22}{float(a):16.5f}{float(b):17.5f}")
+    time_s, sun, ring = plots.planet_shares(ls)
+    out.figure(plots.plot_load_sharing(ls), "load_sharing.png")
+    planets = sun.shape[1]
+    header = ["time_s"] + [f"sun_planet_{n + 1}" for n in range(planets)]
+    header += [f"ring_planet_{n + 1}" for n in range(planets)]
+    out.csv("load_sharing.csv", header, zip(time_s, *sun.T, *ring.T))
+    return result
+
+
+def campbell_report(system, out: Output, rpm_max: float, points: int) -> dict:
+
+    progress_line("Campbell diagram")
+    rpm = np.linspace(0.0, rpm_max, max(points, 2))
+    diagram = jg.campbell(system, rpm * np.pi / 30.0)
+    # The mesh strain-energy share a mode needs to count as a resonance: speed_sweep's default.
+    threshold = inspect.signature(jg.speed_sweep).parameters["min_mesh_energy"].default
+    print(f"Natural frequencies (Hz) against input speed, carrier frame, 0-{rpm_max:g} rpm")
+    print(f"{'mode':>5} {'kind':>14} {'at rest':>9} {'at max':>9} {'sun mesh':>9} {'ring mesh':>10}")
+    for j, kind in enumerate(diagram.kinds):
+        f, e_s, e_r = diagram.frequencies[:, j], diagram.sun_mesh_energy[0, j], diagram.ring_mesh_energy[0, j]
+        print(f"{j:5d} {kind:>14} {f[0]:9.1f} {f[-1]:9.1f} {e_s:9.1%} {e_r:10.1%}")
+    crossings = []
+    for c in diagram.crossings():
+        if c.excitable and c.mesh_energy >= threshold:
+            print(
+                f"crossing: {c.line} x{c.harmonic} meets mode {c.mode} ({c.kind}, {c.frequency:.1f} Hz, "
+                f"{c.mesh_energy:.0%} mesh energy) at {c.speed_rpm:.1f} rpm"
+            )
+            crossings.append(
+                {
+                    "line": c.line,
+                    "harmonic": int(c.harmonic),
+                    "mode": int(c.mode),
+                    "kind": c.kind,
+                    "frequency_Hz": float(c.frequency),
+                    "speed_rpm": float(c.speed_rpm),
+                    "mesh_energy": float(c.mesh_energy),
+                }
+            )
+    header = ["rpm", *(f"mode_{j}_{k}_Hz" for j, k in enumerate(diagram.kinds)), "mesh_Hz"]
+    out.csv(
+        "campbell.csv",
+        header,
+        (np.r_[rpm[i], diagram.frequencies[i], diagram.mesh_frequency[i]] for i in range(rpm.size)),
+    )
+    out.figure(plots.plot_campbell(diagram), "campbell.png")
+    return {
+        "speed_rpm": rpm.tolist(),
+        "kinds": list(diagram.kinds),
+        "frequencies_Hz": as_floats(diagram.frequencies),
+        "crossings": crossings,
+    }
+
+
+def speed_report(system, out: Output, rpm_range: tuple[float, float], points: int) -> dict:
+
+    progress_line(f"speed sweep, {points} speeds")
+    rpm = np.linspace(rpm_range[0], rpm_range[1], points)
+    result = jg.speed_sweep(system, rpm * np.pi / 30.0)
+    print("Load-sharing coefficients and dynamic factors (periodic steady state) against input speed")
+    print(result.format())
+    result.table.to_csv(out.path("speed_sweep.csv"))
+    out.figure(plots.plot_speed_sweep(result), "speed_sweep.png")
+    data = {name: as_floats(result.column(name)) for name in jg.SPEED_OUTPUTS}
+    return {"speed_rpm": rpm.tolist(), **data, "near_resonance": [bool(v) for v in result.near_resonance]}
