@@ -131,7 +131,7 @@ def test_sleeve_and_rim_stress_limits_share_one_ring_solve(system, monkeypatch):
     # A sleeve- and a rim-stress limit in one problem: the solid ring's stresses are traced
     # once into the design's program (one solve per evaluation, not two), and each term
     # reads the shared solve's values, those of ring_stress itself.
-    from jaxgear._analysis import constrained, terms
+    from jaxgear._design import constrained, terms
 
     calls = []
     real = terms.ring_stress

@@ -44,7 +44,7 @@ def test_optimiser_matches_brute_force_sweep():
 @pytest.mark.slow  # ~25 s: L-BFGS iterations with forward-mode gradients (one compiled solve)
 def test_calibration_recovers_a_known_error(monkeypatch):
     # Synthetic targets from a known pin-hole error of 45 um; start at 20 um.
-    from jaxgear._analysis import design
+    from jaxgear._design import design
 
     s = paper_ring_system()
     truth = jg.replace(s, pin_tangential=45e-6)
