@@ -56,6 +56,80 @@ def _mesh_equivalent_mass(dyn: StageDynamics, mesh: MeshName):
     return mp * other / (mp + other)
 
 
+def _checked_tables(system: PlanetarySystem, tables: StiffnessTables | None, rigid_ring: bool):
+    # Both meshes' pair stiffness and the ring's K_fr are fitted once (N/m); the cycle means
+    # that set the scales and the mesh damping are read from those fits.
+    if tables is None:
+        return stiffness_tables(system, rigid_ring=rigid_ring)
+    if (tables.ring_flex is None) != rigid_ring:
+        raise ValueError(
+            f"tables are invalid: their ring_flex is {'None' if tables.ring_flex is None else 'a fit'} "
+            f"but rigid_ring={rigid_ring} (the ring's K_fr fit is there exactly when the ring is flexible)."
+        )
+    return tables
+
+
+def _flex(tables: StiffnessTables) -> Chebyshev:
+    # K_fr over one bolt span (the flexible ring's fit).
+    assert tables.ring_flex is not None
+    return tables.ring_flex
+
+
+def _linear_parts(system: PlanetarySystem, layout: Layout):
+    # Masses, the linear stiffness and damping (supports, bearings, the rotating frame's
+    # gyroscopic and centripetal terms), and the mesh vectors, dimensional.
+    g, dyn = system.gears, system.dynamics
+    omega_c = carrier_speed(system)
+    psi, alpha = g.planet_angles, g.sun.pressure_angle
+    m = mass_vector(layout, dyn)
+    bs, br = mesh_vectors(layout, psi, alpha, alpha)
+    bz, be = bearing_vectors(layout, psi)
+    k_sup = support_stiffness_vector(layout, dyn)
+    kp = dyn.planet.bearing_stiffness
+    gyro, k_om = rotating_frame_matrices(layout, m)
+    k_lin = jnp.diag(k_sup) + kp * (bz.T @ bz + be.T @ be) - omega_c**2 * k_om
+    zb = dyn.support_damping_ratio
+    c_sup = 2 * zb * jnp.sqrt(k_sup * m)
+    c_p = 2 * zb * jnp.sqrt(kp * dyn.planet.mass)
+    c_lin = jnp.diag(c_sup) + c_p * (bz.T @ bz + be.T @ be) + omega_c * gyro
+    return m, k_lin, c_lin, bs, br
+
+
+def _mesh_damping(system: PlanetarySystem, tables: StiffnessTables, k_s_mean, span, rigid_ring: bool):
+    # Each mesh's damping from its cycle-mean stiffness and the rotational masses in series;
+    # the flexible ring's mean taken with K_fr at mid-span (one of the fit's nodes).
+    g, dyn, order = system.gears, system.dynamics, system.quadrature_order
+    ring_table = tables.ring
+    if rigid_ring:
+        k_r_mean = cycle_mean(g, "ring", ring_table, order)
+    else:
+        k_fr_mid = _flex(tables)(0.5 * span)
+        k_r_mean = cycle_mean(g, "ring", lambda ph: 1.0 / (1.0 / ring_table(ph) + 1.0 / k_fr_mid), order)
+    zm = dyn.mesh_damping_ratio
+    c_s = 2 * zm * jnp.sqrt(k_s_mean * _mesh_equivalent_mass(dyn, "sun"))
+    c_r = 2 * zm * jnp.sqrt(k_r_mean * _mesh_equivalent_mass(dyn, "ring"))
+    return c_s, c_r
+
+
+def _constant_forcing(system: PlanetarySystem, layout: Layout, dtype):
+    # Input torque on the sun, load torque on the carrier, and the pin-hole errors through the
+    # planet bearings (the carrier's run-out is fixed in the carrier frame: a pin error common
+    # to every pin), N.
+    g, err = system.gears, system.errors
+    psi = g.planet_angles
+    bz, be = bearing_vectors(layout, psi)
+    kp = system.dynamics.planet.bearing_stiffness
+    f = jnp.zeros(layout.size, dtype=dtype)
+    t_in = system.operating.input_torque
+    t_out = t_in * (1.0 + g.ring.n_teeth / g.sun.n_teeth)
+    f = f.at[layout.index("u_s")].add(t_in / g.sun.base_radius)
+    f = f.at[layout.index("u_c")].add(-t_out / g.center_distance)
+    ecc_c, phase_c = err.carrier_eccentricity, err.carrier_eccentricity_phase
+    pin_r = err.pin_radial + ecc_c * jnp.cos(phase_c - psi)
+    pin_t = err.pin_tangential + ecc_c * jnp.sin(phase_c - psi)
+    return f + kp * (bz.T @ pin_r + be.T @ pin_t)
+
+
 class PlanetaryModel(eqx.Module):
     """The stage's vector field, nondimensional, ready for diffrax.
 
@@ -121,74 +195,22 @@ class PlanetaryModel(eqx.Module):
         tooth_separation: bool = False,
         tables: StiffnessTables | None = None,
     ):
-        g, dyn, ops, err = system.gears, system.dynamics, system.operating, system.errors
-        n_p = g.n_planets
-        layout = Layout(n_p, dyn.ring_rotation_held)
-        omega_c = carrier_speed(system)
-        t_m = mesh_period(system)
-        f_ref = nominal_mesh_force(system)
-        # Both meshes' pair stiffness and the ring's K_fr are fitted once (N/m); the
-        # cycle means that set the scales and the mesh damping are read from those
-        # fits (one evaluation of the energy method per mesh).
-        if tables is None:
-            tables = stiffness_tables(system, rigid_ring=rigid_ring)
-        elif (tables.ring_flex is None) != rigid_ring:
-            raise ValueError(
-                f"tables are invalid: their ring_flex is {'None' if tables.ring_flex is None else 'a fit'} "
-                f"but rigid_ring={rigid_ring} (the ring's K_fr fit is there exactly when the ring is flexible)."
-            )
-        sun_table, ring_table = tables.sun, tables.ring
+        g, dyn = system.gears, system.dynamics
+        layout = Layout(g.n_planets, dyn.ring_rotation_held)
+        t_m, f_ref = mesh_period(system), nominal_mesh_force(system)
+        tables = _checked_tables(system, tables, rigid_ring)
         span = 2 * jnp.pi / system.ring_structure.n_bolts
-        order = system.quadrature_order
-        k_ref = cycle_mean(g, "sun", sun_table, order)
+        # The static sun-mesh deflection at the nominal load is the displacement scale.
+        k_ref = cycle_mean(g, "sun", tables.sun, system.quadrature_order)
         d_st = f_ref / k_ref
         stiff = d_st / f_ref  # N/m -> nondimensional
-        psi = g.planet_angles
-        alpha = g.sun.pressure_angle
+        m, k_lin, c_lin, bs, br = _linear_parts(system, layout)
+        c_s, c_r = _mesh_damping(system, tables, k_ref, span, rigid_ring)
+        f = _constant_forcing(system, layout, m.dtype)
 
-        m = mass_vector(layout, dyn)
-        bs, br = mesh_vectors(layout, psi, alpha, alpha)
-        bz, be = bearing_vectors(layout, psi)
-        k_sup = support_stiffness_vector(layout, dyn)
-        kp = dyn.planet.bearing_stiffness
-        gyro, k_om = rotating_frame_matrices(layout, m)
-        k_lin = jnp.diag(k_sup) + kp * (bz.T @ bz + be.T @ be) - omega_c**2 * k_om
-        zb = dyn.support_damping_ratio
-        c_sup = 2 * zb * jnp.sqrt(k_sup * m)
-        c_p = 2 * zb * jnp.sqrt(kp * dyn.planet.mass)
-        c_lin = jnp.diag(c_sup) + c_p * (bz.T @ bz + be.T @ be) + omega_c * gyro
-
-        self.sun_table = sun_table.scaled(stiff)
-        self.ring_table = ring_table.scaled(stiff)
-        if rigid_ring:
-            self.ring_flex = None
-            k_r_mean = cycle_mean(g, "ring", ring_table, order)
-        else:
-            # K_fr over one bolt span; mid-span is one of the fit's nodes.
-            ring_flex = tables.ring_flex
-            assert ring_flex is not None
-            k_fr_mid = ring_flex(0.5 * span)
-            self.ring_flex = ring_flex.scaled(stiff)
-            k_r_mean = cycle_mean(g, "ring", lambda ph: 1.0 / (1.0 / ring_table(ph) + 1.0 / k_fr_mid), order)
-        k_s_mean = k_ref
-        zm = dyn.mesh_damping_ratio
-        c_s = 2 * zm * jnp.sqrt(k_s_mean * _mesh_equivalent_mass(dyn, "sun"))
-        c_r = 2 * zm * jnp.sqrt(k_r_mean * _mesh_equivalent_mass(dyn, "ring"))
-
-        # Constant forcing: input torque on the sun, load torque on the carrier,
-        # and the pin-hole errors through the planet bearings.
-        f = jnp.zeros(layout.size, dtype=m.dtype)
-        t_in = ops.input_torque
-        t_out = t_in * (1.0 + g.ring.n_teeth / g.sun.n_teeth)
-        f = f.at[layout.index("u_s")].add(t_in / g.sun.base_radius)
-        f = f.at[layout.index("u_c")].add(-t_out / g.center_distance)
-        # The carrier's run-out is fixed in the carrier frame: a pin error common to every pin.
-        ecc_c, phase_c = err.carrier_eccentricity, err.carrier_eccentricity_phase
-        pin_r = err.pin_radial + ecc_c * jnp.cos(phase_c - psi)
-        pin_t = err.pin_tangential + ecc_c * jnp.sin(phase_c - psi)
-        f = f + kp * (bz.T @ pin_r + be.T @ pin_t)
-
-        gs, gr = mesh_phases(g)
+        self.sun_table = tables.sun.scaled(stiff)
+        self.ring_table = tables.ring.scaled(stiff)
+        self.ring_flex = None if rigid_ring else _flex(tables).scaled(stiff)
         self.layout = layout
         self.time_scale = t_m
         self.displacement_scale = d_st
@@ -200,14 +222,29 @@ class PlanetaryModel(eqx.Module):
         self.c_sun = c_s * d_st / (t_m * f_ref)
         self.c_ring = c_r * d_st / (t_m * f_ref)
         self.f_const = f / f_ref
-        self.gamma_sun, self.gamma_ring = gs, gr
+        self._set_geometry(system, span)
+        self._set_errors(system, d_st)
+        self.tooth_separation = tooth_separation
+
+    def _set_geometry(self, system: PlanetarySystem, span):
+        # Mesh phases, planet and bolt angles and the members' turn rates in the carrier frame.
+        g = system.gears
+        psi, alpha = g.planet_angles, g.sun.pressure_angle
+        self.gamma_sun, self.gamma_ring = mesh_phases(g)
         self.bolt_angle0 = system.bolt_phase + psi
         self.bolt_span = jnp.asarray(span)
         self.bolt_rate = jnp.asarray(2 * jnp.pi / g.ring.n_teeth)  # rad of carrier turn per mesh period
         self.planet_angles = psi
         self.sun_mesh_angles = psi - alpha  # psi_sn
         self.pressure_angle = jnp.asarray(alpha)
-        # Mesh errors as (planets, harmonics) tables.
+        # Turn rates relative to the carrier, rad per mesh period: sun +, planets -, ring - (carrier frame).
+        self.ecc_rate = jnp.asarray(2 * jnp.pi / g.sun.n_teeth)
+        self.planet_rate = jnp.asarray(2 * jnp.pi / g.planet.n_teeth)
+
+    def _set_errors(self, system: PlanetarySystem, d_st):
+        # The error model's inputs, nondimensional: mesh errors as (planets, harmonics) tables,
+        # run-outs, and the tooth thickness as a static closure of both meshes.
+        g, err, n_p = system.gears, system.errors, system.gears.n_planets
         sun_amp, self.sun_error_phase = mesh_error_table(err.sun_mesh_error, err.sun_mesh_error_phase, n_p)
         ring_amp, self.ring_error_phase = mesh_error_table(
             err.ring_mesh_error, err.ring_mesh_error_phase, n_p
@@ -215,9 +252,6 @@ class PlanetaryModel(eqx.Module):
         self.sun_error, self.ring_error = sun_amp / d_st, ring_amp / d_st
         self.ecc = err.sun_eccentricity / d_st
         self.ecc_phase = err.sun_eccentricity_phase
-        # Turn rates relative to the carrier, rad per mesh period: sun +, planets -, ring - (carrier frame).
-        self.ecc_rate = jnp.asarray(2 * jnp.pi / g.sun.n_teeth)
-        self.planet_rate = jnp.asarray(2 * jnp.pi / g.planet.n_teeth)
         # A thicker planet tooth closes both meshes earlier by (ds/2) cos(alpha).
         thick = per_planet(err.tooth_thickness_error, n_p)
         self.static_sun = 0.5 * thick * jnp.cos(g.sun.pressure_angle) / d_st
@@ -226,7 +260,6 @@ class PlanetaryModel(eqx.Module):
         self.planet_ecc_phase = per_planet(err.planet_eccentricity_phase, n_p)
         self.ring_ecc = err.ring_eccentricity / d_st
         self.ring_ecc_phase = err.ring_eccentricity_phase
-        self.tooth_separation = tooth_separation
 
     # --- pieces of the vector field ------------------------------------
     def stiffness(self, t, offsets=None):
