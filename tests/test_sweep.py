@@ -239,12 +239,13 @@ def test_designs_the_stage_refuses_are_marked_with_its_rule():
     # solve; a sleeve as thick as the rim up to rounding is a valid design.
     s = _thin_rim_stage()
     h = float(s.gears.ring.rim_radius - s.gears.ring.root_radius)
-    values = np.array([6e-3, 12e-3, 12.5e-3, 16e-3])
+    # (eight designs in one chunk of eight: the compiled chunk of the tests above)
+    values = np.array([6e-3, 12e-3, 12.5e-3, 16e-3, 7e-3, 8e-3, 9e-3, 10e-3])
     assert abs(h - 12e-3) < 1e-15 and h != 12e-3  # the rim's thickness as computed, within rounding
-    t = jg.sweep(s, {"sleeve_thickness": values}, chunk_size=4, **SETTINGS)
-    assert list(t.status_codes) == [0, 0, 4, 4]
+    t = jg.sweep(s, {"sleeve_thickness": values}, chunk_size=8, **SETTINGS)
+    assert list(t.status_codes) == [0, 0, 4, 4, 0, 0, 0, 0]
     assert "must not exceed the rim thickness" in t.messages[2] and "0.0125" in t.messages[2]
-    assert np.all(np.isfinite(t.coefficients[:2])) and np.all(np.isnan(t.coefficients[2:]))
+    assert np.all(np.isfinite(t.coefficients[:2])) and np.all(np.isnan(t.coefficients[2:4]))
 
 
 def test_default_study_ranges_follow_the_stage():
