@@ -30,6 +30,7 @@ from ._analysis.sensitivity import finite_difference as finite_difference
 from ._analysis.sensitivity import sensitivity as sensitivity
 from ._core.cache import enable_compilation_cache as enable_compilation_cache
 from ._core.program import compiler_options as compiler_options
+from ._core.status import DESIGN_STATUS as DESIGN_STATUS
 from ._core.status import STATUS as STATUS
 from ._design.constrained import ConstrainedDesign as ConstrainedDesign
 from ._design.design import Calibration as Calibration
@@ -150,6 +151,7 @@ __all__ = [
     "contact_ratio",
     "ContactMargin",
     "Crossing",
+    "DESIGN_STATUS",
     "design_to_toml",
     "DesignFileError",
     "DesignResult",

@@ -8,6 +8,8 @@ jaxgear used before (0 ok, 1 solver failure, 2 non-finite, 3 unstable,
 not close.
 """
 
+import enum
+
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -20,12 +22,32 @@ class STATUS(eqx.Enumeration):
     solver_failed = "the ODE solver failed before the end of its step grid"
     nonfinite = (
         "non-finite state (the solve overflowed; the periodic orbit's fixed steps pass their stability "
-        "limit on slow stages: raise steps_per_period)"
+        "limit on slow stages: raise the method's steps_per_period, e.g. jg.Periodic(steps_per_period=256))"
     )
     unstable = "parametrically unstable: a Floquet multiplier has modulus >= 1"
     invalid_input = "invalid input (see the row's message)"
     never_loaded = "a mesh is never loaded (its teeth are apart at every saved instant)"
     not_closed = "the periodic orbit does not close (segments that do not join, or Newton shooting that did not converge)"
+
+
+class DESIGN_STATUS(str, enum.Enum):
+    """Outcome of a design optimisation (`jaxgear.optimise` with `variables=`, `jaxgear.pareto`).
+
+    A host-side result, so a string enumeration: `design.status == DESIGN_STATUS.converged`,
+    and it reads and prints as its name (`"converged"`). `converged`: the KKT residual met
+    the tolerance; `infeasible`: a constraint is still violated (the least-violating design
+    is returned); `max_iterations`: the evaluation budget is spent; `stalled`: the line search
+    failed in three outer iterations; `solve_failed`: the first design's solve failed.
+    """
+
+    converged = "converged"
+    infeasible = "infeasible"
+    max_iterations = "max_iterations"
+    stalled = "stalled"
+    solve_failed = "solve_failed"
+
+    __str__ = str.__str__
+    __format__ = str.__format__
 
 
 # The only place that reads or writes an item's integer codes (equinox keeps them in `_value`).

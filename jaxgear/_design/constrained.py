@@ -45,7 +45,7 @@ from scipy.stats import qmc
 from .._analysis.coefficients import load_sharing
 from .._analysis.evaluate import check_names
 from .._core.program import program
-from .._core.status import STATUS
+from .._core.status import DESIGN_STATUS, STATUS
 from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
 from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
@@ -67,7 +67,7 @@ class ConstrainedDesign(eqx.Module):
     unit of scaled slope); `active` (bool per constraint: $g_i > -$`tol` for the smooth
     stand-in the solver enforced, e.g. a stress's KS aggregate, which lies
     slightly above the exact peak);
-    `kkt` (the KKT residual); `tol`; `status`: `"converged"`,
+    `kkt` (the KKT residual); `tol`; `status`, a `jaxgear.DESIGN_STATUS`: `converged`,
     `"infeasible"` (a constraint is still violated when the penalty grew past
     1e6, or past `INFEASIBLE_PENALTY` = 1e3 at a stationary point of the
     violation — the projected gradient of $\\sum\\max(g_i, 0)^2$, normalised by
@@ -97,7 +97,7 @@ class ConstrainedDesign(eqx.Module):
     active: np.ndarray
     kkt: float
     tol: float
-    status: str = eqx.field(static=True)
+    status: DESIGN_STATUS = eqx.field(static=True)
     message: str = eqx.field(static=True)
     evaluations: int
     solves: int
@@ -340,7 +340,7 @@ def halton(n: int, dim: int) -> np.ndarray:
 def best_of(runs) -> "ConstrainedDesign":
     """The best of several solves of one problem: the converged one with the least objective, else the
     least-violating; the others in its `candidates`."""
-    converged = [r for r in runs if r.status == "converged"]
+    converged = [r for r in runs if r.status == DESIGN_STATUS.converged]
     if converged:
         best = min(converged, key=lambda r: r.objective)
     else:
@@ -506,7 +506,9 @@ def al_steps(
     f0, df0, *_rest, ok = yield from evaluate(s)
     if not ok:
         return (
-            yield from finish(s, np.zeros(m), 1.0, np.inf, "solve_failed", "the first design's solve failed")
+            yield from finish(
+                s, np.zeros(m), 1.0, np.inf, DESIGN_STATUS.solve_failed, "the first design's solve failed"
+            )
         )
     scale = max(float(np.max(np.abs(df0))), 1e-12 * max(abs(float(f0)), 1.0))
     lam = np.zeros(m)
@@ -515,7 +517,7 @@ def al_steps(
     omega = 1e-2  # the first inner tolerance
     stalls = 0
     infeasible_point = False
-    status, message = "max_iterations", f"stopped after {max_evals} evaluations"
+    status, message = DESIGN_STATUS.max_iterations, f"stopped after {max_evals} evaluations"
 
     def s_of(v):
         return 0.5 * (1.0 + np.sin(v))
@@ -593,7 +595,7 @@ def al_steps(
             best = (key, s.copy(), lam.copy())
         residual, _ = yield from kkt(s, lam)
         if residual <= tol:
-            status, message = "converged", f"KKT residual {residual:.2e} <= {tol:g}"
+            status, message = DESIGN_STATUS.converged, f"KKT residual {residual:.2e} <= {tol:g}"
             best = (key, s.copy(), lam.copy())
             break
         if violation > tol and mu >= INFEASIBLE_PENALTY:
@@ -614,16 +616,16 @@ def al_steps(
         if mu > 1e8:
             break
         if stalls >= 3:  # the line search failed in three outer iterations: a non-smooth point?
-            status = "stalled"
+            status = DESIGN_STATUS.stalled
             message = "the line search failed three times (a non-smooth term at the design?)"
             break
     assert best is not None
     _, s, lam = best
     residual, feas = yield from kkt(s, lam)
-    if status != "converged" and feas > tol and (mu >= 1e6 or infeasible_point):
+    if status != DESIGN_STATUS.converged and feas > tol and (mu >= 1e6 or infeasible_point):
         *_, g_exact, _ = yield from evaluate(s)
         worst = int(np.argmax(g_exact))
-        status = "infeasible"
+        status = DESIGN_STATUS.infeasible
         message = (
             f"no design within the bounds meets {constraints[worst].name}: the least-violating design met "
             f"(least summed squared relative violation) misses it by {100 * g_exact[worst]:.3g} % (returned)"

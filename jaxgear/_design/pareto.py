@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._analysis.coefficients import load_sharing
+from .._core.status import DESIGN_STATUS
 from .._dynamics.methods import AbstractMethod
 from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.registry import replace_values
@@ -68,7 +69,7 @@ class ParetoFront(eqx.Module):
     @property
     def ok(self) -> np.ndarray:
         """True for the points whose solve converged."""
-        return np.array([s == "converged" for s in self.status])
+        return np.array([s == DESIGN_STATUS.converged for s in self.status])
 
     @property
     def dominated(self) -> np.ndarray:
@@ -91,7 +92,9 @@ class ParetoFront(eqx.Module):
         rows = [f"{'':>3} {a:>24} {b:>24} {'epsilon':>12}  " + " ".join(f"{p:>18}" for p in self.params)]
         for i in range(self.values.shape[0]):
             vals = " ".join(f"{v:18.6g}" for v in self.values[i])
-            note = "" if self.status[i] == "converged" else f"  {self.status[i]}: {self.messages[i]}"
+            note = (
+                "" if self.status[i] == DESIGN_STATUS.converged else f"  {self.status[i]}: {self.messages[i]}"
+            )
             if self.dominated[i]:
                 note += "  dominated"
             rows.append(
@@ -244,7 +247,7 @@ def pareto(
 def _beats(anchor: ConstrainedDesign, other_value: float, other: ConstrainedDesign) -> bool:
     # The other converged anchor's design is lower in this anchor's own term, beyond the
     # relative 1e-4 of `ParetoFront.dominated`.
-    if anchor.status != "converged" or other.status != "converged":
+    if anchor.status != DESIGN_STATUS.converged or other.status != DESIGN_STATUS.converged:
         return False
     own = float(anchor.objective)
     return other_value < own - 1e-4 * abs(own)

@@ -169,7 +169,7 @@ def design_report(system, out: Output, args) -> dict:
     params = list(design.params)
     out.csv("design_history.csv", [*params, "objective", "largest_residual"], design.history)
     result = design_summary(design)
-    if design.status != "converged":
+    if design.status != jg.DESIGN_STATUS.converged:
         raise SolveFailed(f"the design did not converge: {design.status} ({design.message})")
     if args.front is not None:
         progress_line(f"design: the front of {objective.name} against the sleeve mass, {args.front} points")
@@ -189,7 +189,7 @@ def design_report(system, out: Output, args) -> dict:
             "pareto_front.csv",
             [*params, objective.name.replace(" ", "_"), "sleeve_mass_kg", "epsilon_kg", "converged"],
             [
-                [*map(float, v), float(a), float(b), float(e), float(s == "converged")]
+                [*map(float, v), float(a), float(b), float(e), float(s == jg.DESIGN_STATUS.converged)]
                 for v, a, b, e, s in zip(front.values, front.first, front.second, front.epsilon, front.status)
             ],
         )
