@@ -158,6 +158,9 @@ def test_replace_checks_traced_values_at_run_time():
 
     assert float(thickness(7e-3)) == 7e-3
     assert math.isnan(float(thickness(-7e-3)))
+    # The stage's own rule across fields too: a sleeve thicker than the paper stage's 21 mm rim.
+    assert math.isnan(float(thickness(25e-3)))
+    assert float(thickness(21e-3)) == 21e-3
 
 
 def test_whole_per_planet_arrays_and_planet_one():

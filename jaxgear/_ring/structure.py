@@ -176,6 +176,20 @@ def check_sleeve_fits(ring_gear: SpurGear, structure: RingStructure) -> None:
         )
 
 
+def sleeve_fits_traced(ring_gear: SpurGear, structure: RingStructure) -> RingStructure:
+    """`structure`, its sleeve thickness under `eqx.error_if` of `check_sleeve_fits`'s rule (for traced values)."""
+    t = structure.sleeve_thickness
+    h = ring_gear.rim_radius - ring_gear.root_radius
+    bad = jnp.any(t > h * (1.0 + 8 * jnp.finfo(jnp.result_type(t)).eps))
+    t = eqx.error_if(
+        t,
+        bad,
+        "sleeve_thickness is invalid: it must not exceed the rim thickness h_r = rim_radius - root_radius "
+        "(a traced value broke it).",
+    )
+    return eqx.tree_at(lambda r: r.sleeve_thickness, structure, t)
+
+
 def ring_sections(
     ring_gear: SpurGear, material: Material, structure: RingStructure
 ) -> tuple[RingSection, RingSection]:

@@ -26,7 +26,7 @@ from .._core.schema import Rule, Spec, field_specs, traced_check
 from .._core.schema import check_value as check_rule
 from .._gears.gear import SpurGear
 from .._gears.material import Material
-from .._ring.structure import RingStructure
+from .._ring.structure import RingStructure, sleeve_fits_traced
 from .errors import ErrorModel
 from .members import CentralMember, OperatingPoint, PlanetMember, StageDynamics
 from .system import PlanetarySystem
@@ -201,6 +201,10 @@ def replace(system: PlanetarySystem, **values) -> PlanetarySystem:
         system = replace_value(system, name, value)
     if concrete:
         validate(system, like=original)
+    else:
+        # The rules across fields that a traced value can break, as run-time checks too.
+        structure = sleeve_fits_traced(system.gears.ring, system.ring_structure)
+        system = eqx.tree_at(lambda s: s.ring_structure, system, structure)
     return system
 
 
