@@ -41,7 +41,9 @@ from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
 from .._system.ranges import sleeve_range
 from .._system.registry import check_value, get_parameter, replace_value
 from .._system.system import PlanetarySystem
-from .constrained import ConstrainedDesign, lbfgs_init, lbfgs_update, optimise_design
+from .constrained import optimise_design
+from .lagrangian import lbfgs_init, lbfgs_update
+from .result import ConstrainedDesign
 
 
 def _forward_value_and_grad(fun):
@@ -162,7 +164,7 @@ def optimise(
     `variables={name: (lo, hi), ...}`, `objective=` a design term
     (`jaxgear.Coefficient`, `RobustCoefficient`, `SleeveMass`, ...) and
     `constraints=` a sequence of `jaxgear.Limit`s, the augmented-Lagrangian
-    solver of `jaxgear/_design/constrained.py` runs instead (`initial` a
+    solver of `jaxgear/_design/lagrangian.py` runs instead (`initial` a
     `{name: value}` mapping, `tol` its KKT tolerance, `max_evaluations` its
     budget, `penalty` its first $\\mu$, `choices` integer choices to
     enumerate, e.g. `{"n_bolts": (16, 24)}`, `starts` its start points; the

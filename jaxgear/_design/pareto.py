@@ -6,7 +6,7 @@ $\\min a$ s.t. the problem's constraints and $b \\le \\varepsilon_k$
 integrated system identification and system optimization", IEEE Trans. SMC
 1(3), 1971): the two anchors ($\\min a$ and $\\min b$ alone) fix the range of
 $b$, and the $\\varepsilon_k$ are spread evenly between them (or given). Each
-point is one augmented-Lagrangian solve (`constrained.py`), all of them run
+point is one augmented-Lagrangian solve (`lagrangian.py`), all of them run
 in lockstep with their pending designs evaluated in one `jax.vmap`ped call
 per round (chunks of `chunk_size`), so a front costs about as many rounds as
 its slowest point needs. A point that fails (infeasible $\\varepsilon$, a
@@ -27,8 +27,6 @@ from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.registry import replace_values
 from .._system.system import PlanetarySystem
 from .constrained import (
-    ConstrainedDesign,
-    al_steps,
     best_of,
     check_terms,
     drive_batched,
@@ -36,6 +34,8 @@ from .constrained import (
     problem_of,
     start_of,
 )
+from .lagrangian import al_steps
+from .result import ConstrainedDesign
 from .terms import Context, Limit, Term
 
 
