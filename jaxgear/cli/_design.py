@@ -53,20 +53,21 @@ def optimise_report(system, out: Output, args) -> dict:
 
 
 def parse_variables(specs: list[str], system) -> dict:
-
+    # `--vary NAME=MIN:MAX`, NAME a parameter with the unit suffix of any unit its quantity takes.
     if not specs:  # the sleeve's thickness over its default range and its height over 40-100 mm
         return {"sleeve_thickness": sleeve_range(system), "sleeve_height": (40e-3, 100e-3)}
     variables = {}
     for spec in specs:
         key, sep, span = spec.partition("=")
         lo, sep2, hi = span.partition(":")
-        if not (sep and sep2):
-            raise ValueError(
-                f"--vary {spec!r} is invalid: it must be NAME=MIN:MAX with NAME a parameter of "
-                "jaxgear.PARAMETERS, in SI or with a unit suffix, e.g. sleeve_thickness_mm=3:18"
-            )
-        name, lower = parameter_value(key.strip(), lo, "--vary")
-        _, upper = parameter_value(key.strip(), hi, "--vary")
+        try:
+            if not (sep and sep2):
+                raise ValueError("it is invalid: it must be NAME=MIN:MAX, e.g. sleeve_thickness_mm=3:18")
+            name, lower = parameter_value(key.strip(), lo, "--vary")
+            _, upper = parameter_value(key.strip(), hi, "--vary")
+        except ValueError as e:
+            reason = str(e).split(" is invalid: ", 1)[-1]
+            raise ValueError(f"--vary {spec!r} is invalid: {reason}") from None
         variables[name] = (lower, upper)
     return variables
 
