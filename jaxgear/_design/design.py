@@ -149,7 +149,7 @@ def optimise(
     **Arguments:**
 
     - `param` (default the sleeve thickness, m) and its `bounds` (default, for the sleeve
-      thickness: the paper's 3-18 mm up to the stage's rim thickness).
+      thickness: the paper's range up to the stage's rim thickness, `jaxgear/_system/ranges.py`).
     - `output` (a `LoadSharing` coefficient name).
     - `speeds` (rad/s; default the system's own).
     - `min_stiffness` (N/m, or None for no constraint).

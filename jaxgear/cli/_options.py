@@ -8,12 +8,14 @@ COMMANDS = {
     "run": "the main job for any design FILE: mesh stiffness, ring, modes, load sharing (periodic orbit, "
     "Fig. 8), compliance budget, figures",
     "stiffness": "time-varying mesh stiffness of both meshes (N/m), Fig. 7's rigid and flexible ring",
-    "ring": "ring-planet mesh against sleeve thickness t = 3-18 mm (Fig. 7) and the compliance budget",
+    "ring": "ring-planet mesh against sleeve thickness (the paper's Fig. 7 thicknesses the rim takes) and the "
+    "compliance budget",
     "modes": "natural frequencies (Hz) and mode kinds, meshes at their cycle-mean stiffness",
     "simulate": "the periodic steady state: load-sharing coefficients of both meshes, each planet over time "
     "(Fig. 8)",
     "sensitivity": "d(coefficients)/d(parameters) by forward-mode AD, physical units and elasticities",
-    "sweep": "coefficients over sleeve thickness t = 3-18 mm (--points), saved as CSV and NPZ",
+    "sweep": "coefficients over the sleeve thickness (the paper's range, up to the rim's thickness; --points), "
+    "saved as CSV and NPZ",
     "campbell": "natural frequencies (Hz) against input speed (rpm) with the mesh-harmonic and bolt-passing "
     "lines and their crossings",
     "speed": "coefficients and dynamic factors against input speed (--rpm MIN MAX, --points), resonances flagged",
@@ -22,7 +24,7 @@ COMMANDS = {
     "tolerance": "Monte Carlo load sharing over manufacturing tolerances (--tolerance FIELD_um=uniform:W, "
     "--samples N, --seed S): mean, std, p95, p99, max of both coefficients",
     "design": "constrained design over several parameters (--vary NAME_mm=MIN:MAX, repeatable; default "
-    "sleeve thickness 3-18 mm and height 40-100 mm): the smallest --objective (a coefficient, or its "
+    "sleeve thickness over the paper's range, up to the rim's thickness, and height 40-100 mm): the smallest --objective (a coefficient, or its "
     "--robust Q quantile over the --tolerance distribution) under --sleeve-stress-max / --rim-stress-max "
     "(MPa), --deflection-max (um) and --min-stiffness-at T (mm) limits, with every constraint's value, "
     "multiplier and activity; --front N adds the Pareto front against the sleeve mass (N points)",
@@ -157,7 +159,7 @@ def option_parser(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
             nargs=2,
             default=d(None),
             metavar=("MIN", "MAX"),
-            help="sleeve-thickness bounds in mm (default: 3-18 mm, up to the stage's rim thickness)",
+            help="sleeve-thickness bounds in mm (default: the paper's range, up to the stage's rim thickness)",
         )
     flag = "--min-stiffness-at"
     if flag in flags:
@@ -193,7 +195,7 @@ def option_parser(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
             default=d([]),
             metavar="NAME=MIN:MAX",
             help="design: a variable and its bounds, a parameter name in SI or with a unit suffix, e.g. "
-            "sleeve_thickness_mm=3:18 (repeatable; default: the sleeve thickness over 3-18 mm, up to the rim's "
+            "sleeve_thickness_mm=3:18 (repeatable; default: the sleeve thickness over the paper's range, up to the rim's "
             "thickness, and sleeve_height_mm=40:100)",
         )
     flag = "--objective"
