@@ -35,12 +35,12 @@ def plot_mesh_stiffness(results, cycles: int = 2, ax=None):
     return ax
 
 
-def plot_tooth_profile(profile, ax=None, teeth: int = 1, label=None):
+def plot_tooth_profile(profile, ax=None, teeth: int = 1, label=None, legend: bool = True):
     """Draw a `ToothProfile` (`jaxgear.tooth_profile`): root land, fillet, involute, tip, both flanks.
 
     Coordinates in mm, tooth centre line vertical; `teeth` neighbouring teeth
     (odd) are drawn by turning the tooth by its pitch angle. The form circle is
-    marked on each flank.
+    marked on each flank; `legend=False` leaves the legend to the caller.
     """
     plt = _plt()
     if ax is None:
@@ -69,11 +69,12 @@ def plot_tooth_profile(profile, ax=None, teeth: int = 1, label=None):
     ax.plot([], [], color="C0", label="involute")
     ax.plot([], [], "k.", label=f"form circle, r = {form:.3f} mm")
     ax.set_aspect("equal")
-    ax.set_xlabel("mm")
-    ax.set_ylabel("mm (from the gear centre)")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm from the gear centre)")
     ax.set_title(label or f"undercut: {bool(profile.undercut)}", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    if legend:
+        ax.legend(fontsize=7)
     return ax
 
 
@@ -241,9 +242,18 @@ def plot_tooth_profiles(profiles, labels, teeth: int = 3):
     """The generated teeth of several gears side by side (`jaxgear.tooth_profile` of each), one panel
     a gear, `teeth` teeth each; returns the first panel's axes (its figure holds them all)."""
     plt = _plt()
-    _, axes = plt.subplots(1, len(profiles), figsize=(4 * len(profiles), 4.2), squeeze=False)
-    for ax, profile, label in zip(axes[0], profiles, labels):
-        plot_tooth_profile(profile, ax, teeth=teeth, label=label)
+    fig, axes = plt.subplots(1, len(profiles), figsize=(4 * len(profiles), 2.7), squeeze=False)
+    for i, (ax, profile, label) in enumerate(zip(axes[0], profiles, labels)):
+        form = float(profile.form_radius) * 1e3
+        plot_tooth_profile(
+            profile, ax, teeth=teeth, label=f"{label}; form circle r = {form:.3f} mm", legend=False
+        )
+        if i:
+            ax.set_ylabel("")
+    handles, names = axes[0][0].get_legend_handles_labels()
+    names = [n.split(",")[0] for n in names]  # the form circle's radius is in each title
+    fig.legend(handles, names, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     return axes[0][0]
 
 
@@ -276,7 +286,8 @@ def plot_sweep(table, ax=None, scale: float = 1e3, xlabel: str = "sleeve thickne
 
 def save(ax, path):
     fig = ax.figure
-    fig.tight_layout()
+    if not fig.legends:  # a figure-level legend has its layout set where it was placed
+        fig.tight_layout()
     fig.savefig(path, dpi=130)
     _plt().close(fig)
     return path
