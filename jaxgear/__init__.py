@@ -90,6 +90,9 @@ from ._paper.paper_table import HYPOTHESES as HYPOTHESES
 from ._paper.paper_table import PAPER_TABLE_II as PAPER_TABLE_II
 from ._paper.paper_table import TableII as TableII
 from ._paper.paper_table import paper_table as paper_table
+from ._ring.models import AbstractRingModel as AbstractRingModel
+from ._ring.models import PaperRingModel as PaperRingModel
+from ._ring.models import SolidRingModel as SolidRingModel
 from ._ring.stress import RingStress as RingStress
 from ._ring.structure import RingStructure as RingStructure
 from ._studies.chunks import host_cores as host_cores
@@ -214,6 +217,9 @@ __all__ = [
     "RingMeshStiffness",
     "RingStress",
     "RingStructure",
+    "AbstractRingModel",
+    "SolidRingModel",
+    "PaperRingModel",
     "robust_coefficient",
     "RobustCoefficient",
     "save_design",

@@ -146,7 +146,7 @@ def test_overrides_change_exactly_their_input():
     wide = jg.override_design(base, {"face_width_mm": "60"})
     assert_same_leaves(wide, jg.replace(base, face_width=60e-3))
     one = jg.override_design(base, {"sun.mass_kg": "10", "ring_structure.model": '"paper"'})
-    assert float(one.dynamics.sun.mass) == 10.0 and one.ring_structure.model == "paper"
+    assert float(one.dynamics.sun.mass) == 10.0 and one.ring_structure.model == jg.PaperRingModel()
     assert float(one.dynamics.planet.mass) == float(base.dynamics.planet.mass)
     errs = jg.override_design(base, {"pin_tangential_um": "[10, -5, 0]"})
     np.testing.assert_array_equal(np.asarray(errs.errors.pin_tangential), [10e-6, -5e-6, 0.0])

@@ -10,7 +10,7 @@ import pytest
 
 import jaxgear as jg
 from jaxgear._ring.beam import bolted_ring_compliance
-from jaxgear._ring.structure import ring_sections
+from jaxgear._ring.curved_rings import ring_sections
 
 from helpers import rejects
 

@@ -50,7 +50,7 @@ def _with_model(system, **changes):
 @pytest.mark.parametrize("t_mm", [3, 9, 18])
 def test_solid_model_matches_fe_reference(t_mm):
     system = jg.paper_system(sleeve_thickness=t_mm * 1e-3)
-    assert system.ring_structure.model == "solid"
+    assert isinstance(system.ring_structure.model, jg.SolidRingModel)
     angles = np.array([0.0, math.pi / system.ring_structure.n_bolts])
     k = np.asarray(jg.ring_structural_stiffness(system, angles)) / 1e9
     assert_close(k, np.array(FE_K[t_mm]), rtol=0.04, name=f"K_fr at t = {t_mm} mm (GN/m) vs FE")
@@ -59,7 +59,7 @@ def test_solid_model_matches_fe_reference(t_mm):
 def test_paper_model_stays_selectable():
     # Anchor G's table: the paper's in-plane model at 6 mm, mid-span, 0.0982 GN/m.
     paper = jg.paper_system(ring_model="paper")
-    assert paper.ring_structure.model == "paper"
+    assert isinstance(paper.ring_structure.model, jg.PaperRingModel)
     k = float(jg.ring_structural_stiffness(paper, math.pi / 24)) / 1e9
     assert_close(k, 0.0982, rtol=2e-3, name="paper model K_fr, 6 mm, mid-span (GN/m)")
 
@@ -81,14 +81,16 @@ def test_solid_model_is_periodic_in_the_bolt_angle(paper):
 def test_compliance_path_equals_the_full_solve(paper):
     # The compliance reads only B^T K_n^-1 B of each harmonic (`harmonic_gram`, no fields);
     # the stress path forms the same products from the displacement fields (`gram_of`).
-    from jaxgear._ring import solid, structure
+    from jaxgear._ring import solid, solid_ring
 
     # 21 harmonics: two groups of the harmonic loop (`linalg.grouped_vmap`), the last padded.
-    ring = _with_model(paper, n_harmonics=20).ring_structure
+    ring = _with_model(paper, model=jg.SolidRingModel(n_harmonics=20)).ring_structure
 
     @jax.jit  # op by op this test took 17.6 s in a fresh CI run; as one program, 2.2 s cold
     def both():
-        problem = structure.solid_problem(paper.gears.ring, paper.material, ring)
+        problem = solid_ring.solid_problem(
+            paper.gears.ring, paper.material, ring, 20, solid_ring.element_scale(False, False)
+        )
         return solid.harmonic_gram(problem), solid.gram_of(solid.solve_harmonics(problem))
 
     fused, full = both()
@@ -119,7 +121,9 @@ def test_harmonic_truncation():
     # The default 96 harmonics against 256: the truncation error is under 2 % (stiffer, from above).
     system = jg.paper_system(sleeve_thickness=18e-3)
     k96 = float(jg.ring_structural_stiffness(system, 0.1))
-    k256 = float(jg.ring_structural_stiffness(_with_model(system, n_harmonics=256), 0.1))
+    k256 = float(
+        jg.ring_structural_stiffness(_with_model(system, model=jg.SolidRingModel(n_harmonics=256)), 0.1)
+    )
     assert 0 < k96 / k256 - 1 < 0.02
 
 
@@ -209,7 +213,6 @@ def test_ring_stress_gradient_matches_finite_differences():
     "changes, name, value",
     [
         ({"model": "beam"}, "model", "beam"),
-        ({"n_harmonics": 4}, "n_harmonics", 4),
         ({"bolt_offset": 5e-3}, "bolt_offset", 5e-3),
         ({"bolt_offset": 30e-3}, "bolt_offset", 30e-3),
         ({"flange_thickness": 0.0}, "flange_thickness", 0.0),
@@ -219,3 +222,8 @@ def test_ring_stress_gradient_matches_finite_differences():
 def test_ring_structure_rejects_bad_values(paper, changes, name, value):
     with rejects(name, name, value):
         dataclasses.replace(paper.ring_structure, **changes)
+
+
+def test_solid_model_rejects_too_few_harmonics():
+    with rejects("n_harmonics", "n_harmonics", 4):
+        jg.SolidRingModel(n_harmonics=4)

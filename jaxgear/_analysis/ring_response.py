@@ -8,9 +8,6 @@ The operating load is one planet's nominal mesh force
 $F = T_{in}/(N r_{b,s})$ (`jaxgear.nominal_mesh_force`) at the mesh point.
 """
 
-import dataclasses
-
-import equinox as eqx
 import jax.numpy as jnp
 
 from .._core.program import program
@@ -19,13 +16,6 @@ from .._system.kinematics import nominal_mesh_force
 from .._system.registry import replace_value
 from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
 from .._system.system import PlanetarySystem
-
-
-def _solid(system: PlanetarySystem) -> PlanetarySystem:
-    if system.ring_structure.model == "solid":
-        return system
-    structure = dataclasses.replace(system.ring_structure, model="solid")
-    return eqx.tree_at(lambda s: s.ring_structure, system, structure)
 
 
 def _defaults(system: PlanetarySystem, angle, force):
@@ -57,7 +47,7 @@ def ring_stress(system: PlanetarySystem, angle=None, force=None) -> RingStress:
     torque); jittable and differentiable in every float of `system`.
     """
     angle, force = _defaults(system, angle, force)
-    return _ring_stress(_solid(system), angle, force)
+    return _ring_stress(system, angle, force)
 
 
 @program
@@ -82,7 +72,7 @@ def ring_stress_at(system: PlanetarySystem, points, angle=None, force=None):
         raise ValueError(
             f"points of shape {points.shape} is invalid: it must be (k, 3), rows (r, theta, z) in m, rad, m."
         )
-    return _ring_stress_at(_solid(system), points, angle, force)
+    return _ring_stress_at(system, points, angle, force)
 
 
 @program

@@ -239,8 +239,14 @@ PLANETARY_SECTIONS: dict[str, tuple[Key, ...]] = {
         _f("bolt_offset", "structure"),
         _f("flange_width", "structure"),
         _f("bolt_patch", "structure"),
-        _k("model", "structure", "str", default="solid", description='"solid" or "paper"'),
-        _k("n_harmonics", "structure", "int", default=96, description="Fourier harmonics (solid)"),
+        _k("model", "ring_model", "str", default="solid", attr="name", description='"solid" or "paper"'),
+        _k(
+            "n_harmonics",
+            "ring_model",
+            "int",
+            default=None,
+            description="Fourier harmonics of the solid model (its default: 96)",
+        ),
     ),
     "operating": (
         _f("input_speed", "operating"),
@@ -285,6 +291,7 @@ PLANETARY_TARGETS: dict[str, Callable[[Any], Any]] = {
     "carrier_member": lambda s: s.dynamics.carrier,
     "dynamics": lambda s: s.dynamics,
     "structure": lambda s: s.ring_structure,
+    "ring_model": lambda s: s.ring_structure.model,
     "operating": lambda s: s.operating,
     "errors": lambda s: s.errors,
 }

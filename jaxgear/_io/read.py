@@ -16,6 +16,7 @@ from .._gears.gear import SpurGear
 from .._gears.material import Material
 from .._gears.planetary import PlanetaryGears
 from .._gears.tooth import ToothModel
+from .._ring.models import AbstractRingModel, ring_model
 from .._ring.structure import RingStructure
 from .._system.errors import ErrorModel
 from .._system.lumped_stage import LumpedStage
@@ -141,6 +142,14 @@ def _show(raw) -> str:
     return repr(raw) if isinstance(raw, str) else str(raw).lower() if isinstance(raw, bool) else str(raw)
 
 
+def _ring_model(v: dict[str, dict[str, Any]], path: str) -> AbstractRingModel:
+    given = v.get("ring_model", {})
+    try:
+        return ring_model(given.get("name", "solid"), given.get("n_harmonics"))
+    except ValueError as e:
+        raise DesignFileError(f"{path}: [ring_structure]: {e}") from None
+
+
 def _build(kind: str, v: dict[str, dict[str, Any]], path: str):
     def make(cls, target, where, **extra):
         try:
@@ -206,7 +215,7 @@ def _build(kind: str, v: dict[str, dict[str, Any]], path: str):
         "[stage], [ring_structure], [errors]",
         gears=gears,
         material=make(Material, "material", "[material]"),
-        ring_structure=make(RingStructure, "structure", "[ring_structure]"),
+        ring_structure=make(RingStructure, "structure", "[ring_structure]", model=_ring_model(v, path)),
         tooth_model=make(ToothModel, "tooth", "[stage] tooth_profile, tooth_plane, tooth_ring_root"),
         dynamics=dynamics,
         operating=make(OperatingPoint, "operating", "[operating]"),

@@ -24,7 +24,9 @@ def keys_table() -> list[tuple[str, str, str, str, str, str, str]]:
                 if key.default is REQUIRED:
                     default = "required"
                 elif key.default is None:
-                    default = "zeros" if key.target == "errors" else "one of the two"
+                    default = {"errors": "zeros", "ring_model": "the model's"}.get(
+                        key.target, "one of the two"
+                    )
                 elif key.rule is not None:
                     default = str(next(iter(write_number(key, np.asarray(key.default, float)).values())))
                 else:

@@ -6,6 +6,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from .._core.schema import field_default
 from .._system.lumped_stage import LumpedStage
 from .._system.system import PlanetarySystem
 from .keys import FORMAT, LUMPED_SECTIONS, LUMPED_TARGETS, PLANETARY_SECTIONS, PLANETARY_TARGETS, Key
@@ -35,7 +36,12 @@ def design_document(system: PlanetarySystem | LumpedStage, name: str = "", sourc
                 continue
             if key.name == "inertia":
                 continue  # written as the rotational mass, which reads back exactly
-            value = getattr(targets[key.target](system), key.attr)
+            target = targets[key.target](system)
+            if not hasattr(target, key.attr):
+                continue  # a key of another variant (the solid ring model's harmonics)
+            value = getattr(target, key.attr)
+            if key.default is None and value == field_default(type(target), key.attr):
+                continue  # an optional key at its default is left out (it would bind the variant)
             if key.quantity in ("int", "bool", "str"):
                 table[key.file_key()] = value
                 continue

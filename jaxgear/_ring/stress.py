@@ -28,11 +28,9 @@ from .._core.custom_types import Array
 from .._gears.gear import SpurGear
 from .._gears.material import Material
 from . import solid
-from .structure import (
-    RingStructure,
-    bolt_half_angle,
-    solid_problem,
-)
+from .models import SolidRingModel
+from .solid_ring import bolt_half_angle, element_scale, solid_problem
+from .structure import RingStructure
 
 SAMPLE_POINTS = solid.local_points(np.linspace(-1.0, 1.0, 5))
 LINE_POINTS = np.linspace(-1.0, 1.0, 5)  # along each nominal-stress edge, per element
@@ -79,10 +77,17 @@ def _peak(vm: Array, mask: Array, r: Array, theta: Array, z: Array) -> tuple[Arr
     return peak, where, smooth
 
 
+def _solid_model(structure: RingStructure) -> SolidRingModel:
+    # The stresses are the solid model's: its harmonics, or the default's under another model.
+    return structure.model if isinstance(structure.model, SolidRingModel) else SolidRingModel()
+
+
 def _solved(ring_gear: SpurGear, material: Material, structure: RingStructure, angle):
     # The section mesh and geometry, the displacement's harmonics under a unit mesh force at
     # `angle` (with the bolts) and the elasticity matrix.
-    problem = solid_problem(ring_gear, material, structure)
+    problem = solid_problem(
+        ring_gear, material, structure, _solid_model(structure).n_harmonics, element_scale(False, False)
+    )
     mesh, geom = problem.mesh, problem.geom
     h = solid.solve_harmonics(problem)
     beta = bolt_half_angle(ring_gear, structure)
@@ -138,7 +143,7 @@ def solid_stress(
     """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
     mesh, geom, u, d = _solved(ring_gear, material, structure, angle)
-    n_theta = 4 * structure.n_harmonics
+    n_theta = 4 * _solid_model(structure).n_harmonics
     psi = 2 * jnp.pi * jnp.arange(n_theta) / n_theta - jnp.pi  # from the mesh point
     t, ro, rf = structure.sleeve_thickness, ring_gear.rim_radius, ring_gear.root_radius
     bw, hs = ring_gear.face_width, structure.sleeve_height

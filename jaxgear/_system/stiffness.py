@@ -34,7 +34,6 @@ from .._gears.material import Material
 from .._gears.mesh import cycle_mean, pair_positions, rigid_mesh_stiffness_at
 from .._gears.pair_table import PairTable, pair_table
 from .._gears.planetary import mesh_geometry
-from .._ring.structure import element_scale, ring_structural_compliance
 from .ranges import sleeve_thicknesses
 from .system import PlanetarySystem
 
@@ -52,18 +51,15 @@ def ring_structural_stiffness(
     - `angle` of the mesh point from a bolt (rad; periodic with $2\\pi/n_b$; any shape).
     - `rigid_rim`, `rigid_sleeve`: make that part rigid (both: infinite).
 
-    Paper §III.B: $K_{fr} = F/(\\delta_r + \\delta_t)$. One compiled program per
-    angle shape (and, for the paper's ring model, flags), shared by every caller (the
-    stiffness tables, the sleeve study, the budget): the angle is always an array,
-    never a static float; the solid model takes the flags as its elements' modulus
-    factors, an input.
+    Paper §III.B: $K_{fr} = F/(\\delta_r + \\delta_t)$, of `system.ring_structure.model`.
+    One compiled program per angle shape and ring model (and, for the paper's ring
+    model, flags), shared by every caller (the stiffness tables, the sleeve study, the
+    budget): the angle is always an array, never a static float; the solid model takes
+    the flags as its elements' modulus factors, an input.
     """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
-    if system.ring_structure.model == "solid" and not (rigid_rim and rigid_sleeve):
-        # The flags as the elements' modulus factors, an input: one program for all of them.
-        scale = jnp.asarray(element_scale(rigid_rim, rigid_sleeve))
-        return _ring_structural_stiffness(*_ring_inputs(system), angle, False, False, scale)
-    return _ring_structural_stiffness(*_ring_inputs(system), angle, rigid_rim, rigid_sleeve, None)
+    parts = system.ring_structure.model.parts(rigid_rim, rigid_sleeve)
+    return _ring_structural_stiffness(*_ring_inputs(system), angle, parts)
 
 
 def _elastic(material: Material) -> Material:
@@ -83,11 +79,8 @@ def _pair_inputs(system: PlanetarySystem) -> tuple:
 
 
 @program
-def _ring_structural_stiffness(ring, material, structure, angle, rigid_rim, rigid_sleeve, scale):
-    c = ring_structural_compliance(
-        ring, material, structure, angle, rigid_rim=rigid_rim, rigid_sleeve=rigid_sleeve, scale=scale
-    )
-    return 1.0 / c
+def _ring_structural_stiffness(ring, material, structure, angle, parts):
+    return 1.0 / structure.model.compliance(ring, material, structure, angle, parts)
 
 
 def pair_table_of(system: PlanetarySystem, mesh: MeshName) -> PairTable:

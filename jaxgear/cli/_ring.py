@@ -45,7 +45,7 @@ def budget_report(system, out: Output) -> dict:
     for name, c, share in zip(budget.parts, budget.compliance, budget.share):
         print(f"{name.replace('_', ' '):<18}{float(c) * 1e9:23.3f}{float(share):8.1%}")
     print(f"{'total':<18}{float(budget.total) * 1e9:23.3f}")
-    if system.ring_structure.model == "paper":
+    if system.ring_structure.model.name == "paper":
         print(
             "(ring structure: the paper's in-plane model; the 3-D finite-element reference finds the real "
             "sleeve 3-24x stiffer below t = 12 mm and 1.4-3x softer above, docs/validation.md G)"

@@ -60,7 +60,7 @@ def run_command(args, out: Output) -> dict:
     if command in ("run", "simulate") and not lumped:
         result["load_sharing"] = load_sharing_report(system, out)
     if command == "paper" and isinstance(system, jg.PlanetarySystem):
-        result["table_ii"] = paper_report(out, system.ring_structure.model)
+        result["table_ii"] = paper_report(out, system.ring_structure.model.name)
     if command == "sensitivity":
         result["sensitivity"] = sensitivity_report(system)
     if command == "sweep":
