@@ -75,8 +75,28 @@ def fmt(arr: np.ndarray) -> str:
     return np.array2string(arr, precision=6, threshold=8)
 
 
+def namespace(*values):
+    """`numpy` when no value is a JAX array (nor traced), else `jax.numpy`.
+
+    Parameter sets hold numbers as numpy arrays (`as_float`): their derived
+    quantities and construction checks are host arithmetic, with no JAX
+    operation dispatched; under a trace, or given JAX arrays, the same code is JAX's.
+    """
+    return jnp if any(isinstance(v, jax.Array) for v in values) else np
+
+
 def as_float(x):
-    """Converter for float leaves: keep tracers, turn numbers into float arrays."""
-    if isinstance(x, jax.core.Tracer):
-        return x
-    return jnp.asarray(x, dtype=jnp.result_type(float))
+    """Converter for float leaves: keep tracers and JAX arrays, turn numbers into numpy float arrays.
+
+    Numbers stay on the host (numpy, in JAX's default float precision): a parameter set is
+    built and checked without dispatching a JAX operation per field, and every JAX
+    transformation and compiled program takes numpy leaves as it takes its own arrays.
+    """
+    if isinstance(x, jax.Array):
+        return x if jnp.issubdtype(x.dtype, jnp.floating) else x.astype(default_float())
+    return np.asarray(x, dtype=default_float())
+
+
+def default_float() -> type:
+    """JAX's default float type now: float64 with `jax_enable_x64`, else float32."""
+    return np.float64 if jax.config.read("jax_enable_x64") else np.float32

@@ -1,10 +1,21 @@
-"""Type aliases shared across jaxgear (jaxtyping, named axes)."""
+"""Type aliases shared across jaxgear (jaxtyping, named axes).
 
-from typing import Literal, TypeAlias
+A parameter set's numbers are numpy arrays until a JAX transformation or
+program takes them (`jaxgear._core.checks.as_float`), so an `Array` here is
+a JAX or a numpy array, and a `Scalar` either, or a numpy scalar.
+"""
 
-from jaxtyping import Array, ArrayLike, Float
+from typing import TYPE_CHECKING, Literal, TypeAlias
 
-Scalar: TypeAlias = Float[Array, ""]
+import numpy as np
+from jaxtyping import Array as JaxArray
+from jaxtyping import ArrayLike, Float
+
+if TYPE_CHECKING:
+    Array: TypeAlias = JaxArray | np.ndarray
+else:  # at run time numpy's 0-d arithmetic gives numpy scalars too
+    Array: TypeAlias = JaxArray | np.ndarray | np.floating
+Scalar: TypeAlias = Float[JaxArray | np.ndarray | np.floating, ""]
 ScalarLike: TypeAlias = float | Float[ArrayLike, ""]
 MeshName: TypeAlias = Literal["sun", "ring"]
 

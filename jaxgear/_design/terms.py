@@ -327,7 +327,7 @@ class FrequencyMargin(Term):
 
     def value(self, system, ctx):
         m, k = stage_matrices(lumped_stage(system))
-        w2 = jnp.linalg.eigvalsh(k / jnp.sqrt(jnp.outer(m, m)))
+        w2 = jnp.linalg.eigvalsh(k / jnp.sqrt(jnp.outer(jnp.asarray(m), jnp.asarray(m))))
         f_n = jnp.sqrt(jnp.maximum(w2, 0.0)) / (2 * jnp.pi)
         f_m = system.gears.ring.n_teeth * carrier_speed(system) / (2 * jnp.pi)
         h = jnp.arange(1, self.harmonics + 1, dtype=f_n.dtype) * f_m

@@ -10,6 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._core.custom_types import Array
 from .grid import bolt_passings, time_grid
 from .model import PlanetaryModel
 from .runge_kutta import StagedTsit5
@@ -67,7 +68,7 @@ class SegmentInputs(eqx.Module):
 
     """
 
-    grid: jax.Array  # (steps + 1,): the segment's step grid, local mesh periods
+    grid: Array  # (steps + 1,): the segment's step grid, local mesh periods
     model: PlanetaryModel | None
     offsets: jax.Array  # (segments,): each segment's start, mesh periods
     k: jax.Array | None  # (1, steps x stages, 2P, segments, 1), or None without the table

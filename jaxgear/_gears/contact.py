@@ -5,10 +5,9 @@ set (`planetary.py`) can check its contact ratios and interference with them.
 """
 
 import equinox as eqx
-import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import concrete_values
+from .._core.checks import concrete_values, namespace
 from .._core.custom_types import MeshName, Scalar
 from .gear import SpurGear, safe_sqrt
 
@@ -39,7 +38,7 @@ class MeshGeometry(eqx.Module):
     def double_contact_fraction(self) -> Scalar:
         """Fraction of a mesh cycle in which one more pair is in contact: $\\varepsilon - \\lfloor\\varepsilon\\rfloor$."""
         eps = self.contact_ratio
-        return eps - jnp.floor(eps)
+        return eps - namespace(eps).floor(eps)
 
 
 def check_mesh_name(mesh: str) -> None:
@@ -69,16 +68,17 @@ def contact_path(sun: SpurGear, planet: SpurGear, ring: SpurGear, mesh: MeshName
     check_mesh_name(mesh)
     alpha = planet.pressure_angle
     a = sun.pitch_radius + planet.pitch_radius
-    lt = a * jnp.sin(alpha)
+    xp = namespace(alpha, a, sun.profile_shift, planet.profile_shift, ring.profile_shift, ring.module)
+    lt = a * xp.sin(alpha)
     tip_p = safe_sqrt(planet.tip_radius**2 - planet.base_radius**2)
     if mesh == "sun":
         tip_s = safe_sqrt(sun.tip_radius**2 - sun.base_radius**2)
         d0, d1 = lt - tip_p, tip_s
-        pitch = sun.pitch_radius * jnp.sin(alpha)
+        pitch = sun.pitch_radius * xp.sin(alpha)
     else:
         tip_r = safe_sqrt(ring.tip_radius**2 - ring.base_radius**2)
         d0, d1 = tip_r - lt, tip_p
-        pitch = planet.pitch_radius * jnp.sin(alpha)
+        pitch = planet.pitch_radius * xp.sin(alpha)
     return MeshGeometry(
         start=d0,
         length=d1 - d0,
@@ -96,12 +96,13 @@ def path_radii(sun: SpurGear, planet: SpurGear, ring: SpurGear, mesh: MeshName, 
     """
     geo = contact_path(sun, planet, ring, mesh)
     d = geo.start + s
+    xp = namespace(d, geo.tangent_length, ring.base_radius)
     if mesh == "sun":
-        r1 = jnp.sqrt(sun.base_radius**2 + d**2)
-        r2 = jnp.sqrt(planet.base_radius**2 + (geo.tangent_length - d) ** 2)
+        r1 = xp.sqrt(sun.base_radius**2 + d**2)
+        r2 = xp.sqrt(planet.base_radius**2 + (geo.tangent_length - d) ** 2)
     else:
-        r1 = jnp.sqrt(planet.base_radius**2 + d**2)
-        r2 = jnp.sqrt(ring.base_radius**2 + (geo.tangent_length + d) ** 2)
+        r1 = xp.sqrt(planet.base_radius**2 + d**2)
+        r2 = xp.sqrt(ring.base_radius**2 + (geo.tangent_length + d) ** 2)
     return r1, r2
 
 
@@ -116,7 +117,7 @@ def check_interference(sun: SpurGear, planet: SpurGear, ring: SpurGear, mesh: Me
             f"{mesh} mesh is invalid: contact starts {float(start):.6g} m before the base-circle "
             "tangent point of the driving gear (involute interference)."
         )
-    r1, r2 = path_radii(sun, planet, ring, mesh, jnp.stack([jnp.zeros_like(geo.length), geo.length]))
+    r1, r2 = path_radii(sun, planet, ring, mesh, namespace(geo.length).stack([0.0 * geo.length, geo.length]))
     if mesh == "sun":
         checks = [
             ("sun", r1[0], sun.form_radius_numpy(), ">="),

@@ -17,7 +17,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import as_float, concrete_all, require_int
+from .._core.checks import as_float, concrete_all, namespace, require_int
 from .._core.custom_types import Array, Scalar
 from .._core.schema import NONNEGATIVE, POSITIVE, below_abs, between, check_fields, declare
 from .cutters import ShaperCutter, involute, shaper_cutter, shaper_form_radius
@@ -27,8 +27,9 @@ def safe_sqrt(x):
     """$\\sqrt{x}$ for $x > 0$, else 0, with a finite gradient at 0 (double-where)."""
     # sqrt with a finite gradient at 0 (double-where), for tangent lengths that
     # may touch zero at a base circle.
+    xp = namespace(x)
     positive = x > 0
-    return jnp.where(positive, jnp.sqrt(jnp.where(positive, x, 1.0)), 0.0)
+    return xp.where(positive, xp.sqrt(xp.where(positive, x, 1.0)), 0.0)
 
 
 class SpurGear(eqx.Module):
@@ -109,9 +110,9 @@ class SpurGear(eqx.Module):
             self.tip_radius,
             self.base_radius,
             self.rim_radius,
-            self.pitch_radius * jnp.sin(self.pressure_angle) ** 2,
+            self.pitch_radius * self._xp.sin(self.pressure_angle) ** 2,
             self._straight_flank_height - self.profile_shift * self.module,
-            2 * self._straight_flank_height / self.module / jnp.sin(self.pressure_angle) ** 2,
+            2 * self._straight_flank_height / self.module / self._xp.sin(self.pressure_angle) ** 2,
             self.profile_shift,
         )
         if values is None:
@@ -153,6 +154,11 @@ class SpurGear(eqx.Module):
                     f"profile_shift={float(shift):.4g})."
                 )
 
+    @property
+    def _xp(self):
+        # numpy for host numbers, jax.numpy for JAX arrays and tracers (`namespace`).
+        return namespace(self.module, self.pressure_angle, self.profile_shift)
+
     # --- radii -----------------------------------------------------------
     @property
     def pitch_radius(self) -> Scalar:
@@ -162,7 +168,7 @@ class SpurGear(eqx.Module):
     @property
     def base_radius(self) -> Scalar:
         """Base radius $r_b = r\\cos\\alpha_0$ (m)."""
-        return self.pitch_radius * jnp.cos(self.pressure_angle)
+        return self.pitch_radius * self._xp.cos(self.pressure_angle)
 
     @property
     def tip_radius(self) -> Scalar:
@@ -185,7 +191,7 @@ class SpurGear(eqx.Module):
         # Height below the pitch line reached by the basic rack's straight
         # flank, before its tip radius starts (ISO 53 geometry).
         rho = self.fillet_radius_coefficient
-        return self.module * (self.dedendum_coefficient - rho * (1.0 - jnp.sin(self.pressure_angle)))
+        return self.module * (self.dedendum_coefficient - rho * (1.0 - self._xp.sin(self.pressure_angle)))
 
     @property
     def form_radius(self) -> Scalar:
@@ -200,9 +206,9 @@ class SpurGear(eqx.Module):
             return shaper_form_radius(self.shaper(), self.base_radius)
         h = self._straight_flank_height
         x = self.profile_shift * self.module
-        s = jnp.sin(self.pressure_angle)
+        s = self._xp.sin(self.pressure_angle)
         rb = self.base_radius
-        return jnp.sqrt(rb**2 + (self.pitch_radius * s - (h - x) / s) ** 2)
+        return self._xp.sqrt(rb**2 + (self.pitch_radius * s - (h - x) / s) ** 2)
 
     def shaper(self, xp=jnp) -> ShaperCutter:
         """The pinion-type cutter that generates this internal gear (`cutters.shaper_cutter`).
@@ -246,7 +252,7 @@ class SpurGear(eqx.Module):
     @property
     def base_pitch(self) -> Scalar:
         """Base pitch $p_b = \\pi m \\cos\\alpha_0$ (m)."""
-        return jnp.pi * self.module * jnp.cos(self.pressure_angle)
+        return np.pi * self.module * self._xp.cos(self.pressure_angle)
 
     def half_tooth_angle(self, alpha):
         """Angular half-thickness of the tooth at the involute point of pressure angle `alpha` (rad).
@@ -257,12 +263,13 @@ class SpurGear(eqx.Module):
         """
         z = self.n_teeth
         a0 = self.pressure_angle
-        shift = 2.0 * self.profile_shift * jnp.tan(a0) / z
+        xp = namespace(a0, self.profile_shift, alpha)
+        shift = 2.0 * self.profile_shift * xp.tan(a0) / z
         if self.internal:
-            return jnp.pi / (2 * z) - shift - involute(a0) + involute(alpha)
-        return jnp.pi / (2 * z) + shift + involute(a0) - involute(alpha)
+            return np.pi / (2 * z) - shift - involute(a0, xp) + involute(alpha, xp)
+        return np.pi / (2 * z) + shift + involute(a0, xp) - involute(alpha, xp)
 
     def pressure_angle_at(self, radius):
         """Involute pressure angle at `radius` (rad); 0 at or below the base circle."""
         rb = self.base_radius
-        return jnp.arctan2(safe_sqrt(radius**2 - rb**2), rb)
+        return namespace(radius, rb).arctan2(safe_sqrt(radius**2 - rb**2), rb)

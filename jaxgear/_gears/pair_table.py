@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 
 from .._core.chebyshev import Chebyshev, chebyshev_fit
-from .._core.custom_types import Array, MeshName
+from .._core.custom_types import MeshName, Scalar
 from .material import Material
 from .mesh import MAX_PAIRS, pair_stiffness
 from .planetary import PlanetaryGears, mesh_geometry
@@ -42,8 +42,8 @@ class PairTable(eqx.Module):
     """
 
     pair: Chebyshev
-    base_pitch: Array
-    contact_ratio: Array
+    base_pitch: Scalar
+    contact_ratio: Scalar
 
     def __call__(self, phase):
         phase = jnp.mod(phase, 1.0)[..., None]

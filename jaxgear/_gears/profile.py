@@ -40,7 +40,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._core.custom_types import Array
+from .._core.custom_types import Array, Scalar
 from .._core.program import program
 from .cutters import ShaperCutter, rack_undercut
 from .gear import SpurGear
@@ -204,8 +204,8 @@ class ToothProfile(eqx.Module):
     segment: Array
     root_radius: Array
     form_radius: Array
-    base_radius: Array
-    tip_radius: Array
+    base_radius: Scalar
+    tip_radius: Scalar
     root_half_angle: Array
     undercut: Array
 

@@ -40,9 +40,9 @@ def design_document(system: PlanetarySystem | LumpedStage, name: str = "", sourc
             if not hasattr(target, key.attr):
                 continue  # a key of another variant (the solid ring model's harmonics)
             value = getattr(target, key.attr)
-            if key.default is None and value == field_default(type(target), key.attr):
-                continue  # an optional key at its default is left out (it would bind the variant)
             if key.quantity in ("int", "bool", "str"):
+                if key.default is None and value == field_default(type(target), key.attr):
+                    continue  # an optional key at its default is left out (it would bind the variant)
                 table[key.file_key()] = value
                 continue
             try:

@@ -222,6 +222,7 @@ def free_ring_response(section: RingSection, angles, loads) -> Array:
     for i in range(k):
         records.append(z)
         jump = jnp.zeros((6,), dtype=z.dtype)
+        z = jnp.asarray(z)
         jump = jump.at[_N].set(-loads_hat[i, 1]).at[_V].set(-loads_hat[i, 0]).at[_M].set(-loads_hat[i, 2])
         z = z.at[:, 3].add(jump)
         z = transfer_matrix(section, ends[i] - angles[i]) @ z

@@ -673,7 +673,7 @@ def displacement(h: Harmonics, b: Bolted, angle, n_bolts: int, bolt_half_angle) 
     ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts - angle, bolt_half_angle)
     strip_load = jnp.einsum("nsja,ja->nsa", ops, b.bolt_forces.reshape(n_bolts, 9))
     u = h.u_load + jnp.einsum("nda,nsa->nsd", h.u_strip, strip_load)
-    return u.at[MODE_HARMONIC, MODE_SET].add(b.rigid[:, None] * h.modes)
+    return jnp.asarray(u).at[MODE_HARMONIC, MODE_SET].add(b.rigid[:, None] * h.modes)
 
 
 def stresses(mesh: SectionMesh, geom: SectionGeometry, d: Array, u: Array, points, theta: Array) -> Array:

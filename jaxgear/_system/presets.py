@@ -6,6 +6,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
+from .._core.checks import namespace
 from .._gears.gear import SpurGear
 from .._gears.material import Material
 from .._gears.planetary import PlanetaryGears
@@ -265,7 +266,10 @@ def paper_system(**overrides) -> PlanetarySystem:
         e_mesh = o("mesh_error", _assumption("mesh_error"))
         pin = np.zeros(n_p)
         pin_t = o("pin_tangential", _assumption("pin_tangential"))
-        pin_t = jnp.asarray(pin).at[0].set(pin_t)
+        if namespace(pin_t) is np:  # host numbers: no JAX operation
+            pin_t = np.where(np.arange(n_p) == 0, pin_t, pin).astype(pin.dtype)
+        else:
+            pin_t = jnp.asarray(pin).at[0].set(pin_t)
         errors = ErrorModel(e_mesh, e_mesh, 0.0, 0.0, np.zeros(n_p), pin_t)
     elif not isinstance(errors, ErrorModel):
         raise ValueError(f"errors={errors!r} is invalid: it must be True, False or an ErrorModel.")

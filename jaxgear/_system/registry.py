@@ -22,6 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._core.checks import namespace
 from .._core.schema import Rule, Spec, field_specs, traced_check
 from .._core.schema import check_value as check_rule
 from .._gears.gear import SpurGear
@@ -70,14 +71,23 @@ def _entry(name: str, section: str, key: str, path: Callable, spec: Spec, descri
         # Planet 1's entry (its first harmonic, for a mesh-error table) of a per-planet field; a
         # scalar field (the same for every planet) is the value itself. The other planets keep theirs.
         def get(s):
-            value = jnp.asarray(path(s))
+            value = path(s)
+            value = namespace(value).asarray(value)
             return value[(0,) * value.ndim]
 
         def set_(s, v):
-            value = jnp.asarray(path(s))
-            if jnp.ndim(v) and jnp.shape(v) == value.shape:
+            value = path(s)
+            xp = namespace(value, v)
+            value = xp.asarray(value)
+            if np.ndim(v) and np.shape(v) == value.shape:
                 return eqx.tree_at(path, s, v)
-            new = v if value.ndim == 0 else value.at[(0,) * value.ndim].set(v)
+            if value.ndim == 0:
+                new = v
+            elif xp is np:  # host numbers: a copy with planet 1's entry set
+                new = value.copy()
+                new[(0,) * value.ndim] = v
+            else:
+                new = jnp.asarray(value).at[(0,) * value.ndim].set(v)
             return eqx.tree_at(path, s, new)
 
     return Parameter(
