@@ -28,6 +28,7 @@ import jax.numpy as jnp
 from .._core.chebyshev import Chebyshev, chebyshev_from_values, chebyshev_points
 from .._core.checks import concrete_values
 from .._core.custom_types import Array, MeshName, Scalar
+from .._core.memo import memoised
 from .._core.program import program
 from .._gears.contact import check_mesh_name
 from .._gears.material import Material
@@ -59,7 +60,14 @@ def ring_structural_stiffness(
     """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
     parts = system.ring_structure.model.parts(rigid_rim, rigid_sleeve)
-    return _ring_structural_stiffness(*_ring_inputs(system), angle, parts)
+    return _ring_stiffness_of(*_ring_inputs(system), angle, parts)
+
+
+@memoised
+def _ring_stiffness_of(ring, material, structure, angle, parts):
+    # The ring's program, its result kept for the design (a repeated solve of one design does not
+    # solve the ring again; `jaxgear/_core/memo.py`).
+    return _ring_structural_stiffness(ring, material, structure, angle, parts)
 
 
 def _elastic(material: Material) -> Material:
