@@ -17,6 +17,7 @@ from typing import Any
 
 import jax
 import numpy as np
+from jax.core import Tracer
 
 from .program import lowering_ahead
 
@@ -27,7 +28,7 @@ def _key(args) -> tuple | None:
     leaves, treedef = jax.tree_util.tree_flatten(args)
     parts: list[Any] = [treedef]
     for leaf in leaves:
-        if isinstance(leaf, jax.core.Tracer):
+        if isinstance(leaf, Tracer):
             return None
         if isinstance(leaf, (np.ndarray, np.generic, jax.Array)):
             a = np.asarray(leaf)

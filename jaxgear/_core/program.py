@@ -164,6 +164,7 @@ def program(fun: Callable | None = None, *, xla_defaults: bool = False, **jit_kw
 # returned in place of its values.
 _AHEAD = threading.local()
 
+
 def lowering_ahead() -> bool:
     """True while `compile_ahead`'s first pass runs: programs return zeros in place of their values."""
     return getattr(_AHEAD, "threads", None) is not None
