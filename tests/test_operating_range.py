@@ -163,11 +163,12 @@ def test_a_speed_sweep_point_equals_load_sharing(stage, speed_range):
 
 @pytest.mark.slow  # the speed_range chunk again, twice
 def test_failed_speeds_do_not_change_the_rest_of_the_sweep(stage, speed_range):
-    # The two lowest speeds replaced by 5 and 50 rpm: there the fixed grid of steps per mesh
-    # period is far too coarse for the stiffest modes and the orbit's state overflows. Those
-    # two rows carry STATUS.nonfinite and NaN; the other six equal the clean sweep bit for bit.
+    # The two lowest speeds replaced by 4 and 5 rpm: there even the step rule's most, 4096
+    # steps per mesh period (jaxgear/_dynamics/steps.py), is too coarse for the stiffest modes
+    # (omega_max h about 3.5 and 2.8) and the orbit's state overflows. Those two rows carry STATUS.nonfinite and NaN; the other
+    # six (solved in chunks of their own step count) equal the clean sweep bit for bit.
     speeds = speed_range.speeds.copy()
-    speeds[:2] = [5.0 * RPM, 50.0 * RPM]
+    speeds[:2] = [4.0 * RPM, 5.0 * RPM]
     got = jg.speed_sweep(stage, speeds)
     clean = speed_range.table
     np.testing.assert_array_equal(got.table.coefficients[2:], clean.coefficients[2:])

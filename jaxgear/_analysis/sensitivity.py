@@ -53,7 +53,7 @@ def coefficient_function(
     The fundamental period is read from the concrete `system` once, so `f`
     may be traced over any of the parameters.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     params, outputs = _named(params, outputs)
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     kwargs = tuple(sorted(with_adjoint_in(load_sharing_kwargs, adjoint).items()))
@@ -206,7 +206,7 @@ def sensitivity(
 
     **Returns:** a `Sensitivity`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     params, outputs = _named(params, outputs)
     if mode not in ("forward", "reverse"):
         raise ValueError(f"mode={mode!r} is invalid: it must be 'forward' or 'reverse'.")
@@ -242,7 +242,7 @@ def finite_difference(
 
     **Returns:** the derivative, 1/unit of `param`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     _named((param,), (output,))
     load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     p0 = float(get_parameter(system, param))

@@ -42,15 +42,19 @@ def _key(args) -> tuple | None:
     return tuple(parts)
 
 
-def memoised(fun: Callable | None = None, *, size: int = 32) -> Any:
-    """Decorator: keep `fun`'s results for its last `size` distinct concrete arguments."""
+def memoised(fun: Callable | None = None, *, size: int = 32, on: Callable | None = None) -> Any:
+    """Decorator: keep `fun`'s results for its last `size` distinct concrete arguments.
+
+    `on(*args)`, if given, picks what of the arguments the result depends on (the key);
+    default all of them.
+    """
     if fun is None:
-        return functools.partial(memoised, size=size)
+        return functools.partial(memoised, size=size, on=on)
     store: collections.OrderedDict = collections.OrderedDict()
 
     @functools.wraps(fun)
     def wrapper(*args):
-        key = None if lowering_ahead() else _key(args)
+        key = None if lowering_ahead() else _key(args if on is None else on(*args))
         if key is None:
             return fun(*args)
         with _LOCK:

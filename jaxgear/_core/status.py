@@ -21,8 +21,9 @@ class STATUS(eqx.Enumeration):
     successful = "ok"
     solver_failed = "the ODE solver failed before the end of its step grid"
     nonfinite = (
-        "non-finite state (the solve overflowed; the periodic orbit's fixed steps pass their stability "
-        "limit on slow stages: raise the method's steps_per_period, e.g. jg.Periodic(steps_per_period=256))"
+        "non-finite state (the solve overflowed: its steps pass their stability limit, as on a stage "
+        "slower than its default count of at most 4096 steps per mesh period covers, or with a "
+        "steps_per_period given too small: give more, e.g. jg.Periodic(steps_per_period=8192))"
     )
     unstable = "parametrically unstable: a Floquet multiplier has modulus >= 1"
     invalid_input = "invalid input (see the row's message)"

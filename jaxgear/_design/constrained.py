@@ -215,7 +215,7 @@ def optimise_design(
 
     **Raises:** `ValueError` naming a bad variable, bound, term, limit, choice or start value.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     if choices:
         return _enumerate(
             system,

@@ -174,7 +174,7 @@ def optimise(
     **Raises:** `ValueError` for an unknown `param` or `output`, bounds or an
     initial value outside them, or a non-positive `min_stiffness`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     if variables is not None:
         if objective is None:
             raise ValueError(
@@ -317,7 +317,7 @@ def calibrate(
 
     **Returns:** a `Calibration`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     params, outputs = check_names(tuple(params), tuple(targets))
     target = jnp.asarray([float(targets[o]) for o in outputs])
     x0 = np.array(

@@ -140,7 +140,7 @@ def pareto(
 
     **Raises:** `ValueError` naming a bad objective, variable, constraint, `points` or `epsilons`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     if not (isinstance(objectives, (tuple, list)) and len(objectives) == 2):
         raise ValueError(f"objectives={objectives!r} is invalid: it must be a pair of design terms (a, b).")
     a, b = objectives

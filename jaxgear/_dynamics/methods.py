@@ -17,6 +17,7 @@ from .._core.checks import require_int
 from .._system.stiffness import StiffnessTables
 from .._system.system import PlanetarySystem
 from .simulation import Simulation
+from .steps import steps_per_period
 
 AdjointName = Literal["reverse", "forward"]
 
@@ -41,8 +42,7 @@ class SolveSettings(NamedTuple):
     throw: bool
 
 
-#: Solver steps per mesh period, and saved points per mesh period, by default.
-DEFAULT_STEPS_PER_PERIOD = 128
+#: Saved points per mesh period by default (the steps per mesh period: `steps.py`'s rule).
 DEFAULT_SAVES_PER_PERIOD = 64
 
 
@@ -54,7 +54,7 @@ class AbstractMethod(eqx.Module):
     `Periodic`).
     """
 
-    steps_per_period: eqx.AbstractVar[int]
+    steps_per_period: eqx.AbstractVar[int | None]
     saves_per_period: eqx.AbstractVar[int]
     solver: eqx.AbstractVar[diffrax.AbstractSolver | None]
     adjoint: eqx.AbstractVar[diffrax.AbstractAdjoint | AdjointName | None]
@@ -75,7 +75,8 @@ class AbstractMethod(eqx.Module):
 def check_integration(method: AbstractMethod) -> None:
     """ValueError naming the field of `method` that is not a valid integration setting."""
     name = type(method).__name__
-    require_int(f"{name}.steps_per_period", method.steps_per_period, 1)
+    if method.steps_per_period is not None:
+        require_int(f"{name}.steps_per_period", method.steps_per_period, 1)
     require_int(f"{name}.saves_per_period", method.saves_per_period, 1)
     if method.solver is not None and not isinstance(method.solver, diffrax.AbstractSolver):
         raise ValueError(f"{name}.solver={method.solver!r} is invalid: it must be a diffrax solver or None.")
@@ -92,6 +93,17 @@ def with_adjoint(method: AbstractMethod, adjoint, *, override: bool = True) -> A
     if not override and method.adjoint is not None:
         return method
     return dataclasses.replace(method, adjoint=adjoint)
+
+
+def with_steps(method: AbstractMethod, system: PlanetarySystem) -> AbstractMethod:
+    """`method` with its steps per mesh period fixed: its own, or the stage's by `steps.py`'s rule.
+
+    The rule reads the concrete `system` (its fastest mode and mesh period); a traced one gets
+    the rule's minimum, so an entry point fixes the count from the concrete design first.
+    """
+    if method.steps_per_period is not None:
+        return method
+    return dataclasses.replace(method, steps_per_period=steps_per_period(system))
 
 
 def to_adjoint(adjoint: diffrax.AbstractAdjoint | AdjointName | None) -> diffrax.AbstractAdjoint:

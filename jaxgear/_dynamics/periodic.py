@@ -68,7 +68,6 @@ from .._system.stiffness import StiffnessTables, stiffness_tables
 from .._system.system import PlanetarySystem
 from .methods import (
     DEFAULT_SAVES_PER_PERIOD,
-    DEFAULT_STEPS_PER_PERIOD,
     AbstractMethod,
     AdjointName,
     SolveSettings,
@@ -119,9 +118,11 @@ class Periodic(AbstractMethod):
       would not fit in memory comfortably, and `fallback` is used.
     - `fallback`: the `Transient` used past `max_segments` (its `periods`;
       it integrates with this method's settings below).
-    - `steps_per_period`: solver steps per mesh period (default 128), on a grid that holds
+    - `steps_per_period`: solver steps per mesh period, on a grid that holds
       every stiffness jump (`time_grid`): the integrator never steps across a jump, so it keeps
-      its order.
+      its order. Default None: from the stage's fastest mode and the mesh period
+      (`jaxgear/_dynamics/steps.py`: 128, or more where a slow stage's mesh period is long
+      against its fastest mode).
     - `saves_per_period`: saved points per mesh period in the window (default 64).
     - `solver`: a diffrax solver (default None: `jaxgear.StagedTsit5()`, Tsit5 with its stages
       unrolled; the same numbers as `diffrax.Tsit5()` to rounding, faster on the CPU).
@@ -136,7 +137,7 @@ class Periodic(AbstractMethod):
 
     max_segments: int = eqx.field(static=True, default=1024)
     fallback: Transient = Transient()
-    steps_per_period: int = eqx.field(static=True, default=DEFAULT_STEPS_PER_PERIOD)
+    steps_per_period: int | None = eqx.field(static=True, default=None)
     saves_per_period: int = eqx.field(static=True, default=DEFAULT_SAVES_PER_PERIOD)
     solver: diffrax.AbstractSolver | None = eqx.field(static=True, default=None)
     adjoint: diffrax.AbstractAdjoint | AdjointName | None = eqx.field(static=True, default=None)

@@ -6,7 +6,7 @@ from typing import Literal
 
 from .._system.system import PlanetarySystem
 from .grid import fundamental_period
-from .methods import AbstractMethod, SolveSettings, to_adjoint, with_adjoint
+from .methods import AbstractMethod, SolveSettings, to_adjoint, with_adjoint, with_steps
 from .periodic import Periodic
 from .runge_kutta import StagedTsit5
 from .simulation import Simulation
@@ -29,9 +29,20 @@ def to_method(method: AbstractMethod | MethodName | None) -> AbstractMethod:
     )
 
 
-def solve_keywords(method: AbstractMethod | MethodName | None, periods: int | None, rigid_ring: bool) -> dict:
-    """The keywords an entry point hands to `load_sharing` (the method checked now, not at the first solve)."""
-    to_method(method)
+def solve_keywords(
+    method: AbstractMethod | MethodName | None,
+    periods: int | None,
+    rigid_ring: bool,
+    system: PlanetarySystem | None = None,
+) -> dict:
+    """The keywords an entry point hands to `load_sharing` (the method checked now, not at the first solve).
+
+    With the concrete `system`, the method's steps per mesh period are fixed from it
+    (`methods.with_steps`): the entry point's programs, which trace the design, keep them.
+    """
+    checked = to_method(method)
+    if system is not None:
+        method = with_steps(checked, system)
     return {"method": method, "periods": periods, "rigid_ring": rigid_ring}
 
 
@@ -104,11 +115,13 @@ def _plan(a: dict) -> tuple[AbstractMethod, SolveSettings]:
     fundamental, periods = a["fundamental"], a["periods"]
     tf = fundamental_period(a["system"]) if fundamental is None else int(fundamental)
     window = tf * max(1, math.ceil((periods or tf) / tf))
+    steps = with_steps(method, a["system"]).steps_per_period
+    assert steps is not None  # fixed by with_steps
     settings = SolveSettings(
         window=window,
         fundamental=tf,
         saves_per_period=method.saves_per_period,
-        steps_per_period=method.steps_per_period,
+        steps_per_period=steps,
         # Tsit5 with its stages unrolled (see `runge_kutta.py`): the same numbers as
         # diffrax.Tsit5, faster on the CPU, most of all on the periodic solve's large states.
         solver=method.solver if method.solver is not None else StagedTsit5(),

@@ -23,7 +23,6 @@ from .._system.system import PlanetarySystem
 from .grid import time_grid
 from .methods import (
     DEFAULT_SAVES_PER_PERIOD,
-    DEFAULT_STEPS_PER_PERIOD,
     AbstractMethod,
     AdjointName,
     SolveSettings,
@@ -43,9 +42,11 @@ class Transient(AbstractMethod):
     - `periods`, the mesh periods discarded before the window (static; rounded up to whole
       fundamental periods; default 200). The run starts from the static deflection under the
       mean stiffness; `Simulation.transient_decay` says how much of the slowest mode can be left.
-    - `steps_per_period`: solver steps per mesh period (default 128), on a grid that holds
+    - `steps_per_period`: solver steps per mesh period, on a grid that holds
       every stiffness jump (`time_grid`): the integrator never steps across a jump, so it keeps
-      its order.
+      its order. Default None: from the stage's fastest mode and the mesh period
+      (`jaxgear/_dynamics/steps.py`: 128, or more where a slow stage's mesh period is long
+      against its fastest mode).
     - `saves_per_period`: saved points per mesh period in the window (default 64).
     - `solver`: a diffrax solver (default None: `jaxgear.StagedTsit5()`, Tsit5 with its stages
       unrolled; the same numbers as `diffrax.Tsit5()` to rounding, faster on the CPU).
@@ -59,7 +60,7 @@ class Transient(AbstractMethod):
     """
 
     periods: int = eqx.field(static=True, default=DEFAULT_TRANSIENT_PERIODS)
-    steps_per_period: int = eqx.field(static=True, default=DEFAULT_STEPS_PER_PERIOD)
+    steps_per_period: int | None = eqx.field(static=True, default=None)
     saves_per_period: int = eqx.field(static=True, default=DEFAULT_SAVES_PER_PERIOD)
     solver: diffrax.AbstractSolver | None = eqx.field(static=True, default=None)
     adjoint: diffrax.AbstractAdjoint | AdjointName | None = eqx.field(static=True, default=None)

@@ -23,7 +23,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from typing import Any
 
@@ -91,7 +91,9 @@ def default_chunk(n_items: int, workers: int, batch: str, devices: int = 1) -> i
     return min(CHUNK_SIZES, key=lambda size: (wall(size), size))
 
 
-def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[tuple[int, Any]]:
+def run_chunks(
+    program, chunk_args: Sequence[tuple], workers: int, variant: Callable[[tuple], Any] | None = None
+) -> Iterator[tuple[int, Any]]:
     """`program(*args)` for every chunk's `args`, up to `workers` at once.
 
     `program`: a `Program` or a `Chain` of two (a call, and `executable(*args)`).
@@ -99,10 +101,12 @@ def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[t
     `chunk_args` and `outputs` the program's outputs as NumPy arrays. With
     one worker (or one chunk) the chunks run in order in the calling thread.
     Otherwise the program is compiled once in the calling thread, ahead of
-    time, for the first chunk's arguments, and that executable runs every
-    chunk in a pool of `workers` threads: the threads never trace or compile
-    (so JAX settings local to the caller's thread, `jax.enable_x64` say, hold
-    for every chunk), and a chunk whose arguments do not fit it is an error.
+    time, for the first chunk's arguments of each `variant(args)` (chunks whose
+    static arguments differ, e.g. their steps per mesh period; default one
+    variant), and those executables run the chunks in a pool of `workers`
+    threads: the threads never trace or compile (so JAX settings local to the
+    caller's thread, `jax.enable_x64` say, hold for every chunk), and a chunk
+    whose arrays do not fit its executable is an error.
     The arguments are built by the caller, in its thread. An error in any
     chunk is raised here, and the chunks not yet started are dropped.
     """
@@ -111,11 +115,15 @@ def run_chunks(program, chunk_args: Sequence[tuple], workers: int) -> Iterator[t
         for i, args in enumerate(chunk_args):
             yield i, to_host(program(*args))
         return
-    compiled = program.executable(*chunk_args[0])
+    kind: Callable[[tuple], Any] = variant or (lambda _: None)
+    compiled = {}
+    for args in chunk_args:
+        if kind(args) not in compiled:
+            compiled[kind(args)] = program.executable(*args)
     pool = ThreadPoolExecutor(max_workers=min(workers, len(chunk_args)), thread_name_prefix="jaxgear-chunk")
     try:
         pending = {
-            pool.submit(lambda i, args: (i, to_host(compiled(*args))), i, args)
+            pool.submit(lambda i, args: (i, to_host(compiled[kind(args)](*args))), i, args)
             for i, args in enumerate(chunk_args)
         }
         while pending:
@@ -134,6 +142,7 @@ def fill_rows(
     workers: int,
     progress: tuple[str, str] | None = None,
     start: float | None = None,
+    variant: Callable[[tuple], Any] | None = None,
 ) -> tuple[np.ndarray, ...]:
     """Every chunk of `chunk` rows that this process owns, `workers` calls at once, written into `rows`.
 
@@ -143,7 +152,7 @@ def fill_rows(
     runs every P-th chunk (`owned_chunks`) and the rows are gathered on every
     process (`gather_rows`). `progress`, the caller's name and what a row is
     (e.g. `("sweep", "designs")`): a line to stderr after each chunk, with the
-    time since `start` and an estimate of what is left.
+    time since `start` and an estimate of what is left. `variant`: as `run_chunks`'.
     """
     n_rows = rows[0].shape[0]
     index, count = process_layout()
@@ -152,7 +161,7 @@ def fill_rows(
     who = f" (process {index + 1} of {count})" if count > 1 else ""
     start = time.perf_counter() if start is None else start
     done = 0
-    for i, outputs in run_chunks(program, [inputs(k) for k in owned], workers):
+    for i, outputs in run_chunks(program, [inputs(k) for k in owned], workers, variant):
         lo = owned[i] * chunk
         hi = min(lo + chunk, n_rows)
         for row, out in zip(rows, outputs, strict=True):

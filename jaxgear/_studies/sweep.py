@@ -33,6 +33,7 @@ are shared out over the processes and the rows gathered on every process
 """
 
 import csv
+import dataclasses
 import itertools
 import time
 from collections.abc import Mapping, Sequence
@@ -56,7 +57,8 @@ from .._core.program import Chain, program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
 from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords
+from .._dynamics.simulate import MethodName, solve_keywords, to_method
+from .._dynamics.steps import steps_per_period
 from .._system.registry import PARAMETERS, check_value, get_parameter, replace_values, validate
 from .._system.system import PlanetarySystem
 from .chunks import CHUNK_SIZES, check_workers, default_chunk, fill_rows
@@ -288,14 +290,23 @@ def sweep(
                 compute[i, j] = base
     # A design whose values each pass their rule may still break the stage's own checks (a
     # sleeve thicker than the rim): each is built and checked, only the parts it changes.
+    # Each design's steps per mesh period (`jaxgear/_dynamics/steps.py`), unless the method fixes
+    # them: a chunk takes its slowest design's, so a slow speed in a sweep is resolved too.
+    method_given = to_method(kwargs["method"])
+    steps = np.full(n_designs, method_given.steps_per_period or 0, dtype=np.int64)
     for i in range(n_designs):
+        design = system
         if not messages[i]:
             try:
-                validate(replace_values(system, params, grid[i]), like=system)
+                design = replace_values(system, params, grid[i])
+                validate(design, like=system)
             except ValueError as err:
                 messages[i] = str(err)
         if messages[i]:
             compute[i] = [float(np.asarray(get_parameter(system, name))) for name in params]
+            design = system
+        if method_given.steps_per_period is None:
+            steps[i] = steps_per_period(design)
 
     n_dev = len(devices)
     _, count = process_layout()
@@ -306,7 +317,6 @@ def sweep(
     if progress is None:
         progress = n_chunks > 4
     kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs = tuple(sorted(kwargs.items()))
     mesh = Mesh(np.array(devices), ("design",)) if n_dev > 1 else None
     sharding = NamedSharding(mesh, PartitionSpec("design")) if mesh is not None else None
 
@@ -314,15 +324,26 @@ def sweep(
     status = np.zeros(n_designs, dtype=np.int64)
     start = time.perf_counter()
 
+    # The rows laid out by step count: each count's designs in chunks of their own (the last
+    # padded with its final design), so a design's numbers do not depend on its neighbours.
+    order: list[int] = []
+    chunk_steps: list[int] = []
+    for n_steps in sorted(set(steps.tolist())):
+        rows = np.flatnonzero(steps == n_steps).tolist()
+        rows += rows[-1:] * (-len(rows) % chunk)
+        order += rows
+        chunk_steps += [n_steps] * (len(rows) // chunk)
+    layout = np.asarray(order)
+
     def inputs(k):
-        lo, hi = k * chunk, min((k + 1) * chunk, n_designs)
-        block = compute[lo:hi]
-        if block.shape[0] < chunk:  # pad the last chunk: one compiled shape
-            block = np.concatenate([block, np.repeat(block[-1:], chunk - block.shape[0], axis=0)])
-        block = jnp.asarray(block)
+        block = jnp.asarray(compute[layout[k * chunk : (k + 1) * chunk]])
         if sharding is not None:
             block = jax.device_put(block, sharding)
-        return (system, block, params, outputs, kwargs, kind, mesh, varying)
+        return (system, block, params, outputs, chunk_kwargs(chunk_steps[k]), kind, mesh, varying)
+
+    def chunk_kwargs(n_steps):
+        method = dataclasses.replace(method_given, steps_per_period=n_steps)
+        return tuple(sorted(dict(kwargs, method=method).items()))
 
     # The chunk as two programs, the designs' stiffness tables and then their solves, which
     # compile side by side on a first call (`Chain`). A table the swept values leave alone
@@ -334,15 +355,17 @@ def sweep(
         replicated = NamedSharding(mesh, PartitionSpec())
         place = lambda t: (jax.device_put(t[0], replicated), jax.device_put(t[1], sharding))  # noqa: E731
     chunk_program = Chain(_chunk_tables, _chunk_solve, place)
-    coef, status = fill_rows(
+    laid_coef, laid_status = fill_rows(
         chunk_program,
         inputs,
-        (coef, status),
+        (np.full((layout.size, len(outputs)), np.nan), np.zeros(layout.size, dtype=np.int64)),
         chunk,
         workers,
         ("sweep", "designs") if progress else None,
         start,
+        variant=lambda args: args[4],  # the chunk's keywords: its steps per mesh period
     )
+    coef[layout], status[layout] = laid_coef, laid_status  # a padded row repeats its design's
     for i, m in enumerate(messages):
         if m:
             status[i] = status_codes(STATUS.invalid_input)

@@ -229,7 +229,7 @@ def tolerance_study(
 
     **Returns:** a `ToleranceStudy`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     start = time.perf_counter()
     tolerances = _check_tolerances(system, tolerances)
     _, outputs = check_names((), outputs)
@@ -325,7 +325,7 @@ def robust_coefficient(
     (`adjoint="forward"` with `jax.jacfwd`) is the cheap derivative for one
     design parameter.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     tolerances = _check_tolerances(system, tolerances)
     _, (output,) = check_names((), (output,))
     if not 0.0 < float(q) < 1.0:

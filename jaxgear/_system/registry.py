@@ -229,7 +229,9 @@ def _is_concrete(value) -> bool:
 def replace_value(system: PlanetarySystem, name: str, value) -> PlanetarySystem:
     """`system` with the named parameter set to `value` (may be traced; not checked)."""
     entry = parameter(name)
-    value = jnp.asarray(value, dtype=jnp.result_type(entry.get(system)))
+    current = entry.get(system)
+    xp = namespace(value, current)  # host numbers stay numpy leaves
+    value = xp.asarray(value, dtype=xp.result_type(current))
     return entry.set(system, value)
 
 

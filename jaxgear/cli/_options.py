@@ -144,7 +144,10 @@ def option_parser(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
     flag = "--steps-per-period"
     if flag in flags:
         common.add_argument(
-            "--steps-per-period", type=int, default=d(128), help="solver steps per mesh period"
+            "--steps-per-period",
+            type=int,
+            default=d(None),
+            help="solver steps per mesh period (default: from the stage's fastest mode, at least 128)",
         )
     flag = "--saves-per-period"
     if flag in flags:
