@@ -66,7 +66,7 @@ def test_sweep_command_writes_tables(tmp_path, capsys):
 
 
 def test_campbell_command(tmp_path, capsys):
-    # 300-3300 rpm on the paper's ring model: the tracked modes at rest are `modes`' frequencies,
+    # 0-3300 rpm on the paper's ring model: the tracked modes at rest are `modes`' frequencies,
     # the sun-mesh rotational mode's third-harmonic crossing (~3046 rpm) is listed, at that
     # mode's frequency (docs/validation.md J).
     import numpy as np
@@ -80,9 +80,9 @@ def test_campbell_command(tmp_path, capsys):
         "--out",
         str(tmp_path),
         "--points",
-        "31",
+        "34",
         "--rpm",
-        "300",
+        "0",
         "3300",
     ]
     assert cli.main(args) == 0
@@ -93,8 +93,10 @@ def test_campbell_command(tmp_path, capsys):
     found = re.search(r"crossing: mesh x3 meets mode \d+ \(rotational, ([\d.]+) Hz, 99% mesh energy\)", out)
     assert found and float(found.group(1)) == pytest.approx(expected[-1], rel=1e-3)  # the top mode
     assert (tmp_path / "campbell.png").stat().st_size > 1000
-    assert len((tmp_path / "campbell.csv").read_text().splitlines()) == 32
+    assert len((tmp_path / "campbell.csv").read_text().splitlines()) == 35
     assert cli.main(["campbell", "--rpm", "3000", "300"]) == 2
+    assert "need 0 <= MIN < MAX" in capsys.readouterr().err
+    assert cli.main(["speed", "--rpm", "0", "300"]) == 2
     assert "need 0 < MIN < MAX" in capsys.readouterr().err
 
 

@@ -322,3 +322,11 @@ def test_run_json_holds_the_results_and_set_changes_one_input(tmp_path, capsys):
     for name in ("mesh_stiffness", "load_sharing", "compliance_budget"):
         assert (tmp_path / "a" / f"{name}.png").stat().st_size > 1000
         assert len((tmp_path / "a" / f"{name}.csv").read_text().splitlines()) > 3
+
+
+@pytest.mark.parametrize("name", ["stage.yaml", "stage.json", "stage"])
+def test_a_file_not_named_toml_is_refused_with_the_reason(tmp_path, name):
+    path = tmp_path / name
+    path.write_text(jg.design_to_toml(jg.paper_system()))  # TOML inside: the name decides
+    with pytest.raises(jg.DesignFileError, match=r"is invalid for a design file: jaxgear reads TOML"):
+        jg.load_design(path)

@@ -252,9 +252,15 @@ def load_design(path, overrides: Mapping[str, str] | None = None) -> PlanetarySy
     **Raises:** `DesignFileError` (a `ValueError`) naming the file, the
     section and key, the value and the rule: unknown or missing keys, a unit
     the quantity does not take, a wrong type, a value that breaks a rule or
-    the system's construction checks, text that is not TOML.
+    the system's construction checks, text that is not TOML, a file not named `.toml`.
     """
     path = pathlib.Path(path)
+    if path.suffix.lower() != ".toml":
+        raise DesignFileError(
+            f"{path}: {path.suffix or 'no extension'} is invalid for a design file: jaxgear reads TOML "
+            "(a .toml file; docs/design_files.md), not YAML or JSON (convert it, or rename a TOML file "
+            "to .toml)"
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:

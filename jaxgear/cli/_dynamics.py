@@ -55,15 +55,20 @@ def load_sharing_report(system, out: Output) -> dict:
     return result
 
 
-def campbell_report(system, out: Output, rpm_max: float, points: int) -> dict:
+def campbell_report(system, out: Output, rpm_range: tuple[float, float], points: int, harmonics: int) -> dict:
 
     progress_line("Campbell diagram")
-    rpm = np.linspace(0.0, rpm_max, max(points, 2))
-    diagram = jg.campbell(system, rpm * np.pi / 30.0)
+    rpm_min, rpm_max = rpm_range
+    rpm = np.linspace(rpm_min, rpm_max, max(points, 2))
+    diagram = jg.campbell(system, rpm * np.pi / 30.0, harmonics=harmonics)
     # The mesh strain-energy share a mode needs to count as a resonance: speed_sweep's default.
     threshold = inspect.signature(jg.speed_sweep).parameters["min_mesh_energy"].default
-    print(f"Natural frequencies (Hz) against input speed, carrier frame, 0-{rpm_max:g} rpm")
-    print(f"{'mode':>5} {'kind':>14} {'at rest':>9} {'at max':>9} {'sun mesh':>9} {'ring mesh':>10}")
+    print(
+        f"Natural frequencies (Hz) against input speed, carrier frame, {rpm_min:g}-{rpm_max:g} rpm; "
+        f"mesh harmonics 1-{harmonics}; a crossing counts where the phasing rule lets the line excite "
+        f"the mode and it holds >= {threshold:.0%} of its strain energy in the meshes"
+    )
+    print(f"{'mode':>5} {'kind':>14} {'at MIN':>9} {'at MAX':>9} {'sun mesh':>9} {'ring mesh':>10}")
     for j, kind in enumerate(diagram.kinds):
         f, e_s, e_r = diagram.frequencies[:, j], diagram.sun_mesh_energy[0, j], diagram.ring_mesh_energy[0, j]
         print(f"{j:5d} {kind:>14} {f[0]:9.1f} {f[-1]:9.1f} {e_s:9.1%} {e_r:10.1%}")
@@ -100,11 +105,11 @@ def campbell_report(system, out: Output, rpm_max: float, points: int) -> dict:
     }
 
 
-def speed_report(system, out: Output, rpm_range: tuple[float, float], points: int) -> dict:
+def speed_report(system, out: Output, rpm_range: tuple[float, float], points: int, harmonics: int) -> dict:
 
     progress_line(f"speed sweep, {points} speeds")
     rpm = np.linspace(rpm_range[0], rpm_range[1], points)
-    result = jg.speed_sweep(system, rpm * np.pi / 30.0)
+    result = jg.speed_sweep(system, rpm * np.pi / 30.0, harmonics=harmonics)
     print("Load-sharing coefficients and dynamic factors (periodic steady state) against input speed")
     print(result.format())
     result.table.to_csv(out.path("speed_sweep.csv"))

@@ -47,8 +47,8 @@ TAKES: dict[str, tuple[str, ...]] = {
     "simulate": (),
     "sensitivity": (),
     "sweep": ("--points", *SOLVER),
-    "campbell": ("--rpm", "--points"),
-    "speed": ("--rpm", "--points"),
+    "campbell": ("--rpm", "--points", "--harmonics"),
+    "speed": ("--rpm", "--points", "--harmonics"),
     "optimise": ("--bounds", "--min-stiffness-at", "--steps", *SOLVER),
     "tolerance": ("--tolerance", "--samples", "--seed", *SOLVER),
     "design": (
@@ -134,7 +134,16 @@ def option_parser(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
             nargs=2,
             default=d((300.0, 3000.0)),
             metavar=("MIN", "MAX"),
-            help="input-speed range in rpm (speed; campbell: from 0 to MAX)",
+            help="input-speed range in rpm (speed: MIN > 0; campbell: MIN >= 0)",
+        )
+    flag = "--harmonics"
+    if flag in flags:
+        common.add_argument(
+            "--harmonics",
+            type=int,
+            default=d(None),
+            help="mesh harmonics drawn and searched (default: 3, or the number of planets if more: "
+            "the rotational modes are excited at multiples of it)",
         )
     flag = "--points"
     if flag in flags:

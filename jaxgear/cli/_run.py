@@ -75,14 +75,19 @@ def run_command(args, out: Output) -> dict:
         result["design"] = design_report(system, out, args)
     if command in ("campbell", "speed"):
         lo, hi = args.rpm
-        if not (0.0 < lo < hi) or args.points < 2:
+        least = "0 <= MIN" if command == "campbell" else "0 < MIN"
+        if not ((0.0 <= lo if command == "campbell" else 0.0 < lo) and lo < hi) or args.points < 2:
             raise ValueError(
-                f"--rpm {lo:g} {hi:g} --points {args.points} is invalid: need 0 < MIN < MAX and >= 2 points"
+                f"--rpm {lo:g} {hi:g} --points {args.points} is invalid: need {least} < MAX (rpm) and "
+                ">= 2 points"
             )
+        harmonics = args.harmonics if args.harmonics is not None else max(3, system.n_planets)
+        if harmonics < 1:
+            raise ValueError(f"--harmonics {harmonics} is invalid: it must be >= 1")
         if command == "campbell":
-            result["campbell"] = campbell_report(system, out, hi, args.points)
+            result["campbell"] = campbell_report(system, out, (lo, hi), args.points, harmonics)
         else:
-            result["speed"] = speed_report(system, out, (lo, hi), args.points)
+            result["speed"] = speed_report(system, out, (lo, hi), args.points, harmonics)
     return result
 
 
