@@ -77,7 +77,11 @@ def test_optimise_command(tmp_path, capsys):
         str(tmp_path),
     ]
     assert cli.main(args) == 0
-    result = json.loads(capsys.readouterr().out)["optimise"]
+    captured = capsys.readouterr()
+    result = json.loads(captured.out)["optimise"]
+    # Three steps cannot settle: the report says so and never calls the iterate an optimum.
+    assert result["converged"] is False and "NOT converged" in captured.err
+    assert "optimum t" not in captured.err
     assert len(result["history_sleeve_thickness_mm"]) == 3
     assert all(3.0 <= t <= 18.0 for t in result["history_sleeve_thickness_mm"])
     # The command is jg.optimise with the limit of a 10.3 mm sleeve (the same compiled step).

@@ -13,6 +13,26 @@ from jaxgear._system.ranges import sleeve_range
 from ._common import Output, SolveFailed, as_floats, mm_to_m, progress_line
 from ._studies import parse_tolerances
 
+SETTLE_STEPS = 5  # the iterates an optimum must have settled over
+
+
+def _settled(values: np.ndarray, objectives: np.ndarray, bounds: tuple[float, float]) -> tuple[bool, str]:
+    """Whether the last `SETTLE_STEPS` iterates have settled: the thickness within 1e-3 of the
+    range and the objective within 1e-6 relative; and the words for it."""
+    if values.size <= SETTLE_STEPS:
+        return False, f"only {values.size} steps"
+    span = bounds[1] - bounds[0]
+    moved = float(np.ptp(values[-SETTLE_STEPS - 1 :]))
+    change = float(np.ptp(objectives[-SETTLE_STEPS - 1 :]) / abs(objectives[-1]))
+    at_bound = min(values[-1] - bounds[0], bounds[1] - values[-1]) <= 1e-3 * span
+    if moved <= 1e-3 * span and change <= 1e-6:
+        where = ", at a bound of the range" if at_bound else ""
+        return True, f"settled over the last {SETTLE_STEPS} steps{where}"
+    return (
+        False,
+        f"t moved {moved * 1e3:.3g} mm and the objective {change:.1e} over the last {SETTLE_STEPS} steps",
+    )
+
 
 def optimise_report(system, out: Output, args) -> dict:
 
@@ -27,8 +47,15 @@ def optimise_report(system, out: Output, args) -> dict:
     if not bool(res.status == jg.STATUS.successful):
         raise SolveFailed(f"a solve in the optimisation failed: {jg.STATUS[res.status]}")
     print("Sleeve design (optax Adam on a sigmoid-bounded thickness; objective: internal coefficient)")
+    converged, why = _settled(np.asarray(res.history_value), np.asarray(res.history_objective), (lo, hi))
+    name = (
+        "optimum"
+        if converged
+        else f"best of {len(res.history_value)} steps, NOT converged ({why}; raise --steps):"
+    )
     print(
-        f"optimum t = {res.value * 1e3:.3f} mm: internal {res.objective:.5f}, ring mesh {res.stiffness / 1e9:.4f}e9 N/m"
+        f"{name} t = {res.value * 1e3:.3f} mm: internal {res.objective:.5f}, ring mesh {res.stiffness / 1e9:.4f}e9 N/m"
+        + (f" ({why})" if converged else "")
     )
     if k_min is not None:
         print(
@@ -42,6 +69,8 @@ def optimise_report(system, out: Output, args) -> dict:
         zip(np.arange(len(res.history_value)), np.asarray(res.history_value) * 1e3, res.history_objective),
     )
     return {
+        "converged": converged,
+        "convergence": why,
         "sleeve_thickness_mm": res.value * 1e3,
         "internal": res.objective,
         "ring_mesh_stiffness_N_per_m": res.stiffness,
