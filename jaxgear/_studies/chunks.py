@@ -143,6 +143,7 @@ def fill_rows(
     progress: tuple[str, str] | None = None,
     start: float | None = None,
     variant: Callable[[tuple], Any] | None = None,
+    counted: np.ndarray | None = None,
 ) -> tuple[np.ndarray, ...]:
     """Every chunk of `chunk` rows that this process owns, `workers` calls at once, written into `rows`.
 
@@ -153,11 +154,13 @@ def fill_rows(
     process (`gather_rows`). `progress`, the caller's name and what a row is
     (e.g. `("sweep", "designs")`): a line to stderr after each chunk, with the
     time since `start` and an estimate of what is left. `variant`: as `run_chunks`'.
+    `counted` (bool per row): the rows the progress counts (default all; padding rows not).
     """
     n_rows = rows[0].shape[0]
     index, count = process_layout()
     owned = list(owned_chunks(-(-n_rows // chunk)))
-    mine = int(np.sum((np.arange(n_rows) // chunk) % count == index))
+    counted = np.ones(n_rows, dtype=bool) if counted is None else np.asarray(counted, dtype=bool)
+    mine = int(np.sum(counted & ((np.arange(n_rows) // chunk) % count == index)))
     who = f" (process {index + 1} of {count})" if count > 1 else ""
     start = time.perf_counter() if start is None else start
     done = 0
@@ -166,7 +169,7 @@ def fill_rows(
         hi = min(lo + chunk, n_rows)
         for row, out in zip(rows, outputs, strict=True):
             row[lo:hi] = out[: hi - lo]
-        done += hi - lo
+        done += int(np.sum(counted[lo:hi]))
         if progress is not None:
             name, unit = progress
             el = time.perf_counter() - start

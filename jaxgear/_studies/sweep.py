@@ -334,6 +334,8 @@ def sweep(
         order += rows
         chunk_steps += [n_steps] * (len(rows) // chunk)
     layout = np.asarray(order)
+    first = np.zeros(layout.size, dtype=bool)  # each design's own row, not its padding
+    first[np.unique(layout, return_index=True)[1]] = True
 
     def inputs(k):
         block = jnp.asarray(compute[layout[k * chunk : (k + 1) * chunk]])
@@ -364,6 +366,7 @@ def sweep(
         ("sweep", "designs") if progress else None,
         start,
         variant=lambda args: args[4],  # the chunk's keywords: its steps per mesh period
+        counted=first,
     )
     coef[layout], status[layout] = laid_coef, laid_status  # a padded row repeats its design's
     for i, m in enumerate(messages):
