@@ -10,6 +10,12 @@ def _plt():
     return plt
 
 
+def _ticker():
+    import matplotlib.ticker
+
+    return matplotlib.ticker
+
+
 def plot_mesh_stiffness(results, cycles: int = 2, ax=None):
     """Plot `MeshStiffness` results over `cycles` mesh cycles (stiffness in 1e9 N/m)."""
     plt = _plt()
@@ -92,17 +98,30 @@ def plot_sleeve_study(study, ax=None):
     ax.set_xlabel("mesh cycles")
     ax.set_ylabel("ring–planet mesh stiffness (10⁹ N/m)")
     ax.set_yscale("log")
+    # One scaling: the axis is in 10⁹ N/m, so its ticks are plain numbers (0.2, 0.5, 1, 2),
+    # not powers of ten again.
+    ticker = _ticker()
+    ax.yaxis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_formatter(ticker.NullFormatter())
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, ncol=2)
     return ax
 
 
-def plot_campbell(diagram, ax=None, lines=("mesh", "bolt")):
-    """Campbell diagram: tracked natural frequencies (Hz) against input speed (rpm), with the mesh
-    harmonics and the bolt passing; excitable crossings (Parker 2000's phasing rule) circled."""
+def plot_campbell(diagram, ax=None, lines=("mesh", "bolt"), min_mesh_energy: float = 0.1, title=None):
+    """Campbell diagram: tracked natural frequencies (Hz) against input speed (rpm) with the
+    excitation lines, one colour per mesh harmonic, and the resonances marked and labelled.
+
+    A crossing is marked filled and labelled with its speed where the line can excite the mode
+    (Parker 2000's phasing rule) and the mode holds at least `min_mesh_energy` of its strain
+    energy in the meshes (the crossings `jaxgear campbell` prints and `speed_sweep` flags);
+    hollow where it is excitable with less mesh energy. The frequency axis ends a little above
+    the highest line drawn at the top speed or the highest marked crossing.
+    """
     plt = _plt()
     if ax is None:
-        _, ax = plt.subplots(figsize=(7, 4.5))
+        _, ax = plt.subplots(figsize=(7.5, 4.8))
     rpm = np.asarray(diagram.speeds) * 30.0 / np.pi
     styles = {"rotational": "-", "translational": "--", "planet": ":", "mixed": "-."}
     seen = set()
@@ -113,64 +132,115 @@ def plot_campbell(diagram, ax=None, lines=("mesh", "bolt")):
         label = f"{kind} modes" if kind not in seen else None
         seen.add(kind)
         ax.plot(
-            rpm, f, styles.get(kind, "-"), color="C0" if kind == "rotational" else "C7", lw=1, label=label
+            rpm, f, styles.get(kind, "-"), color="0.35" if kind == "rotational" else "0.65", lw=1, label=label
         )
+    colour = {}
     for name in lines:
         for h in range(1, diagram.harmonics + 1) if name == "mesh" else (1,):
+            colour[(name, h)] = f"C{h}" if name == "mesh" else "C0"
             lab = f"{h}× mesh frequency" if name == "mesh" else "bolt passing"
-            ax.plot(
-                rpm,
-                diagram.line(name, h),
-                color="C3" if name == "mesh" else "C2",
-                lw=0.8,
-                alpha=0.8,
-                label=lab,
-            )
+            ax.plot(rpm, diagram.line(name, h), color=colour[(name, h)], lw=1.1, label=lab)
+    top = max(float(np.max(diagram.line(name, h))) for name, h in colour)
+    marked = []
     for c in diagram.crossings(tuple(lines)):
-        if c.excitable:
-            ax.plot(c.speed_rpm, c.frequency, "o", mfc="none", color="k", ms=6)
+        if not c.excitable:
+            continue
+        strong = c.mesh_energy >= min_mesh_energy
+        ax.plot(
+            c.speed_rpm,
+            c.frequency,
+            "o",
+            ms=6 if strong else 4,
+            color=colour[(c.line, c.harmonic)],
+            mfc=colour[(c.line, c.harmonic)] if strong else "none",
+        )
+        if strong:
+            marked.append(c)
+    for k, c in enumerate(sorted(marked, key=lambda c: c.speed_rpm)):
+        ax.annotate(
+            f"{c.speed_rpm:.0f} rpm",
+            (c.speed_rpm, c.frequency),
+            xytext=(5, 6 if k % 2 == 0 else -11),
+            textcoords="offset points",
+            fontsize=7,
+            color=colour[(c.line, c.harmonic)],
+        )
+    if marked:
+        top = max(top, max(c.frequency for c in marked))
+    ax.plot([], [], "o", color="k", ms=6, label=f"resonance (≥ {min_mesh_energy:.0%} mesh energy)")
+    ax.plot([], [], "o", color="k", mfc="none", ms=4, label="excitable, less mesh energy")
     ax.set_xlim(rpm[0], rpm[-1])
-    ax.set_ylim(0, 1.1 * float(np.max(diagram.frequencies[:, -1])))
-    ax.set_xlabel("input speed (rpm)")
-    ax.set_ylabel("natural frequency (Hz)")
+    ax.set_ylim(0, 1.15 * top)
+    ax.set_xlabel("input (sun) speed (rpm)")
+    ax.set_ylabel("natural frequency (Hz), carrier frame")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    if title is not None:
+        ax.set_title(title, fontsize=9)
     return ax
 
 
-def plot_speed_sweep(result, ax=None):
-    """Dynamic factors and max-based coefficients of both meshes against input speed (rpm);
-    the resonances the sweep flags as vertical lines."""
+def plot_speed_sweep(result, title=None):
+    """The speed sweep (`jaxgear.speed_sweep`) as two panels against input speed (rpm): the
+    dynamic factors (top) and the max-based load-sharing coefficients (bottom) of both meshes.
+
+    Speeds whose solve failed are marked with a cross on the speed axis of both panels (their
+    values are NaN, not left out silently); the flagged resonances are vertical lines, labelled
+    once above the top panel (staggered where they are close). Returns the figure.
+    """
     plt = _plt()
-    if ax is None:
-        _, ax = plt.subplots(figsize=(7, 4))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True)
     rpm = result.speeds_rpm
-    for name, style in (("external", "C0"), ("internal", "C1")):
-        ax.plot(
+    failed = ~np.asarray(result.ok)
+    for name, colour in (("external", "C0"), ("internal", "C1")):
+        mesh = "sun" if name == "external" else "ring"
+        top.plot(
             rpm,
             result.column(f"dynamic_factor_{name}"),
             "-o",
             ms=3,
-            color=style,
-            label=f"dynamic factor, {name}",
+            color=colour,
+            label=f"{name} ({mesh} meshes)",
         )
-        ax.plot(rpm, result.column(name), "--", color=style, label=f"load-sharing coefficient, {name}")
-    for r in result.resonances:
-        ax.axvline(r.speed_rpm, color="grey", lw=0.8, ls=":")
-        ax.annotate(
-            f"{r.line}×{r.harmonic}, {r.frequency:.0f} Hz",
-            (r.speed_rpm, 0.02),
-            rotation=90,
-            fontsize=6,
-            va="bottom",
+        bottom.plot(rpm, result.column(name), "-o", ms=3, color=colour, label=f"{name} ({mesh} meshes)")
+    top.set_ylabel("dynamic factor $K_v$\n(peak mesh force / nominal)", fontsize=8)
+    bottom.set_ylabel("load-sharing coefficient\n(max-based)", fontsize=8)
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
+        if failed.any():
+            ax.plot(
+                rpm[failed],
+                np.zeros(failed.sum()),
+                "x",
+                color="C3",
+                ms=7,
+                mew=1.5,
+                transform=ax.get_xaxis_transform(),
+                clip_on=False,
+                label=f"solve failed ({int(failed.sum())} speed{'s' if failed.sum() > 1 else ''})",
+            )
+    shown = [
+        r for r in sorted(result.resonances, key=lambda r: r.speed_rpm) if rpm[0] <= r.speed_rpm <= rpm[-1]
+    ]
+    for k, r in enumerate(shown):
+        for ax in (top, bottom):
+            ax.axvline(r.speed_rpm, color="0.5", lw=0.8, ls=":")
+        top.annotate(
+            f"{r.line} ×{r.harmonic}: {r.frequency:.0f} Hz",
+            (r.speed_rpm, 1.0),
+            xytext=(0, 3 + 10 * (k % 2)),  # neighbours on two levels: their labels never meet
+            textcoords="offset points",
             xycoords=("data", "axes fraction"),
-            ha="right",
+            fontsize=6.5,
+            ha="center",
+            va="bottom",
         )
-    ax.set_xlabel("input speed (rpm)")
-    ax.set_ylabel("factor")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    return ax
+    bottom.set_xlabel("input (sun) speed (rpm)")
+    handles, labels = bottom.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.suptitle(title or "Speed sweep: dynamic factors and load sharing (resonances dotted)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
 
 
 def plot_pareto(front, ax=None, xscale: float = 1.0, yscale: float = 1.0, xlabel=None, ylabel=None):
@@ -215,27 +285,84 @@ def planet_shares(ls):
     return np.asarray(sim.time), out[0], out[1]
 
 
-def plot_load_sharing(ls, ax=None):
-    """Load-sharing coefficient of each planet over time, sun (external) and ring (internal)
-    meshes (paper Fig. 8), from a `LoadSharing`; the max-based coefficients as dotted lines."""
+PLANET_STYLES = ("-", "--", "-.", ":")  # planets told apart by line style as well as colour
+
+
+def _alike(shares, m: int, n: int) -> bool:
+    # Planets m and n's load ratios within 0.2 % of the plotted range of each other.
+    tol = 2e-3 * max(float(np.nanmax(shares) - np.nanmin(shares)), 1e-12)
+    return bool(np.nanmax(np.abs(shares[:, m] - shares[:, n])) <= tol)
+
+
+def plot_load_sharing(ls, cycles: int = 2, title: str | None = None):
+    """Each planet's load ratio over `cycles` mesh periods, both meshes, with its mean and peak as bars.
+
+    $b_n(t) = N F_n(t) / \\sum_m F_m(t)$ (`planet_shares`): planet $n$'s mesh force over the
+    mean of all planets' at that instant (1 for equal sharing; paper Fig. 8). Left: $b_n$ over
+    the first `cycles` mesh periods of the steady-state window (the pattern repeats every
+    fundamental period); right: each planet's mean of $b_n$ and its peak over the whole window
+    (the max-based coefficient is the largest peak). `title`: the design, speed and torque, as
+    the caller knows them (default: what the result knows). Returns the figure.
+    """
     plt = _plt()
-    if ax is None:
-        _, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    fig, axes = plt.subplots(
+        2, 2, figsize=(9, 5.4), sharey="row", gridspec_kw={"width_ratios": (3, 1)}, squeeze=False
+    )
     time, sun, ring = planet_shares(ls)
+    sim = ls.simulation
+    ts = np.asarray(sim.ts)
+    mesh_period = float((time[-1] - time[0]) / (ts[-1] - ts[0]))  # s per mesh period
+    shown = (ts - ts[0]) <= cycles + 1e-9
     t_ms = (time - time[0]) * 1e3
-    for a, shares, name, value in (
-        (ax[0], sun, "external (sun–planet)", ls.external),
-        (ax[1], ring, "internal (ring–planet)", ls.internal),
+    n_planets = sun.shape[1]
+    for row, (shares, name, value) in enumerate(
+        (
+            (sun, "external: sun–planet meshes", ls.external),
+            (ring, "internal: ring–planet meshes", ls.internal),
+        )
     ):
-        for n in range(shares.shape[1]):
-            a.plot(t_ms, shares[:, n], lw=0.8, label=f"planet {n + 1}")
-        a.axhline(float(value), color="k", ls=":", lw=0.8, label=f"max-based {float(value):.4f}")
-        a.set_ylabel(f"b_n, {name.split()[0]}")
-        a.set_title(name, fontsize=8)
+        a, bars = axes[row]
+        for n in range(n_planets):
+            # A planet whose curves (both meshes) lie on an earlier one's, within 0.2 % of the
+            # plotted range, says so: it is drawn under that one.
+            twin = next((m for m in range(n) if _alike(sun, m, n) and _alike(ring, m, n)), None)
+            a.plot(
+                t_ms[shown],
+                shares[shown, n],
+                PLANET_STYLES[n % len(PLANET_STYLES)],
+                color=f"C{n}",
+                lw=1.2,
+                label=f"planet {n + 1}" + ("" if twin is None else f" (≈ planet {twin + 1})"),
+            )
+        a.axhline(1.0, color="0.6", lw=0.6)
+        a.set_ylabel("load ratio $b_n$")
+        a.set_title(f"{name}: max-based coefficient {float(value):.4f}", fontsize=9, loc="left")
         a.grid(alpha=0.3)
-        a.legend(fontsize=7, ncol=4)
-    ax[1].set_xlabel("time in the steady-state window (ms)")
-    return ax[1]
+        x = np.arange(n_planets)
+        means, peaks = np.nanmean(shares, axis=0), np.nanmax(shares, axis=0)
+        # Bars from equal sharing (1): above it a planet carries more than its share.
+        colours = [f"C{n}" for n in x]
+        bars.bar(x - 0.2, means - 1.0, 0.4, bottom=1.0, color=colours, alpha=0.45, label="mean")
+        bars.bar(x + 0.2, peaks - 1.0, 0.4, bottom=1.0, color=colours, label="peak")
+        bars.axhline(1.0, color="0.6", lw=0.6)
+        bars.set_xticks(x, [f"{n + 1}" for n in x])
+        bars.set_title("per planet: mean (light), peak", fontsize=9)
+        bars.grid(alpha=0.3, axis="y")
+        if row == 1:
+            bars.set_xlabel("planet")
+    low = min(np.nanmin(sun), np.nanmin(ring))
+    high = max(np.nanmax(sun), np.nanmax(ring))
+    pad = 0.1 * max(high - low, 1e-3)
+    for row in range(2):
+        axes[row][0].set_ylim(low - pad, high + pad)
+    axes[1][0].set_xlabel(f"time in the steady-state window (ms); mesh period {mesh_period * 1e3:.3f} ms")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=n_planets, fontsize=8, frameon=False)
+    if title is None:
+        title = f"Load sharing of {n_planets} planets, mesh frequency {1 / mesh_period:.1f} Hz"
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
 
 
 def plot_tooth_profiles(profiles, labels, teeth: int = 3):
@@ -285,7 +412,8 @@ def plot_sweep(table, ax=None, scale: float = 1e3, xlabel: str = "sleeve thickne
 
 
 def save(ax, path):
-    fig = ax.figure
+    """Write the figure of `ax` (an axes or a figure) to `path` and close it."""
+    fig = ax if hasattr(ax, "savefig") else ax.figure
     if not fig.legends:  # a figure-level legend has its layout set where it was placed
         fig.tight_layout()
     fig.savefig(path, dpi=130)

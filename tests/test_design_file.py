@@ -239,10 +239,13 @@ def test_malformed_files_exit_2_naming_the_key_and_write_nothing(case, tmp_path,
     out = tmp_path / "out"
     assert cli.main(["run", str(path), "--out", str(out), "--json"]) == 2
     captured = capsys.readouterr()
-    assert captured.out == ""  # --json: nothing but JSON on stdout, and no JSON on failure
+    # --json: nothing but JSON on stdout; on failure a JSON error object with the same message.
+    error = json.loads(captured.out)["error"]
+    assert error["kind"] == "invalid_input" and error["exit_code"] == 2
     lines = [line for line in captured.err.splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and str(path) in lines[0], captured.err
     assert expected in lines[0], lines[0]
+    assert error["message"] == lines[0].removeprefix("error: ")
     assert not out.exists()
     with pytest.raises(jg.DesignFileError):
         jg.load_design(path)

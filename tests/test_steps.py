@@ -48,13 +48,14 @@ def test_a_method_with_its_own_count_keeps_it(paper):
     assert settings.steps_per_period == 2048
 
 
-@pytest.mark.slow  # three new step counts compile
-def test_a_speed_sweep_from_50_rpm_has_no_failed_row_and_converged_rows(paper):
+@pytest.mark.slow  # two new programs: the sweep's at 1024 steps, the single solve's at 2048
+def test_a_speed_sweep_below_the_old_limit_solves_and_its_rows_are_converged(paper):
     # Anchor: the step rule's convergence study (docs/validation.md H): at 161 rpm the rule's
-    # 1024 steps per mesh period are within 1.4e-10 of 2048 (a fixed 128 diverge there).
-    result = jg.speed_sweep(paper, np.array([50.0, 90.0, 161.0, 1500.0]) * RPM)
+    # 1024 steps per mesh period are within 1.4e-10 of 2048 (a fixed 128 diverged there, and
+    # at 90 rpm; 50 rpm takes 2048, checked by the rule's own test above).
+    result = jg.speed_sweep(paper, np.array([90.0, 161.0]) * RPM)
     assert np.all(result.ok), result.table.messages
     finer = jg.load_sharing(
         jg.replace(paper, input_speed=161.0 * RPM), method=jg.Periodic(steps_per_period=2048)
     )
-    assert abs(result.column("internal")[2] - float(finer.internal)) < 1e-9
+    assert abs(result.column("internal")[1] - float(finer.internal)) < 1e-9

@@ -21,6 +21,57 @@ def modes_report(system, out: Output) -> dict:
     return {"frequencies_Hz": as_floats(m.frequencies), "kinds": list(m.kinds)}
 
 
+def operating_report(system) -> dict:
+    """The operating point's derived values, the modes nearest the mesh harmonics, the ring's response."""
+    rpm = float(system.operating.input_speed) * 30.0 / np.pi
+    carrier_rpm = float(jg.carrier_speed(system)) * 30.0 / np.pi
+    f_mesh = 1.0 / float(jg.mesh_period(system))
+    force = float(jg.nominal_mesh_force(system))
+    torque = float(system.operating.input_torque)
+    freqs = np.asarray(jg.modes(system).frequencies)
+    stress = jg.ring_stress(system)
+    deflection = float(jg.ring_deflection(system))
+    print("\nOperating point")
+    print(
+        f"input (sun) speed {rpm:.1f} rpm, carrier {carrier_rpm:.2f} rpm (ring fixed), torque {torque:.1f} N m"
+    )
+    print(
+        f"mesh frequency {f_mesh:.1f} Hz; nominal mesh force {force:.1f} N per sun mesh (torque / (N r_b,sun))"
+    )
+    nearest = []
+    for h in (1, 2, 3):
+        j = int(np.argmin(np.abs(freqs - h * f_mesh)))
+        gap = freqs[j] / (h * f_mesh) - 1.0
+        nearest.append({"harmonic": h, "line_Hz": h * f_mesh, "mode": j, "mode_Hz": float(freqs[j])})
+        print(f"  {h}x mesh {h * f_mesh:8.1f} Hz: nearest mode {j} at {freqs[j]:.1f} Hz ({gap:+.1%})")
+    print(
+        f"ring under one nominal mesh force, mid-way between bolts: deflection {deflection * 1e6:.2f} um; "
+        f"peak von Mises stress {float(stress.sleeve) / 1e6:.1f} MPa in the sleeve, "
+        f"{float(stress.rim) / 1e6:.1f} MPa in the rim (nominal: no fillet concentration)"
+    )
+    return {
+        "input_speed_rpm": rpm,
+        "carrier_speed_rpm": carrier_rpm,
+        "input_torque_Nm": torque,
+        "mesh_frequency_Hz": f_mesh,
+        "nominal_mesh_force_N": force,
+        "modes_nearest_mesh_harmonics": nearest,
+        "ring_deflection_m": deflection,
+        "ring_sleeve_stress_Pa": float(stress.sleeve),
+        "ring_rim_stress_Pa": float(stress.rim),
+    }
+
+
+def figure_title(system, what: str) -> str:
+    """`what` with the design's sleeve thickness, planets, speed and torque (figure titles)."""
+    rpm = float(system.operating.input_speed) * 30.0 / np.pi
+    t_mm = float(system.ring_structure.sleeve_thickness) * 1e3
+    torque = float(system.operating.input_torque)
+    return (
+        f"{what}: {system.n_planets} planets, sleeve t = {t_mm:g} mm, {rpm:.0f} rpm, {torque:.0f} N m input"
+    )
+
+
 def load_sharing_report(system, out: Output) -> dict:
 
     progress_line("periodic steady state (first call compiles: seconds to a minute)")
@@ -47,7 +98,7 @@ def load_sharing_report(system, out: Output) -> dict:
     for n, (a, b) in enumerate(zip(ls.per_planet_external, ls.per_planet_internal)):
         print(f"{f'planet {n + 1}, max':<22}{float(a):16.5f}{float(b):17.5f}")
     time_s, sun, ring = plots.planet_shares(ls)
-    out.figure(plots.plot_load_sharing(ls), "load_sharing.png")
+    out.figure(plots.plot_load_sharing(ls, title=figure_title(system, "Load sharing")), "load_sharing.png")
     planets = sun.shape[1]
     header = ["time_s"] + [f"sun_planet_{n + 1}" for n in range(planets)]
     header += [f"ring_planet_{n + 1}" for n in range(planets)]
@@ -96,7 +147,8 @@ def campbell_report(system, out: Output, rpm_range: tuple[float, float], points:
         header,
         (np.r_[rpm[i], diagram.frequencies[i], diagram.mesh_frequency[i]] for i in range(rpm.size)),
     )
-    out.figure(plots.plot_campbell(diagram), "campbell.png")
+    title = figure_title(system, "Campbell diagram")
+    out.figure(plots.plot_campbell(diagram, min_mesh_energy=threshold, title=title), "campbell.png")
     return {
         "speed_rpm": rpm.tolist(),
         "kinds": list(diagram.kinds),
@@ -113,6 +165,6 @@ def speed_report(system, out: Output, rpm_range: tuple[float, float], points: in
     print("Load-sharing coefficients and dynamic factors (periodic steady state) against input speed")
     print(result.format())
     result.table.to_csv(out.path("speed_sweep.csv"))
-    out.figure(plots.plot_speed_sweep(result), "speed_sweep.png")
+    out.figure(plots.plot_speed_sweep(result, title=figure_title(system, "Speed sweep")), "speed_sweep.png")
     data = {name: as_floats(result.column(name)) for name in jg.SPEED_OUTPUTS}
     return {"speed_rpm": rpm.tolist(), **data, "near_resonance": [bool(v) for v in result.near_resonance]}

@@ -14,7 +14,7 @@ import jaxgear as jg
 
 from ._common import Output, SolveFailed, setup
 from ._design import design_report, optimise_report
-from ._dynamics import campbell_report, load_sharing_report, modes_report, speed_report
+from ._dynamics import campbell_report, load_sharing_report, modes_report, operating_report, speed_report
 from ._options import parser
 from ._paper import paper_report
 from ._ring import budget_report, sleeve_report
@@ -58,6 +58,7 @@ def run_command(args, out: Output) -> dict:
     if command in ("run", "modes"):
         result["modes"] = modes_report(system, out)
     if command in ("run", "simulate") and not lumped:
+        result["operating_point"] = operating_report(system)
         result["load_sharing"] = load_sharing_report(system, out)
     if command == "paper" and isinstance(system, jg.PlanetarySystem):
         result["table_ii"] = paper_report(out, system.ring_structure.model.name)
@@ -95,6 +96,19 @@ def design_inputs(system) -> dict:
     return tomllib.loads(jg.design_to_toml(system))
 
 
+def _failed(args, out: Output, message: str, kind: str, code: int) -> int:
+    # The message on stderr; with --json also a JSON error object on stdout, for a script.
+    out.discard()
+    print(f"error: {message}", file=sys.stderr)
+    if args.json:
+        print(
+            json.dumps(
+                {"command": args.command, "error": {"kind": kind, "message": message, "exit_code": code}}
+            )
+        )
+    return code
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     args.command = args.command or "paper"
@@ -106,13 +120,9 @@ def main(argv=None) -> int:
         with report:
             result = run_command(args, out)
     except SolveFailed as e:
-        out.discard()
-        print(f"error: {e}", file=sys.stderr)
-        return 1
+        return _failed(args, out, str(e), "solve_failed", 1)
     except ValueError as e:
-        out.discard()
-        print("error: " + " ".join(str(e).split()), file=sys.stderr)
-        return 2
+        return _failed(args, out, " ".join(str(e).split()), "invalid_input", 2)
     except BaseException:
         out.discard()
         raise
