@@ -84,11 +84,15 @@ def plot_tooth_profile(profile, ax=None, teeth: int = 1, label=None, legend: boo
     return ax
 
 
-def plot_sleeve_study(study, ax=None):
+def plot_sleeve_study(
+    study, ax=None, title: str | None = "Ring–planet mesh stiffness against sleeve thickness (paper Fig. 7)"
+):
     """Ring–planet mesh stiffness for each sleeve thickness (paper Fig. 7)."""
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3.8))
+    if title:
+        ax.set_title(title, fontsize=9)
     phase = np.asarray(study.phase)
     for t, k in zip(np.asarray(study.thickness), np.asarray(study.stiffness)):
         x = np.concatenate([phase, phase + 1])

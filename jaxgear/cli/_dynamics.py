@@ -62,14 +62,13 @@ def operating_report(system) -> dict:
     }
 
 
-def figure_title(system, what: str) -> str:
-    """`what` with the design's sleeve thickness, planets, speed and torque (figure titles)."""
+def figure_title(system, what: str, speed: bool = True) -> str:
+    """`what` with the design's sleeve thickness, planets, speed (unless swept) and torque (figure titles)."""
     rpm = float(system.operating.input_speed) * 30.0 / np.pi
     t_mm = float(system.ring_structure.sleeve_thickness) * 1e3
     torque = float(system.operating.input_torque)
-    return (
-        f"{what}: {system.n_planets} planets, sleeve t = {t_mm:g} mm, {rpm:.0f} rpm, {torque:.0f} N m input"
-    )
+    at = f"{rpm:.0f} rpm, " if speed else ""
+    return f"{what}: {system.n_planets} planets, sleeve t = {t_mm:g} mm, {at}{torque:.0f} N m input"
 
 
 def load_sharing_report(system, out: Output) -> dict:
@@ -147,7 +146,7 @@ def campbell_report(system, out: Output, rpm_range: tuple[float, float], points:
         header,
         (np.r_[rpm[i], diagram.frequencies[i], diagram.mesh_frequency[i]] for i in range(rpm.size)),
     )
-    title = figure_title(system, "Campbell diagram")
+    title = figure_title(system, "Campbell diagram", speed=False)
     out.figure(plots.plot_campbell(diagram, min_mesh_energy=threshold, title=title), "campbell.png")
     return {
         "speed_rpm": rpm.tolist(),
@@ -165,6 +164,9 @@ def speed_report(system, out: Output, rpm_range: tuple[float, float], points: in
     print("Load-sharing coefficients and dynamic factors (periodic steady state) against input speed")
     print(result.format())
     result.table.to_csv(out.path("speed_sweep.csv"))
-    out.figure(plots.plot_speed_sweep(result, title=figure_title(system, "Speed sweep")), "speed_sweep.png")
+    out.figure(
+        plots.plot_speed_sweep(result, title=figure_title(system, "Speed sweep", speed=False)),
+        "speed_sweep.png",
+    )
     data = {name: as_floats(result.column(name)) for name in jg.SPEED_OUTPUTS}
     return {"speed_rpm": rpm.tolist(), **data, "near_resonance": [bool(v) for v in result.near_resonance]}
