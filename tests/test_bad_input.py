@@ -166,7 +166,8 @@ CATALOGUE = [
             _gear(162, True, fillet_radius_coefficient=0.38),
             3,
         ),
-        r"mesh is invalid: the \w+ contact reaches radius [\d.]+ m, beyond its form radius",
+        r"mesh is invalid: the \w+ contact reaches radius [\d.]+ mm, (inside|outside) its form radius"
+        r".*remedy: lower the \w+'s addendum_coefficient",
     ),
     Case(
         "gear_kinds",

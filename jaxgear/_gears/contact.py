@@ -113,27 +113,32 @@ def check_interference(sun: SpurGear, planet: SpurGear, ring: SpurGear, mesh: Me
     if start is None:
         return
     if np.any(start <= 0):
+        driver = "sun" if mesh == "sun" else "planet"
         raise ValueError(
-            f"{mesh} mesh is invalid: contact starts {float(start):.6g} m before the base-circle "
-            "tangent point of the driving gear (involute interference)."
+            f"{mesh} mesh is invalid: contact starts {float(start) * 1e3:.6g} mm before the base-circle "
+            f"tangent point of the driving {driver} (involute interference; remedy: shorten the mating "
+            "gear's addendum, addendum_coefficient, or give the driving gear a positive profile shift)."
         )
     r1, r2 = path_radii(sun, planet, ring, mesh, namespace(geo.length).stack([0.0 * geo.length, geo.length]))
+    # Each gear's contact must stay on its involute: the mating gear's tip must not reach its fillet.
     if mesh == "sun":
         checks = [
-            ("sun", r1[0], sun.form_radius_numpy(), ">="),
-            ("planet", r2[1], planet.form_radius_numpy(), ">="),
+            ("sun", "planet", r1[0], sun.form_radius_numpy(), ">="),
+            ("planet", "sun", r2[1], planet.form_radius_numpy(), ">="),
         ]
     else:
         checks = [
-            ("planet", r1[0], planet.form_radius_numpy(), ">="),
-            ("ring", r2[1], ring.form_radius_numpy(), "<="),
+            ("planet", "ring", r1[0], planet.form_radius_numpy(), ">="),
+            ("ring", "planet", r2[1], ring.form_radius_numpy(), "<="),
         ]
-    for who, r, rf, op in checks:
+    for who, mate, r, rf, op in checks:
         r, rf = float(np.asarray(r)), float(np.asarray(rf))
         bad = r < rf - 1e-12 if op == ">=" else r > rf + 1e-12
         if bad:
+            side = "inside" if op == ">=" else "outside"
             raise ValueError(
-                f"{mesh} mesh is invalid: the {who} contact reaches radius {r:.6g} m, beyond its "
-                f"form radius {rf:.6g} m (rule: contact radius {op} form radius; fillet "
-                "interference)."
+                f"{mesh} mesh is invalid: the {who} contact reaches radius {r * 1e3:.6g} mm, {side} its "
+                f"form radius {rf * 1e3:.6g} mm (rule: contact radius {op} form radius; fillet "
+                f"interference: the {mate}'s tip reaches the {who}'s root fillet; remedy: lower the "
+                f"{mate}'s addendum_coefficient, or shift the profiles, profile_shift)."
             )
