@@ -6,6 +6,7 @@ import re
 import subprocess
 import sys
 
+import jax
 import numpy as np
 import pytest
 
@@ -222,3 +223,23 @@ def test_an_optimum_is_called_so_only_when_the_iterates_have_settled():
     ok, why = _settled(np.full(8, 3e-3), np.full(8, 1.0), span)
     assert ok and "at a bound" in why
     assert _settled(np.full(3, 3e-3), np.full(3, 1.0), span) == (False, "only 3 steps")
+
+
+def test_init_writes_a_commented_design_file_that_reads_back_bit_for_bit(tmp_path, capsys):
+    path = tmp_path / "mine.toml"
+    assert cli.main(["init", str(path), "--set", "sleeve_thickness_mm=9"]) == 0
+    text = path.read_text()
+    lines = text.splitlines()
+    # Every key has its comment above it: what it is, its units or kind, its rule, its default.
+    for i, line in enumerate(lines):
+        if "=" in line and not line.startswith("#"):
+            assert lines[i - 1].startswith("# "), line
+            assert "default" in lines[i - 1] or "required" in lines[i - 1], lines[i - 1]
+    expected = jg.paper_system(sleeve_thickness=9e-3)
+    got = jg.load_design(path)
+    for a, b in zip(jax.tree_util.tree_leaves(got), jax.tree_util.tree_leaves(expected), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    assert cli.main(["init", str(path)]) == 2  # never overwritten
+    assert "is never overwritten" in capsys.readouterr().err
+    assert cli.main(["init", str(tmp_path / "mine.yaml")]) == 2
+    assert "named .toml" in capsys.readouterr().err

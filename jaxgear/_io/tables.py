@@ -1,11 +1,12 @@
 """The design-file key table and the parameter table of the docs, made from the declarations."""
 
 import numpy as np
+import tomli_w
 
 from .._system.registry import PARAMETERS
-from .keys import KINDS, PLANETARY_SECTIONS, REQUIRED
+from .keys import KINDS, PLANETARY_SECTIONS, REQUIRED, parse_key
 from .units import UNITS
-from .write import write_number
+from .write import design_document, write_number
 
 
 def keys_table() -> list[tuple[str, str, str, str, str, str, str]]:
@@ -34,6 +35,42 @@ def keys_table() -> list[tuple[str, str, str, str, str, str, str]]:
                 rule = key.rule.short if key.rule is not None else ""
                 rows.append((kind, section, key.file_key(), units, default, rule, key.description))
     return rows
+
+
+def design_template(system, name: str = "", source: str = "") -> str:
+    """`system` as a design file with a comment above every key: what it is, the units it takes,
+    its rule and whether it is required or has a default (what `jaxgear init` writes).
+
+    The values are `save_design`'s (the file reads back bit for bit: comments are TOML's own).
+    """
+    document = design_document(system, name, source)
+    kind = document["design"]["kind"]
+    rows = {
+        (k, s, key): (units, default, rule, text) for k, s, key, units, default, rule, text in keys_table()
+    }
+    out = [
+        "# A jaxgear design file (TOML). Every key names its unit (mm, deg, um, ...); the comment",
+        "# above each gives the units it takes, its rule and its default (docs/design_files.md).",
+        "# Edit the values, then: jaxgear run THIS_FILE",
+        "",
+    ]
+    for section, keys in KINDS[kind].items():
+        table = document.get(section, {})
+        if not table:
+            continue
+        out.append(f"[{section}]")
+        for file_key, value in table.items():
+            key = next((k for k in keys if parse_key(file_key, (k,))[0] is not None), None)
+            if key is not None:
+                units, default, rule, text = rows[(kind, section, key.file_key())]
+                kind_of = {"one": "dimensionless"}.get(key.quantity, key.quantity)
+                facts = [f"units: {units}" if key.quantity in UNITS else kind_of]
+                facts += [f"rule: {rule}"] if rule else []
+                facts += ["required" if default == "required" else f"default {default}"]
+                out.append(f"# {text} ({'; '.join(facts)})")
+            out.append(tomli_w.dumps({file_key: value}).rstrip("\n"))
+        out.append("")
+    return "\n".join(out)
 
 
 def keys_markdown() -> str:

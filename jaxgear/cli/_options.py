@@ -5,6 +5,8 @@ import argparse
 COMMANDS = {
     "paper": "the paper's case: both meshes' stiffness, the ring mesh against sleeve thickness (Fig. 7), "
     "the compliance budget and Table II beside the paper's (default; the paper preset only)",
+    "init": "write a design FILE to edit (default stage.toml; the paper's stage, or --design's, with --set "
+    "applied): every key with a comment giving its units, rule and default; it never overwrites a file",
     "run": "the main job for any design FILE: mesh stiffness, ring, modes, load sharing (periodic orbit, "
     "Fig. 8), compliance budget, figures",
     "stiffness": "time-varying mesh stiffness of both meshes (N/m), Fig. 7's rigid and flexible ring",
@@ -38,7 +40,10 @@ COMMANDS = {
 # it uses.
 GENERAL = ("--design", "--set", "--json", "--out", "--sleeve-thickness", "--ring-model", "--no-cache")
 SOLVER = ("--steps-per-period", "--saves-per-period")
+# `init` builds a design and writes it: the general options that build one, and --json.
+INIT = ("--design", "--set", "--json", "--sleeve-thickness", "--ring-model")
 TAKES: dict[str, tuple[str, ...]] = {
+    "init": (),
     "paper": ("--n",),
     "run": ("--n",),
     "stiffness": ("--n",),
@@ -306,8 +311,11 @@ def parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, text in COMMANDS.items():
-        options = option_parser((*GENERAL, *TAKES[name]), top=False)
+        flags = INIT if name == "init" else (*GENERAL, *TAKES[name])
+        options = option_parser(flags, top=False)
         p = sub.add_parser(name, parents=[options], help=text, description=text)
         if name == "run":
             p.add_argument("file", metavar="FILE", help="the design file")
+        if name == "init":
+            p.add_argument("file", metavar="FILE", nargs="?", default="stage.toml", help="where to write it")
     return parser

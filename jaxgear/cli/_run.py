@@ -11,6 +11,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser as a package
     import tomli as tomllib  # type: ignore[no-redef]
 
 import jaxgear as jg
+from jaxgear._io.tables import design_template
 
 from ._common import Output, SolveFailed, setup
 from ._design import design_report, optimise_report
@@ -109,9 +110,40 @@ def _failed(args, out: Output, message: str, kind: str, code: int) -> int:
     return code
 
 
+def init_command(args) -> int:
+    """`jaxgear init [FILE]`: the design (the paper's stage, or --design's, --set applied) as a commented file."""
+    path = pathlib.Path(args.file)
+    try:
+        if path.suffix.lower() != ".toml":
+            raise ValueError(f"init: {path} is invalid: a design file is TOML, named .toml")
+        if path.exists():
+            raise ValueError(
+                f"init: {path} exists: it is never overwritten (give another FILE, or remove it)"
+            )
+        system = build_system(args)
+        path.write_text(design_template(system, name=path.stem, source="jaxgear init"))
+    except ValueError as e:
+        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
+        if args.json:
+            print(
+                json.dumps(
+                    {"command": "init", "error": {"kind": "invalid_input", "message": str(e), "exit_code": 2}}
+                )
+            )
+        return 2
+    if args.json:
+        print(json.dumps({"command": "init", "files": [str(path)]}))
+    else:
+        print(f"wrote {path}: edit it, then jaxgear run {path}")
+    return 0
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     args.command = args.command or "paper"
+    if args.command == "init":
+        setup(cache=False)  # float64 (the file's values read back exactly); nothing compiles
+        return init_command(args)
     setup(cache=not args.no_cache)
     out = Output(pathlib.Path(args.out))
     # With --json the reports go to stderr and stdout holds the JSON alone.
