@@ -61,6 +61,7 @@ from .._core.custom_types import Array
 from .._gears.gear import SpurGear
 from .._gears.material import Material
 from .beam import RingSection, bolted_ring_compliance
+from .pitch_point import pitch_point_force
 
 if TYPE_CHECKING:
     from .structure import RingStructure
@@ -81,12 +82,7 @@ def ring_sections(
 
 def mesh_load_vectors(ring_gear: SpurGear, rim: RingSection, sleeve: RingSection) -> tuple[Array, Array]:
     """Unit mesh-force resultants on the rim, $g_1 = (F_r, F_t, m_{01})/F$, and on the sleeve, $m_{02}/F$ (m)."""
-    alpha_a = ring_gear.pressure_angle
-    r_a = ring_gear.pitch_radius
-    beta_a = ring_gear.half_tooth_angle(alpha_a)
-    a_x, a_y = r_a * jnp.cos(beta_a), r_a * jnp.sin(beta_a)
-    f_r = jnp.sin(alpha_a + beta_a)
-    f_t = -jnp.cos(alpha_a + beta_a)
+    a_x, a_y, f_r, f_t = pitch_point_force(ring_gear)
     m01 = (a_x - rim.radius) * f_t - a_y * f_r
     m02 = (a_x - sleeve.radius) * f_t - a_y * f_r
     return jnp.stack([f_r, f_t, m01]), m02

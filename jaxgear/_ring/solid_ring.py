@@ -16,6 +16,7 @@ from .._core.custom_types import Array
 from .._gears.gear import SpurGear
 from .._gears.material import Material
 from . import solid
+from .pitch_point import pitch_point_force
 
 if TYPE_CHECKING:
     from .structure import RingStructure
@@ -57,12 +58,7 @@ def root_point_load(ring_gear: SpurGear) -> Array:
     half-thickness angle; force along the line of action (paper Fig. 6);
     moment about the root point $(r_f, 0)$ of the tooth's frame.
     """
-    alpha_a = ring_gear.pressure_angle
-    r_a = ring_gear.pitch_radius
-    beta_a = ring_gear.half_tooth_angle(alpha_a)
-    a_x, a_y = r_a * jnp.cos(beta_a), r_a * jnp.sin(beta_a)
-    f_r = jnp.sin(alpha_a + beta_a)
-    f_t = -jnp.cos(alpha_a + beta_a)
+    a_x, a_y, f_r, f_t = pitch_point_force(ring_gear)
     return jnp.stack([f_r, f_t, (a_x - ring_gear.root_radius) * f_t - a_y * f_r])
 
 
