@@ -61,7 +61,7 @@ ENTRY_POINTS = {
         "'input_speed', 'input_torque']).derivative"
     ),
     "sweep 16 designs": "jg.sweep(s, {'sleeve_thickness': np.linspace(3e-3, 18e-3, 16)}).coefficients",
-    "optimise": "jg.optimise(s, steps=5).value",
+    "optimise": "jg.optimise(s, max_evaluations=5).values",
 }
 
 BODY = """

@@ -32,13 +32,12 @@ from ._core.cache import enable_compilation_cache as enable_compilation_cache
 from ._core.program import compiler_options as compiler_options
 from ._core.status import DESIGN_STATUS as DESIGN_STATUS
 from ._core.status import STATUS as STATUS
-from ._design.design import Calibration as Calibration
-from ._design.design import DesignResult as DesignResult
-from ._design.design import calibrate as calibrate
-from ._design.design import optimise as optimise
+from ._design.calibrate import Calibration as Calibration
+from ._design.calibrate import calibrate as calibrate
+from ._design.constrained import optimise as optimise
 from ._design.pareto import ParetoFront as ParetoFront
 from ._design.pareto import pareto as pareto
-from ._design.result import ConstrainedDesign as ConstrainedDesign
+from ._design.result import DesignResult as DesignResult
 from ._design.terms import Coefficient as Coefficient
 from ._design.terms import ContactMargin as ContactMargin
 from ._design.terms import FrequencyMargin as FrequencyMargin
@@ -150,7 +149,6 @@ __all__ = [
     "compiler_options",
     "compliance_budget",
     "ComplianceBudget",
-    "ConstrainedDesign",
     "contact_ratio",
     "ContactMargin",
     "Crossing",

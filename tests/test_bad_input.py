@@ -358,10 +358,10 @@ CATALOGUE = [
         r"n_samples=0 is invalid: it must be >= 1",
     ),
     Case(
-        "optimise_bounds",
-        "design bounds in the wrong order",
-        lambda: jg.optimise(paper_ring_system(), bounds=(9e-3, 6e-3)),
-        r"bounds=\(0\.009, 0\.006\) is invalid: the upper bound must exceed the lower",
+        "optimise_budget",
+        "a design with no evaluations allowed",
+        lambda: jg.optimise(paper_ring_system(), max_evaluations=0),
+        r"max_evaluations=0 is invalid: it must be >= 1",
     ),
     Case(
         "design_variable_bounds",

@@ -12,7 +12,6 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import cli
-from jaxgear.cli._design import _settled
 
 
 @pytest.mark.slow  # ~23-29 s: both commands' tooth tables, ring solves and figures, compiled cold
@@ -211,18 +210,6 @@ def test_each_command_lists_only_the_options_it_takes(capsys):
         cli.main(["design", "--help"])
     text = capsys.readouterr().out
     assert all(flag in text for flag in ("--vary", "--robust", "--front", "--steps-per-period"))
-
-
-def test_an_optimum_is_called_so_only_when_the_iterates_have_settled():
-    span = (3e-3, 18e-3)
-    moving = np.linspace(9e-3, 7e-3, 12)
-    assert _settled(moving, np.linspace(1.01, 1.00, 12), span)[0] is False
-    still = np.r_[np.linspace(9e-3, 7e-3, 6), np.full(6, 7e-3)]
-    ok, why = _settled(still, np.r_[np.linspace(1.01, 1.0, 6), np.full(6, 1.0)], span)
-    assert ok and "settled" in why
-    ok, why = _settled(np.full(8, 3e-3), np.full(8, 1.0), span)
-    assert ok and "at a bound" in why
-    assert _settled(np.full(3, 3e-3), np.full(3, 1.0), span) == (False, "only 3 steps")
 
 
 def test_init_writes_a_commented_design_file_that_reads_back_bit_for_bit(tmp_path, capsys):

@@ -15,6 +15,7 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import plots
+from jaxgear._core.status import status_name
 from jaxgear._design.constrained import _value_and_jacobian, problem_of
 from jaxgear._design.terms import Context
 
@@ -51,7 +52,7 @@ def test_two_variable_design_matches_a_32_by_32_grid(two_variable, mass_deflecti
     xs, out = mass_deflection_grid
     feasible = (out[:, 0] <= 25e-6) & (out[:, 1] >= 3e8)
     best = int(np.argmin(np.where(feasible, out[:, 2], np.inf)))
-    assert r.status == "converged", r.message
+    assert r.converged, r.message
     # The optimum within one grid step of the grid's best feasible point (the grid's lies on
     # the feasible side, so at most one step above), the height on its lower bound in both.
     assert abs(r.values[0] - float(xs[best, 0])) <= t[1] - t[0]
@@ -99,7 +100,7 @@ def test_infeasible_problem_names_the_constraint_and_returns_the_least_violating
         constraints=constraints,
         max_evaluations=300,
     )
-    assert r.status == "infeasible"
+    assert bool(r.status == jg.DESIGN_STATUS.infeasible)
     # Detected at a stationary point of the violation, before the budget is spent.
     assert r.evaluations < 300
     violated = int(np.argmax(r.residuals))
@@ -240,7 +241,6 @@ def test_frequency_margin_equals_modes_and_the_mesh_frequency(system):
         (lambda s: jg.Coefficient(temperature=-1.0), ">= 0", "temperature", "-1.0"),
         (lambda s: jg.ContactMargin("planet"), "'sun' or 'ring'", "mesh", "planet"),
         (lambda s: jg.FrequencyMargin(0), ">= 1", "harmonics", "0"),
-        (lambda s: jg.optimise(s, objective=jg.SleeveMass()), "need variables", "objective", "variables"),
     ],
 )
 def test_bad_design_problems_are_rejected(system, call, match, name, value):
@@ -267,7 +267,7 @@ def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     r = jg.optimise(
         system, variables=variables, objective=jg.Coefficient("internal"), constraints=constraints, **SETTINGS
     )
-    assert r.status == "converged", r.message
+    assert r.converged, r.message
     assert r.kkt <= r.tol and r.solves == r.evaluations
     # 35 solves; 63-70 before the line search stopped at the evaluations' rounding (it halved its
     # step 27 times at the inner minimum, one solve each: LINE_SEARCH_RESOLUTION, docs/validation.md M).
@@ -326,7 +326,7 @@ PARETO_CONSTRAINTS = [jg.Limit(jg.RingMeshStiffness(), lower=3e8)]
 @pytest.mark.slow  # ~35 s: 6 points in lockstep, ~190 evaluations in ~85 batched rounds
 def test_pareto_front_of_mass_and_deflection_matches_the_grid(system, mass_deflection_grid):
     front = jg.pareto(system, (jg.SleeveMass(), jg.RingDeflection()), VARIABLES, PARETO_CONSTRAINTS, points=6)
-    assert all(s == "converged" for s in front.status), front.messages
+    assert all(front.ok), front.messages
     xs, out = mass_deflection_grid
     mass, defl = front.first, front.second
     # Anchors: the lightest design and the stiffest ring bound the others.
@@ -360,7 +360,7 @@ def test_dominated_points_are_marked_and_left_off_the_front():
         first=first,
         second=second,
         epsilon=np.array([np.nan, np.nan, 2.6078, 2.8585]),
-        status=("converged",) * 4,
+        status=(jg.DESIGN_STATUS.converged,) * 4,
         messages=("",) * 4,
         designs=(),
         evaluations=117,
@@ -368,7 +368,8 @@ def test_dominated_points_are_marked_and_left_off_the_front():
     )
     assert front.dominated.tolist() == [True, False, True, False]
     assert "dominated" in front.format().splitlines()[1]
-    failed = dataclasses.replace(front, status=("converged", "stalled", "converged", "converged"))
+    converged, stalled = jg.DESIGN_STATUS.converged, jg.DESIGN_STATUS.stalled
+    failed = dataclasses.replace(front, status=(converged, stalled, converged, converged))
     assert failed.dominated.tolist() == [True, False, True, False]  # a failed point dominates nothing
     ax = plots.plot_pareto(front)
     xs = ax.lines[0].get_xdata()
@@ -399,7 +400,7 @@ def test_an_anchor_at_a_local_minimum_is_solved_again_from_the_other_anchor(syst
     start = jg.replace(system, sleeve_thickness=12e-3)
     well = _DoubleWell()
     front = jg.pareto(start, (jg.SleeveMass(), well), {"sleeve_thickness": T_BOUNDS}, points=3)
-    assert front.status == ("converged",) * 3, front.messages
+    assert front.ok.tolist() == [True] * 3, front.messages
     assert front.restarts == 1
     first_try = front.designs[1].candidates
     assert len(first_try) == 1 and first_try[0].values[0] == pytest.approx(11.958e-3, abs=0.02e-3)
@@ -421,10 +422,10 @@ def test_a_failing_pareto_point_does_not_change_the_others(system):
     objectives = (jg.SleeveMass(), jg.RingDeflection())
     clean = jg.pareto(system, objectives, VARIABLES, PARETO_CONSTRAINTS, epsilons=[1e-5, 2e-5, 3e-5])
     bad = jg.pareto(system, objectives, VARIABLES, PARETO_CONSTRAINTS, epsilons=[1e-5, 2e-6, 3e-5])
-    assert clean.status[2:] == ("converged",) * 3
-    assert bad.status[3] in ("infeasible", "max_iterations") and bad.messages[3]
+    assert clean.ok[2:].tolist() == [True] * 3
+    assert status_name(bad.status[3]) in ("infeasible", "max_iterations") and bad.messages[3]
     assert bad.designs[3].residuals[-1] > 0.5  # 2 um missed by more than half
     for i in (0, 1, 2, 4):
         np.testing.assert_array_equal(bad.values[i], clean.values[i])
         assert bad.first[i] == clean.first[i] and bad.second[i] == clean.second[i]
-        assert bad.status[i] == clean.status[i]
+        assert bool(bad.status[i] == clean.status[i])

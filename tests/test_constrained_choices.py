@@ -32,7 +32,7 @@ def test_bolt_count_by_enumeration_around_the_continuous_solve(system):
     )
     (other,) = r.candidates
     assert {r.choice, other.choice} == {(("n_bolts", 16),), (("n_bolts", 24),)}
-    assert r.status == other.status == "converged" and r.objective <= other.objective
+    assert r.converged and other.converged and r.objective <= other.objective
     by_bolts = {dict(d.choice)["n_bolts"]: d for d in (r, other)}
     # Fewer bolts leave longer spans between them: the ring deflects more mid-span, so the
     # 16-bolt sleeve must be thicker, and heavier.
@@ -59,10 +59,10 @@ def test_several_starts_return_the_best_and_keep_the_others(system):
     np.testing.assert_allclose(halton(3, 2), [[0.5, 1 / 3], [0.25, 2 / 3], [0.75, 1 / 9]], rtol=1e-15)
     constraints = [jg.Limit(jg.RingDeflection(), upper=25e-6), jg.Limit(jg.RingMeshStiffness(), lower=3e8)]
     r = jg.optimise(system, variables=VARIABLES, objective=jg.SleeveMass(), constraints=constraints, starts=3)
-    assert len(r.candidates) == 2 and r.status == "converged"
-    assert all(r.objective <= c.objective for c in r.candidates if c.status == "converged")
+    assert len(r.candidates) == 2 and r.converged
+    assert all(r.objective <= c.objective for c in r.candidates if c.converged)
     # This problem is convex enough that every start finds the same sleeve (to 1e-4 relative).
     for c in r.candidates:
-        assert c.status == "converged" and c.objective == pytest.approx(r.objective, rel=1e-4)
+        assert c.converged and c.objective == pytest.approx(r.objective, rel=1e-4)
     with rejects("starts=0 is invalid", "starts", 0):
         jg.optimise(system, variables=VARIABLES, objective=jg.SleeveMass(), starts=0)

@@ -13,7 +13,6 @@ import jax.numpy as jnp
 from .._core.program import program
 from .._ring.stress import RingStress, solid_stress, solid_stress_at
 from .._system.kinematics import nominal_mesh_force
-from .._system.registry import replace_value
 from .._system.stiffness import mean_mesh_stiffness, ring_structural_stiffness
 from .._system.system import PlanetarySystem
 
@@ -93,10 +92,10 @@ def ring_deflection(system: PlanetarySystem, angle=None, force=None):
     return force / ring_structural_stiffness(system, angle)
 
 
-def ring_mesh_stiffness(system: PlanetarySystem, param: str = "sleeve_thickness", value=None):
-    """Cycle-mean ring–planet mesh stiffness mid-way between bolts (N/m), optionally with `param` = `value`."""
-    if value is not None:
-        system = replace_value(system, param, value)
+def ring_mesh_stiffness(system: PlanetarySystem):
+    """Cycle-mean ring–planet mesh stiffness mid-way between two bolts (N/m): the design quantity
+    $\\bar k_{rp}$ of a sleeve (`mean_mesh_stiffness(system, "ring", pi / n_bolts)`, one compiled
+    program for every design)."""
     return _ring_mesh_mean(system)
 
 

@@ -8,8 +8,6 @@ jaxgear used before (0 ok, 1 solver failure, 2 non-finite, 3 unstable,
 not close.
 """
 
-import enum
-
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -31,24 +29,19 @@ class STATUS(eqx.Enumeration):
     not_closed = "the periodic orbit does not close (segments that do not join, or Newton shooting that did not converge)"
 
 
-class DESIGN_STATUS(str, enum.Enum):
-    """Outcome of a design optimisation (`jaxgear.optimise` with `variables=`, `jaxgear.pareto`).
+class DESIGN_STATUS(eqx.Enumeration):
+    """Outcome of a design optimisation (`jaxgear.optimise`, `jaxgear.pareto`), as `STATUS` is of a solve.
 
-    A host-side result, so a string enumeration: `design.status == DESIGN_STATUS.converged`,
-    and it reads and prints as its name (`"converged"`). `converged`: the KKT residual met
-    the tolerance; `infeasible`: a constraint is still violated (the least-violating design
-    is returned); `max_iterations`: the evaluation budget is spent; `stalled`: the line search
-    failed in three outer iterations; `solve_failed`: the first design's solve failed.
+    `design.status == DESIGN_STATUS.converged`; `DESIGN_STATUS[design.status]` is its message
+    and `status_name(design.status)` its name (`"converged"`, as the command line's JSON
+    writes it).
     """
 
-    converged = "converged"
-    infeasible = "infeasible"
-    max_iterations = "max_iterations"
-    stalled = "stalled"
-    solve_failed = "solve_failed"
-
-    __str__ = str.__str__
-    __format__ = str.__format__
+    converged = "converged: the KKT residual met the tolerance"
+    infeasible = "infeasible: a constraint is still violated (the least-violating design is returned)"
+    max_iterations = "not converged: the evaluation budget is spent"
+    stalled = "not converged: the line search failed in three outer iterations"
+    solve_failed = "the first design's solve failed"
 
 
 # The only place that reads or writes an item's integer codes (equinox keeps them in `_value`).
@@ -67,3 +60,12 @@ def status_code_array(status: STATUS):
 def status_from_codes(codes) -> STATUS:
     """A `STATUS` item holding the integer `codes` (any shape; numpy or jax)."""
     return eqx.tree_at(lambda s: s._value, STATUS.successful, jnp.asarray(codes, dtype=jnp.int32))
+
+
+def status_name(item) -> str:
+    """The name of an item of `STATUS` or `DESIGN_STATUS` (unbatched), e.g. `"converged"`."""
+    code = int(np.asarray(item._value))
+    for name, other in item._enumeration._name_to_item.items():
+        if int(np.asarray(other._value)) == code:
+            return name
+    raise ValueError(f"{item!r} is not an item of {item._enumeration.__name__}.")

@@ -1,4 +1,4 @@
-"""Constrained design over several variables: an augmented Lagrangian around optax's L-BFGS.
+"""`optimise`: the one design optimiser, an augmented Lagrangian around optax's L-BFGS.
 
 The problem, over named parameters $x$ (`jaxgear.PARAMETERS`) within bounds,
 
@@ -48,11 +48,12 @@ from .._core.status import DESIGN_STATUS, STATUS
 from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
 from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
+from .._system.ranges import sleeve_range
 from .._system.registry import check_value, get_parameter, replace_values
 from .._system.system import PlanetarySystem
 from .lagrangian import al_steps, drive
-from .result import ConstrainedDesign
-from .terms import Limit, RobustCoefficient, Term, shared_context
+from .result import DesignResult
+from .terms import Coefficient, Limit, RobustCoefficient, Term, shared_context
 
 
 def _terms_of(objective, constraints):
@@ -171,10 +172,10 @@ def _check_variables(system, variables):
     return params, tuple(bounds)
 
 
-def optimise_design(
+def optimise(
     system: PlanetarySystem,
-    variables: Mapping[str, tuple[float, float]],
-    objective: Term,
+    variables: Mapping[str, tuple[float, float]] | None = None,
+    objective: Term | None = None,
     constraints: Sequence[Limit] = (),
     *,
     initial: Mapping[str, float] | None = None,
@@ -186,15 +187,20 @@ def optimise_design(
     method: AbstractMethod | MethodName | None = None,
     periods: int | None = None,
     rigid_ring: bool = False,
-) -> ConstrainedDesign:
-    """Minimise a design term over several named parameters within bounds, subject to `Limit`s.
+) -> DesignResult:
+    """Minimise a design term over named parameters within bounds, subject to `Limit`s.
 
     **Arguments:**
 
     - `system`: the base design.
-    - `variables`: `{parameter: (lower, upper)}` (names of `jaxgear.PARAMETERS`, SI).
-    - `objective`: a design term (`jaxgear.Coefficient`, `SleeveMass`, ...).
-    - `constraints`: `jaxgear.Limit`s on terms.
+    - `variables`: `{parameter: (lower, upper)}` (names of `jaxgear.PARAMETERS`, SI);
+      default the sleeve thickness over the stage's range (the paper's 3-18 mm up to the
+      rim thickness, `jaxgear/_system/ranges.py`).
+    - `objective`: a design term (`jaxgear.Coefficient`, `SleeveMass`, ...); default
+      `jaxgear.Coefficient("internal")`, the internal max-based load-sharing coefficient.
+    - `constraints`: `jaxgear.Limit`s on terms, e.g. the most flexible sleeve whose
+      ring–planet mesh stiffness stays above $k_{min}$:
+      `jg.optimise(system, constraints=[jg.Limit(jg.RingMeshStiffness(), lower=k_min)])`.
     - `initial`: start values (default the system's values, clipped into the bounds).
     - `tol`: KKT tolerance of the scaled problem (module docstring).
     - `max_evaluations`: evaluations allowed (each one solve when a term is dynamic).
@@ -209,12 +215,18 @@ def optimise_design(
       round; the best converged design is returned, the others in its
       `candidates` (the terms need not be convex: a coefficient over sleeve
       thickness is not, docs/validation.md M).
-    - other keywords go to `load_sharing` (`method=jaxgear.Periodic(steps_per_period=64)`, ...).
+    - `method`, `periods`, `rigid_ring`: how the dynamic terms' load sharing is solved
+      (as `jaxgear.load_sharing`; differentiated in forward mode unless `method` names
+      its own adjoint).
 
-    **Returns:** a `ConstrainedDesign`.
+    **Returns:** a `DesignResult`; its `status` says whether it converged.
 
     **Raises:** `ValueError` naming a bad variable, bound, term, limit, choice or start value.
     """
+    if variables is None:
+        variables = {"sleeve_thickness": sleeve_range(system)}
+    if objective is None:
+        objective = Coefficient("internal")
     load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
     if choices:
         return _enumerate(
@@ -272,7 +284,7 @@ def halton(n: int, dim: int) -> np.ndarray:
     return engine.random(int(n))
 
 
-def best_of(runs) -> "ConstrainedDesign":
+def best_of(runs) -> "DesignResult":
     """The best of several solves of one problem: the converged one with the least objective, else the
     least-violating; the others in its `candidates`."""
     converged = [r for r in runs if r.status == DESIGN_STATUS.converged]
@@ -324,7 +336,7 @@ def start_of(system, variables, initial, tol, max_evaluations):
     )
     for i, p in enumerate(params):
         if not lo[i] <= x0[i] <= hi[i]:
-            raise ValueError(f"initial[{p!r}]={x0[i]!r} is invalid: it must lie within {bounds[i]!r}.")
+            raise ValueError(f"initial[{p!r}]={float(x0[i])!r} is invalid: it must lie within {bounds[i]!r}.")
     return bounds, x0
 
 
@@ -351,7 +363,7 @@ def _enumerate(
         s = system
         for name, value in zip(names, combo):
             s = with_choice(s, name, value)
-        r = optimise_design(
+        r = optimise(
             s,
             variables,
             objective,

@@ -8,7 +8,7 @@ import optax
 
 from .._core.program import program
 from .._core.status import DESIGN_STATUS
-from .result import ConstrainedDesign
+from .result import DesignResult
 from .terms import Limit, RobustCoefficient
 
 _LBFGS = optax.scale_by_lbfgs()
@@ -223,10 +223,11 @@ LINE_SEARCH_RESOLUTION = 1e-12
 
 
 def _residual_gradient(limit: Limit, grad):
+    # d g / d value of `Limit.residual`: 1/|u| for an upper limit, -1/|l| for a lower one.
     if limit.upper is not None:
-        return grad / limit.upper
+        return grad / abs(limit.upper)
     assert limit.lower is not None
-    return -grad / limit.lower
+    return -grad / abs(limit.lower)
 
 
 def design_result(
@@ -249,7 +250,7 @@ def design_result(
     params, lo, hi = problem[0], np.array(problem[1]), np.array(problem[2])
     _, _, g_smooth, _, exact, g_exact, _ = ev
     active = g_smooth > -tol  # the constraint as the solver enforced it (the smooth stand-in)
-    return ConstrainedDesign(
+    return DesignResult(
         params,
         lo + (hi - lo) * np.asarray(s),
         bounds,

@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._analysis.coefficients import load_sharing
-from .._core.status import DESIGN_STATUS
+from .._core.status import DESIGN_STATUS, status_name
 from .._dynamics.methods import AbstractMethod
 from .._dynamics.simulate import MethodName, solve_keywords
 from .._system.registry import replace_values
@@ -35,7 +35,7 @@ from .constrained import (
     start_of,
 )
 from .lagrangian import al_steps
-from .result import ConstrainedDesign
+from .result import DesignResult
 from .terms import Context, Limit, Term
 
 
@@ -46,7 +46,7 @@ class ParetoFront(eqx.Module):
     (points, variables), SI; `first`, `second` (points,), the two terms'
     exact values (their units); `epsilon` (points,), the bound put on the
     second term (NaN for the anchors); `status`, `messages` (per point, as
-    `ConstrainedDesign`); `designs`, every point's `ConstrainedDesign`;
+    `DesignResult`); `designs`, every point's `DesignResult`;
     `evaluations` (every solve's: all the anchors' starts, their restarts and the
     interior points), `rounds` (batched calls' rounds); `restarts`, the anchors
     solved again from the other anchor's design because it beat them in their own
@@ -59,9 +59,9 @@ class ParetoFront(eqx.Module):
     first: np.ndarray
     second: np.ndarray
     epsilon: np.ndarray
-    status: tuple[str, ...] = eqx.field(static=True)
+    status: tuple[DESIGN_STATUS, ...]
     messages: tuple[str, ...] = eqx.field(static=True)
-    designs: tuple[ConstrainedDesign, ...]
+    designs: tuple[DesignResult, ...]
     evaluations: int
     rounds: int
     restarts: int = 0
@@ -69,7 +69,7 @@ class ParetoFront(eqx.Module):
     @property
     def ok(self) -> np.ndarray:
         """True for the points whose solve converged."""
-        return np.array([s == DESIGN_STATUS.converged for s in self.status])
+        return np.array([bool(s == DESIGN_STATUS.converged) for s in self.status])
 
     @property
     def dominated(self) -> np.ndarray:
@@ -92,9 +92,7 @@ class ParetoFront(eqx.Module):
         rows = [f"{'':>3} {a:>24} {b:>24} {'epsilon':>12}  " + " ".join(f"{p:>18}" for p in self.params)]
         for i in range(self.values.shape[0]):
             vals = " ".join(f"{v:18.6g}" for v in self.values[i])
-            note = (
-                "" if self.status[i] == DESIGN_STATUS.converged else f"  {self.status[i]}: {self.messages[i]}"
-            )
+            note = "" if self.ok[i] else f"  {status_name(self.status[i])}: {self.messages[i]}"
             if self.dominated[i]:
                 note += "  dominated"
             rows.append(
@@ -244,16 +242,16 @@ def pareto(
     )
 
 
-def _beats(anchor: ConstrainedDesign, other_value: float, other: ConstrainedDesign) -> bool:
+def _beats(anchor: DesignResult, other_value: float, other: DesignResult) -> bool:
     # The other converged anchor's design is lower in this anchor's own term, beyond the
     # relative 1e-4 of `ParetoFront.dominated`.
-    if anchor.status != DESIGN_STATUS.converged or other.status != DESIGN_STATUS.converged:
+    if not (anchor.converged and other.converged):
         return False
     own = float(anchor.objective)
     return other_value < own - 1e-4 * abs(own)
 
 
-def _term_value(design: ConstrainedDesign, system, term: Term, kwargs: tuple) -> float:
+def _term_value(design: DesignResult, system, term: Term, kwargs: tuple) -> float:
     # A term's exact value at a design (one evaluation; a dynamic term solves the stage).
     s = replace_values(system, design.params, jnp.asarray(design.values))
     ls = load_sharing(s, **dict(kwargs)) if term.dynamic else None

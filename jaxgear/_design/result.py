@@ -1,13 +1,13 @@
-"""`ConstrainedDesign`: what a constrained design solve returns."""
+"""`DesignResult`: what `optimise` returns."""
 
 import equinox as eqx
 import numpy as np
 
-from .._core.status import DESIGN_STATUS
+from .._core.status import DESIGN_STATUS, status_name
 
 
-class ConstrainedDesign(eqx.Module):
-    """Result of `optimise(system, variables=..., objective=..., constraints=...)`.
+class DesignResult(eqx.Module):
+    """Result of `optimise` (and of each point of `pareto`).
 
     **Fields:** `params` (names); `values` (SI), the design; `bounds`
     ((lo, hi) per variable); `objective`, the objective term's exact value
@@ -19,14 +19,14 @@ class ConstrainedDesign(eqx.Module):
     unit of scaled slope); `active` (bool per constraint: $g_i > -$`tol` for the smooth
     stand-in the solver enforced, e.g. a stress's KS aggregate, which lies
     slightly above the exact peak);
-    `kkt` (the KKT residual); `tol`; `status`, a `jaxgear.DESIGN_STATUS`: `converged`,
-    `"infeasible"` (a constraint is still violated when the penalty grew past
+    `kkt` (the KKT residual); `tol`; `status`, a `jaxgear.DESIGN_STATUS` item: `converged`,
+    `infeasible` (a constraint is still violated when the penalty grew past
     1e6, or past `INFEASIBLE_PENALTY` = 1e3 at a stationary point of the
     violation — the projected gradient of $\\sum\\max(g_i, 0)^2$, normalised by
     its size, below `tol`; the least-violating design met is returned: least sum of
-    squared relative violations), `"max_iterations"` (the evaluation budget
-    spent), `"stalled"` (the line search failed in three outer iterations)
-    or `"solve_failed"`; `message`; `evaluations`
+    squared relative violations), `max_iterations` (the evaluation budget
+    spent), `stalled` (the line search failed in three outer iterations)
+    or `solve_failed`; `message`; `evaluations`
     (forward-mode evaluations of every term), `solves` (load-sharing solves
     in them: one per evaluation when a term is dynamic, plus `n_samples`
     per `RobustCoefficient`);
@@ -49,7 +49,7 @@ class ConstrainedDesign(eqx.Module):
     active: np.ndarray
     kkt: float
     tol: float
-    status: DESIGN_STATUS = eqx.field(static=True)
+    status: DESIGN_STATUS
     message: str = eqx.field(static=True)
     evaluations: int
     solves: int
@@ -57,9 +57,26 @@ class ConstrainedDesign(eqx.Module):
     choice: tuple = eqx.field(static=True, default=())
     candidates: tuple = ()
 
+    @property
+    def converged(self) -> bool:
+        """Whether `status` is `DESIGN_STATUS.converged`."""
+        return bool(self.status == DESIGN_STATUS.converged)
+
+    @property
+    def design(self) -> dict[str, float]:
+        """`{parameter: value}` (SI): the design as `jaxgear.replace` takes it."""
+        return {p: float(v) for p, v in zip(self.params, self.values)}
+
+    @property
+    def violation(self) -> float:
+        """The largest relative constraint violation, $\\max_i \\max(g_i, 0)$ (0 where every limit is met)."""
+        return float(np.max(np.maximum(self.residuals, 0.0), initial=0.0))
+
     def summary(self) -> str:
         """The design, the objective and every constraint with its multiplier, as text."""
-        rows = [f"status: {self.status} ({self.message}); KKT residual {self.kkt:.2e} (tol {self.tol:g})"]
+        rows = [
+            f"status: {status_name(self.status)} ({self.message}); KKT residual {self.kkt:.2e} (tol {self.tol:g})"
+        ]
         for p, v, (lo, hi) in zip(self.params, self.values, self.bounds):
             rows.append(f"  {p:<28} {v:.6g}   bounds [{lo:.6g}, {hi:.6g}]")
         rows.append(f"  objective: {self.objective_name} = {self.objective:.6g}")

@@ -65,13 +65,15 @@ class Term(eqx.Module):
     `value(system, ctx)` (SI units, `unit`); `smooth(system, ctx)`, its
     differentiable stand-in (default the value); `dynamic` says whether it
     needs the design's `LoadSharing` (`ctx.load_sharing`, else None);
-    `ctx.kwargs` holds the `load_sharing` keywords; `reads_ring_stress` says
+    `ctx.kwargs` holds the `load_sharing` keywords; `positive` says that the
+    quantity is > 0 for every design (a limit on it must be too); `reads_ring_stress` says
     whether it reads `jaxgear.ring_stress` (then `ctx.ring_stress`, when the
     evaluation solved it once for several such terms).
     """
 
     dynamic: ClassVar[bool] = False
     reads_ring_stress: ClassVar[bool] = False
+    positive: ClassVar[bool] = False
 
     @property
     def name(self) -> str:
@@ -113,6 +115,8 @@ class Coefficient(Term):
         if not (math.isfinite(self.temperature) and self.temperature >= 0):
             raise ValueError(f"temperature={self.temperature!r} is invalid: it must be finite and >= 0.")
 
+    positive: ClassVar[bool] = True
+
     @property
     def name(self):
         return f"{self.output} coefficient"
@@ -152,6 +156,8 @@ class RobustCoefficient(Term):
     output: str = eqx.field(static=True, default="internal")
     chunk_size: int = eqx.field(static=True, default=16)
 
+    positive: ClassVar[bool] = True
+
     @property
     def name(self):
         return f"p{100 * self.q:g} {self.output} coefficient"
@@ -175,6 +181,8 @@ class RobustCoefficient(Term):
 
 class SleeveMass(Term):
     """Mass of the sleeve wall (kg): $\\rho \\pi (R_o^2 - (R_o - t)^2) H$ (the flange not included)."""
+
+    positive: ClassVar[bool] = True
 
     @property
     def name(self):
@@ -200,6 +208,8 @@ class SleeveStress(Term):
 
     reads_ring_stress: ClassVar[bool] = True
 
+    positive: ClassVar[bool] = True
+
     @property
     def name(self):
         return "sleeve stress"
@@ -224,6 +234,8 @@ class RimStress(Term):
 
     reads_ring_stress: ClassVar[bool] = True
 
+    positive: ClassVar[bool] = True
+
     @property
     def name(self):
         return "rim stress"
@@ -246,6 +258,8 @@ class RimStress(Term):
 class RingDeflection(Term):
     """Deflection of the ring structure along the line of action under the nominal mesh force (m)."""
 
+    positive: ClassVar[bool] = True
+
     @property
     def name(self):
         return "ring deflection"
@@ -260,6 +274,8 @@ class RingDeflection(Term):
 
 class RingMeshStiffness(Term):
     """Cycle-mean ring–planet mesh stiffness mid-way between bolts (N/m)."""
+
+    positive: ClassVar[bool] = True
 
     @property
     def name(self):
@@ -337,8 +353,8 @@ class FrequencyMargin(Term):
 class Limit(eqx.Module):
     """A constraint on a term: `term` <= `upper` or `term` >= `lower` (the term's units).
 
-    Its relative form $g \\le 0$: $v/u - 1$ or $1 - v/l$ (both limits must be
-    non-zero; for a limit at 0 give a term with an offset).
+    Its relative form $g \\le 0$: $(v - u)/|u|$ or $(l - v)/|l|$ ($v/u - 1$ and $1 - v/l$
+    for positive limits; a limit must be non-zero, and > 0 on a `positive` term).
     """
 
     term: Term
@@ -354,8 +370,14 @@ class Limit(eqx.Module):
             )
         bound = self.upper if self.upper is not None else self.lower
         assert bound is not None
+        which = "upper" if self.upper is not None else "lower"
         if not (math.isfinite(bound) and bound != 0):
-            raise ValueError(f"limit={bound!r} is invalid: it must be finite and non-zero.")
+            raise ValueError(f"{which}={bound!r} is invalid: it must be finite and non-zero.")
+        if self.term.positive and not bound > 0:
+            raise ValueError(
+                f"{which}={bound!r} is invalid: the {self.term.name} is positive, so its limit must be > 0 "
+                f"({self.term.unit})."
+            )
 
     @property
     def name(self) -> str:
@@ -366,6 +388,6 @@ class Limit(eqx.Module):
     def residual(self, value):
         """$g$: <= 0 where the constraint holds."""
         if self.upper is not None:
-            return value / self.upper - 1.0
+            return (value - self.upper) / abs(self.upper) if self.upper < 0 else value / self.upper - 1.0
         assert self.lower is not None
-        return 1.0 - value / self.lower
+        return (self.lower - value) / abs(self.lower) if self.lower < 0 else 1.0 - value / self.lower

@@ -252,7 +252,8 @@ class MeshStiffness(eqx.Module):
     **Fields:** `phase` (n,) in [0, 1); `stiffness` (n,) in N/m;
     `pairs_in_contact` (n,), tooth pairs in contact; `contact_ratio`; `jump_phases` (2,), where pairs enter (0) and leave
     ($\\varepsilon - \\lfloor\\varepsilon\\rfloor$); `mean`, the exact cycle mean
-    (N/m); `mesh`, `"sun"` or `"ring"`; `bolt_angle` (rad); `rigid_ring`.
+    (N/m); `mesh`, `"sun"` or `"ring"`; `bolt_angle` (rad); `rigid_ring`, `rigid_rim`,
+    `rigid_sleeve`, the flags it was computed with.
     """
 
     phase: Array
@@ -264,6 +265,8 @@ class MeshStiffness(eqx.Module):
     bolt_angle: Scalar
     mesh: str = eqx.field(static=True)
     rigid_ring: bool = eqx.field(static=True)
+    rigid_rim: bool = eqx.field(static=True, default=False)
+    rigid_sleeve: bool = eqx.field(static=True, default=False)
 
     @property
     def minimum(self) -> Scalar:
@@ -275,7 +278,14 @@ class MeshStiffness(eqx.Module):
 
 
 def mesh_stiffness(
-    system: PlanetarySystem, mesh: MeshName, n: int = 400, bolt_angle=0.0, *, rigid_ring: bool = False
+    system: PlanetarySystem,
+    mesh: MeshName,
+    n: int = 400,
+    bolt_angle=0.0,
+    *,
+    rigid_ring: bool = False,
+    rigid_rim: bool = False,
+    rigid_sleeve: bool = False,
 ) -> MeshStiffness:
     """Time-varying mesh stiffness of the `"sun"` or `"ring"` mesh over one cycle.
 
@@ -285,23 +295,23 @@ def mesh_stiffness(
     - `mesh`.
     - `n` grid points in [0, 1) (static).
     - `bolt_angle` of the ring mesh point from a bolt (rad).
-    - `rigid_ring`.
+    - `rigid_ring`: ignore the ring's structural compliance; `rigid_rim`, `rigid_sleeve`:
+      only one part (as `mesh_stiffness_at` and `mean_mesh_stiffness`).
 
-    **Returns:** a `MeshStiffness` (compiled once per mesh, `n` and flag).
+    **Returns:** a `MeshStiffness` (compiled once per mesh, `n` and flags).
     """
     check_mesh_name(mesh)
     bolt_angle = jnp.asarray(bolt_angle, dtype=jnp.result_type(float))
     # The tooth pairs' table and the ring solve are their own compiled programs, shared
     # with every other caller.
-    k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, False, False)
+    k_fr = _structural_stiffness(system, mesh, bolt_angle, rigid_ring, rigid_rim, rigid_sleeve)
     table = pair_table_of(system, mesh)
-    return _mesh_stiffness(
-        system.gears, mesh, n, bolt_angle, table, k_fr, rigid_ring, system.quadrature_order
-    )
+    flags = (rigid_ring, rigid_rim, rigid_sleeve)
+    return _mesh_stiffness(system.gears, mesh, n, bolt_angle, table, k_fr, flags, system.quadrature_order)
 
 
 @program
-def _mesh_stiffness(gears, mesh, n, bolt_angle, table, k_fr, rigid_ring, order) -> MeshStiffness:
+def _mesh_stiffness(gears, mesh, n, bolt_angle, table, k_fr, flags, order) -> MeshStiffness:
     phase = jnp.arange(n) / n
     k = _in_series(table(phase), k_fr)
     geo = mesh_geometry(gears, mesh)
@@ -314,7 +324,9 @@ def _mesh_stiffness(gears, mesh, n, bolt_angle, table, k_fr, rigid_ring, order) 
         mean=table_mean(gears, mesh, table, k_fr, order),
         bolt_angle=jnp.asarray(bolt_angle, dtype=k.dtype),
         mesh=mesh,
-        rigid_ring=rigid_ring,
+        rigid_ring=flags[0],
+        rigid_rim=flags[1],
+        rigid_sleeve=flags[2],
     )
 
 

@@ -7,55 +7,56 @@ import numpy as np
 
 import jaxgear as jg
 from jaxgear import plots
+from jaxgear._core.status import status_name
 from jaxgear._io.overrides import parameter_value
 from jaxgear._system.ranges import sleeve_range
 
 from ._common import Output, SolveFailed, as_floats, mm_to_m, progress_line
 from ._studies import parse_tolerances
 
-SETTLE_STEPS = 5  # the iterates an optimum must have settled over
-
-
-def _settled(values: np.ndarray, objectives: np.ndarray, bounds: tuple[float, float]) -> tuple[bool, str]:
-    """Whether the last `SETTLE_STEPS` iterates have settled: the thickness within 1e-3 of the
-    range and the objective within 1e-6 relative; and the words for it."""
-    if values.size <= SETTLE_STEPS:
-        return False, f"only {values.size} steps"
-    span = bounds[1] - bounds[0]
-    moved = float(np.ptp(values[-SETTLE_STEPS - 1 :]))
-    change = float(np.ptp(objectives[-SETTLE_STEPS - 1 :]) / abs(objectives[-1]))
-    at_bound = min(values[-1] - bounds[0], bounds[1] - values[-1]) <= 1e-3 * span
-    if moved <= 1e-3 * span and change <= 1e-6:
-        where = ", at a bound of the range" if at_bound else ""
-        return True, f"settled over the last {SETTLE_STEPS} steps{where}"
-    return (
-        False,
-        f"t moved {moved * 1e3:.3g} mm and the objective {change:.1e} over the last {SETTLE_STEPS} steps",
-    )
-
 
 def optimise_report(system, out: Output, args) -> dict:
 
     lo, hi = sleeve_range(system) if args.bounds is None else (mm_to_m(b) for b in args.bounds)
     k_min = None
+    constraints = []
     if args.min_stiffness_at is not None:
-        k_min = float(jg.ring_mesh_stiffness(system, "sleeve_thickness", mm_to_m(args.min_stiffness_at)))
-    progress_line(f"optimise the sleeve thickness in [{lo * 1e3:g}, {hi * 1e3:g}] mm, {args.steps} steps")
+        k_min = float(
+            jg.ring_mesh_stiffness(jg.replace(system, sleeve_thickness=mm_to_m(args.min_stiffness_at)))
+        )
+        constraints.append(jg.Limit(jg.RingMeshStiffness(), lower=k_min))
+    if args.max_evaluations < 1:
+        raise ValueError(f"--max-evaluations {args.max_evaluations} is invalid: it must be >= 1")
+    progress_line(
+        f"optimise the sleeve thickness in [{lo * 1e3:g}, {hi * 1e3:g}] mm, at most {args.max_evaluations} evaluations"
+    )
     method = jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
-    res = jg.optimise(system, bounds=(lo, hi), min_stiffness=k_min, steps=args.steps, method=method)
-    assert isinstance(res, jg.DesignResult)  # the one-variable form
-    if not bool(res.status == jg.STATUS.successful):
-        raise SolveFailed(f"a solve in the optimisation failed: {jg.STATUS[res.status]}")
-    print("Sleeve design (optax Adam on a sigmoid-bounded thickness; objective: internal coefficient)")
-    converged, why = _settled(np.asarray(res.history_value), np.asarray(res.history_objective), (lo, hi))
+    res = jg.optimise(
+        system,
+        {"sleeve_thickness": (lo, hi)},
+        jg.Coefficient("internal"),
+        constraints,
+        max_evaluations=args.max_evaluations,
+        method=method,
+    )
+    if bool(res.status == jg.DESIGN_STATUS.solve_failed):
+        raise SolveFailed(f"a solve in the optimisation failed: {res.message}")
+    t = float(res.values[0])
+    stiffness = (
+        float(res.constraint_values[0])
+        if k_min is not None
+        else float(jg.ring_mesh_stiffness(jg.replace(system, sleeve_thickness=t)))
+    )
+    print("Sleeve design (augmented Lagrangian, optax L-BFGS inside; objective: internal coefficient)")
     name = (
         "optimum"
-        if converged
-        else f"best of {len(res.history_value)} steps, NOT converged ({why}; raise --steps):"
+        if res.converged
+        else f"best of {res.evaluations} evaluations, NOT converged ({res.message}; raise --max-evaluations):"
     )
+    at_bound = min(t - lo, hi - t) <= 1e-3 * (hi - lo)
     print(
-        f"{name} t = {res.value * 1e3:.3f} mm: internal {res.objective:.5f}, ring mesh {res.stiffness / 1e9:.4f}e9 N/m"
-        + (f" ({why})" if converged else "")
+        f"{name} t = {t * 1e3:.3f} mm: internal {res.objective:.5f}, ring mesh {stiffness / 1e9:.4f}e9 N/m"
+        + (f" ({res.message}{', at a bound of the range' if at_bound else ''})" if res.converged else "")
     )
     if k_min is not None:
         print(
@@ -65,19 +66,21 @@ def optimise_report(system, out: Output, args) -> dict:
         print("no stiffness limit: nothing but the bounds opposes a thinner sleeve")
     out.csv(
         "optimise_history.csv",
-        ["step", "sleeve_thickness_mm", "objective"],
-        zip(np.arange(len(res.history_value)), np.asarray(res.history_value) * 1e3, res.history_objective),
+        ["evaluation", "sleeve_thickness_mm", "objective", "largest_residual"],
+        zip(np.arange(res.history.shape[0]), res.history[:, 0] * 1e3, res.history[:, 1], res.history[:, 2]),
     )
     return {
-        "converged": converged,
-        "convergence": why,
-        "sleeve_thickness_mm": res.value * 1e3,
+        "converged": res.converged,
+        "status": status_name(res.status),
+        "convergence": res.message,
+        "sleeve_thickness_mm": t * 1e3,
         "internal": res.objective,
-        "ring_mesh_stiffness_N_per_m": res.stiffness,
-        "min_stiffness_N_per_m": None if k_min is None else k_min,
+        "ring_mesh_stiffness_N_per_m": stiffness,
+        "min_stiffness_N_per_m": k_min,
         "violation": res.violation,
-        "history_sleeve_thickness_mm": (np.asarray(res.history_value) * 1e3).tolist(),
-        "history_objective": as_floats(res.history_objective),
+        "evaluations": int(res.evaluations),
+        "history_sleeve_thickness_mm": as_floats(res.history[:, 0] * 1e3),
+        "history_objective": as_floats(res.history[:, 1]),
     }
 
 
@@ -136,14 +139,16 @@ def design_problem(system, args):
                 raise ValueError(f"{flag} {value:g} is invalid: it must be a positive number")
             constraints.append(jg.Limit(term, upper=value * scale))
     if args.min_stiffness_at is not None:
-        k_min = float(jg.ring_mesh_stiffness(system, "sleeve_thickness", mm_to_m(args.min_stiffness_at)))
+        k_min = float(
+            jg.ring_mesh_stiffness(jg.replace(system, sleeve_thickness=mm_to_m(args.min_stiffness_at)))
+        )
         constraints.append(jg.Limit(jg.RingMeshStiffness(), lower=k_min))
     return objective, constraints
 
 
 def design_summary(design) -> dict:
     return {
-        "status": design.status,
+        "status": status_name(design.status),
         "message": design.message,
         "values_SI": dict(zip(design.params, as_floats(design.values))),
         "bounds_SI": {p: list(b) for p, b in zip(design.params, design.bounds)},
@@ -193,14 +198,13 @@ def design_report(system, out: Output, args) -> dict:
         max_evaluations=evaluations,
         method=method,
     )
-    assert isinstance(design, jg.ConstrainedDesign)
     print(f"Constrained design (augmented Lagrangian, optax L-BFGS inside; objective: {objective.name})")
     print(design.summary())
     params = list(design.params)
     out.csv("design_history.csv", [*params, "objective", "largest_residual"], design.history)
     result = design_summary(design)
-    if design.status != jg.DESIGN_STATUS.converged:
-        raise SolveFailed(f"the design did not converge: {design.status} ({design.message})")
+    if not design.converged:
+        raise SolveFailed(f"the design did not converge: {status_name(design.status)} ({design.message})")
     if args.front is not None:
         progress_line(f"design: the front of {objective.name} against the sleeve mass, {args.front} points")
         front = jg.pareto(
@@ -219,7 +223,7 @@ def design_report(system, out: Output, args) -> dict:
             "pareto_front.csv",
             [*params, objective.name.replace(" ", "_"), "sleeve_mass_kg", "epsilon_kg", "converged"],
             [
-                [*map(float, v), float(a), float(b), float(e), float(s == jg.DESIGN_STATUS.converged)]
+                [*map(float, v), float(a), float(b), float(e), float(bool(s == jg.DESIGN_STATUS.converged))]
                 for v, a, b, e, s in zip(front.values, front.first, front.second, front.epsilon, front.status)
             ],
         )
@@ -230,7 +234,7 @@ def design_report(system, out: Output, args) -> dict:
             "second_kg": as_floats(front.second),
             "epsilon_kg": as_floats(front.epsilon),
             "values_SI": [as_floats(v) for v in front.values],
-            "status": list(front.status),
+            "status": [status_name(st) for st in front.status],
             "evaluations": int(front.evaluations),
         }
     return result

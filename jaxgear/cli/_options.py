@@ -21,7 +21,7 @@ COMMANDS = {
     "campbell": "natural frequencies (Hz) against input speed (rpm) with the mesh-harmonic and bolt-passing "
     "lines and their crossings",
     "speed": "coefficients and dynamic factors against input speed (--rpm MIN MAX, --points), resonances flagged",
-    "optimise": "optax design of the sleeve thickness within --bounds MIN MAX (mm): the smallest internal "
+    "optimise": "design of the sleeve thickness within --bounds MIN MAX (mm): the smallest internal "
     "coefficient, optionally keeping the ring-mesh stiffness of a --min-stiffness-at T (mm) sleeve",
     "tolerance": "Monte Carlo load sharing over manufacturing tolerances (--tolerance FIELD_um=uniform:W, "
     "--samples N, --seed S): mean, std, p95, p99, max of both coefficients",
@@ -54,7 +54,7 @@ TAKES: dict[str, tuple[str, ...]] = {
     "sweep": ("--points", *SOLVER),
     "campbell": ("--rpm", "--points", "--harmonics"),
     "speed": ("--rpm", "--points", "--harmonics"),
-    "optimise": ("--bounds", "--min-stiffness-at", "--steps", *SOLVER),
+    "optimise": ("--bounds", "--min-stiffness-at", "--max-evaluations", *SOLVER),
     "tolerance": ("--tolerance", "--samples", "--seed", *SOLVER),
     "design": (
         "--vary",
@@ -187,9 +187,6 @@ def option_parser(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
             metavar="T",
             help="optimise, design: keep the ring-mesh stiffness at least that of a T mm sleeve (default: no limit)",
         )
-    flag = "--steps"
-    if flag in flags:
-        common.add_argument("--steps", type=int, default=d(25), help="optimiser steps (optimise)")
     flag = "--tolerance"
     if flag in flags:
         common.add_argument(
@@ -285,7 +282,10 @@ def option_parser(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
     flag = "--max-evaluations"
     if flag in flags:
         common.add_argument(
-            "--max-evaluations", type=int, default=d(120), help="design: evaluations allowed per solve"
+            "--max-evaluations",
+            type=int,
+            default=d(120),
+            help="optimise, design: evaluations allowed per solve (each one load-sharing solve with its derivative)",
         )
     flag = "--seed"
     if flag in flags:
