@@ -217,10 +217,6 @@ def _corpus():
             good.replace("mass_kg = 9.503", "mass_kg = 9.503\ninertia_kg_m2 = 0.056"),
             "[sun] inertia_kg_m2 is invalid: rotational_mass_kg is given too",
         ),
-        "neither_inertia_nor_rotational_mass": (
-            good.replace("rotational_mass_kg = 7.170395450300239\n", ""),
-            "[planet] rotational_mass_kg is missing: it is required (or inertia_kg_m2)",
-        ),
         "array_for_scalar": (
             good.replace("module_mm = 3.5", "module_mm = [3.5]", 1),
             "[sun] module_mm = [3.5] is invalid: it must be a number, not an array",
@@ -333,3 +329,96 @@ def test_a_file_not_named_toml_is_refused_with_the_reason(tmp_path, name):
     path.write_text(jg.design_to_toml(jg.paper_system()))  # TOML inside: the name decides
     with pytest.raises(jg.DesignFileError, match=r"is invalid for a design file: jaxgear reads TOML"):
         jg.load_design(path)
+
+
+MINIMAL = """
+[stage]
+n_planets = 4
+
+[sun]
+n_teeth = 21
+module_mm = 4
+pressure_angle_deg = 20
+face_width_mm = 60
+
+[planet]
+n_teeth = 31
+module_mm = 4
+pressure_angle_deg = 20
+face_width_mm = 60
+
+[ring]
+n_teeth = 83
+module_mm = 4
+pressure_angle_deg = 20
+face_width_mm = 60
+rim_outer_radius_mm = 190
+addendum_coefficient = 0.8
+
+[ring_structure]
+sleeve_thickness_mm = 8
+sleeve_height_mm = 60
+n_bolts = 24
+
+[operating]
+input_speed_rpm = 1500
+input_torque_Nm = 1000
+"""
+
+
+def test_a_minimal_file_derives_masses_and_inertias_from_the_geometry(tmp_path):
+    # A four-planet stage from its gear data alone: the masses and inertias are the blanks'
+    # closed forms (jaxgear/_io/derived.py), the bores half the root radii, the supports,
+    # bearings, damping and material the stated defaults; every filled-in key is reported.
+    from jaxgear._io.derived import DEFAULTS
+
+    path = tmp_path / "four.toml"
+    path.write_text(MINIMAL)
+    system, filled = read.read_design(path)
+    g, d, rho = system.gears, system.dynamics, 7850.0
+    b, m = 60e-3, 4e-3
+    r_s, r_p, r_r, r_o = 21 * m / 2, 31 * m / 2, 83 * m / 2, 190e-3
+    bore_s, bore_p = 0.5 * (r_s - 1.25 * m), 0.5 * (r_p - 1.25 * m)
+    assert float(g.sun.rim_radius) == pytest.approx(bore_s, rel=1e-15)
+    assert float(g.planet.rim_radius) == pytest.approx(bore_p, rel=1e-15)
+    expected = {}
+    for name, r_in, r_out, r_b in (
+        ("sun", bore_s, r_s, g.sun.base_radius),
+        ("planet", bore_p, r_p, g.planet.base_radius),
+        ("ring", r_r, r_o, g.ring.base_radius),
+    ):
+        mass = rho * math.pi * (r_out**2 - r_in**2) * b
+        expected[name] = (mass, mass * (r_out**2 + r_in**2) / 2 / float(r_b) ** 2)
+    for name, member in (("sun", d.sun), ("planet", d.planet), ("ring", d.ring)):
+        assert float(member.mass) == pytest.approx(expected[name][0], rel=1e-12), name
+        assert float(member.rotational_mass) == pytest.approx(expected[name][1], rel=1e-12), name
+    # The carrier, with no geometry in the file: the planets' mass at the centre distance.
+    assert float(d.carrier.mass) == pytest.approx(4 * expected["planet"][0], rel=1e-12)
+    assert float(d.carrier.rotational_mass) == float(d.carrier.mass)
+    assert float(d.planet.bearing_stiffness) == DEFAULTS[("planet", "bearing_stiffness")]
+    assert float(d.mesh_damping_ratio) == DEFAULTS[("stage", "mesh_damping_ratio")]
+    assert float(system.material.youngs_modulus) == 206e9
+    assert float(np.max(np.abs(system.errors.pin_tangential))) == 0.0
+    # Reported: every derived key (in its unit) and every stated default taken, nothing else.
+    assert filled["[sun] bore_radius_mm"] == pytest.approx(bore_s * 1e3, rel=1e-15)
+    assert filled["[ring] mass_kg"] == pytest.approx(expected["ring"][0], rel=1e-12)
+    assert filled["[material] youngs_modulus_GPa"] == 206.0
+    assert len(filled) == 10 + len(DEFAULTS)
+    # A value given is used and not reported; a full file fills in nothing.
+    path.write_text(MINIMAL.replace("face_width_mm = 60\n", "face_width_mm = 60\nmass_kg = 3.0\n", 1))
+    given, filled = read.read_design(path)
+    assert float(given.dynamics.sun.mass) == 3.0 and "[sun] mass_kg" not in filled
+    assert read.read_design(EXAMPLES / "paper.toml")[1] == {}
+    # The filled-in stage written and read back is the same stage, bit for bit.
+    jg.save_design(system, tmp_path / "full.toml")
+    assert_same_leaves(jg.load_design(tmp_path / "full.toml"), system)
+
+
+def test_the_command_line_reports_what_a_minimal_file_left_out(tmp_path, capsys):
+    path = tmp_path / "four.toml"
+    path.write_text(MINIMAL)
+    assert cli.main(["modes", "--design", str(path), "--json", "--out", str(tmp_path / "out")]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["filled_in"]["[planet] bearing_stiffness_N_per_m"] == 4.5e7
+    assert result["filled_in"]["[carrier] mass_kg"] > 0
+    assert len(result["modes"]["frequencies_Hz"]) == 3 * (3 + 4) - 1  # the ring's rotation held

@@ -12,11 +12,15 @@ from .._system.errors import ErrorModel
 from .._system.lumped_stage import LumpedStage
 from .._system.members import CentralMember, OperatingPoint, PlanetMember, StageDynamics
 from .._system.system import PlanetarySystem
+from .derived import DEFAULTS
 from .units import UNITS
 
 #: The design-file format this module reads and writes.
 FORMAT = 1
 REQUIRED = object()
+#: The default of a key that a planetary file may leave out, filled in from the rest
+#: (`jaxgear/_io/derived.py`: masses and inertias from the geometry, bore radii).
+DERIVED = object()
 
 
 class DesignFileError(ValueError):
@@ -31,7 +35,7 @@ class Key(NamedTuple):
     object's constructor argument; `quantity`, a key of `UNITS`, `"one"`
     (dimensionless float), `"int"`, `"bool"` or `"str"`; `rule`, the
     field's `Rule` (None for non-floats); `default` (`REQUIRED` if the key
-    must be given); `array`: an array is allowed (per-planet and
+    must be given, `DERIVED` if it is filled in from the others); `array`: an array is allowed (per-planet and
     per-harmonic error tables); `description`. A float key's quantity, rule,
     default and description are its field's declaration
     (`jaxgear/_core/schema.py`), read by `_f`.
@@ -102,12 +106,19 @@ def _f(name, target, attr=None, description=None, default: Any = dataclasses.MIS
 
 def _gear_keys(member: str, rim_key: str, rim_description: str) -> tuple[Key, ...]:
     g = f"{member}_gear"
+    bore = rim_key == "bore_radius"  # the sun's and planet's: half the root radius if left out
     return (
         _k("n_teeth", g, "int", description="number of teeth"),
         _f("module", g),
         _f("pressure_angle", g),
         _f("face_width", g),
-        _f(rim_key, g, attr="rim_radius", description=rim_description),
+        _f(
+            rim_key,
+            g,
+            attr="rim_radius",
+            description=rim_description,
+            **({"default": DERIVED} if bore else {}),
+        ),
         _f("addendum_coefficient", g),
         _f("dedendum_coefficient", g),
         _f("profile_shift", g),
@@ -116,14 +127,21 @@ def _gear_keys(member: str, rim_key: str, rim_description: str) -> tuple[Key, ..
 
 
 def _central_keys(member: str, inertia: bool = True) -> tuple[Key, ...]:
+    # inertia: a planetary design's member (its mass derived and its supports at the stated
+    # defaults when left out); a lumped design's must be given.
     m = f"{member}_member"
     radius = "centre distance" if member == "carrier" else "base radius"
     return (
-        _f("mass", m),
+        _f("mass", m, **({"default": DERIVED} if inertia else {})),
         *_rotational_keys(m, radius, inertia),
-        _f("support_stiffness", m),
-        _f("torsional_stiffness", m),
+        _f("support_stiffness", m, **_stated(member, "support_stiffness", inertia)),
+        _f("torsional_stiffness", m, **_stated(member, "torsional_stiffness", inertia)),
     )
+
+
+def _stated(section: str, name: str, planetary: bool = True) -> dict:
+    # The keyword giving a planetary key its stated default (`derived.DEFAULTS`).
+    return {"default": DEFAULTS[(section, name)]} if planetary else {}
 
 
 def _rotational_keys(target: str, radius: str, inertia: bool) -> tuple[Key, ...]:
@@ -152,9 +170,9 @@ def _rotational_keys(target: str, radius: str, inertia: bool) -> tuple[Key, ...]
 
 def _planet_member(inertia: bool = True) -> tuple[Key, ...]:
     return (
-        _f("mass", "planet_member", description="mass"),
+        _f("mass", "planet_member", description="mass", **({"default": DERIVED} if inertia else {})),
         *_rotational_keys("planet_member", "base radius", inertia),
-        _f("bearing_stiffness", "planet_member"),
+        _f("bearing_stiffness", "planet_member", **_stated("planet", "bearing_stiffness", inertia)),
     )
 
 
@@ -162,6 +180,10 @@ _RING_HELD = _k(
     "rotation_held", "dynamics", "bool", default=True, attr="ring_rotation_held", description="ring bolted"
 )
 _DAMPING = (_f("mesh_damping_ratio", "dynamics"), _f("support_damping_ratio", "dynamics"))
+_STATED_DAMPING = (
+    _f("mesh_damping_ratio", "dynamics", **_stated("stage", "mesh_damping_ratio")),
+    _f("support_damping_ratio", "dynamics", **_stated("stage", "support_damping_ratio")),
+)
 
 
 def _error_keys() -> tuple[Key, ...]:
@@ -170,10 +192,8 @@ def _error_keys() -> tuple[Key, ...]:
     specs = field_specs(ErrorModel)
     names = [n for n in specs if not n.endswith("_phase")]
     names = [m for n in names for m in (n, f"{n}_phase") if m in specs]
-    return tuple(
-        _f(name, "errors", default=None if specs[name].shape == "pins" else dataclasses.MISSING)
-        for name in names
-    )
+    # Every other error defaults to 0 (an ideal stage: a minimal file runs without them).
+    return tuple(_f(name, "errors", default=None if specs[name].shape == "pins" else 0.0) for name in names)
 
 
 _DESIGN = (
@@ -214,11 +234,11 @@ PLANETARY_SECTIONS: dict[str, tuple[Key, ...]] = {
             attr="ring_root",
             description='"structure" (the ring\'s structure model carries its rim) or "rim" (the ring tooth\'s root on its rim held at its outer radius; rigid ring only)',
         ),
-        *_DAMPING,
+        *_STATED_DAMPING,
     ),
     "material": (
-        _f("youngs_modulus", "material"),
-        _f("poisson_ratio", "material"),
+        _f("youngs_modulus", "material", **_stated("material", "youngs_modulus")),
+        _f("poisson_ratio", "material", **_stated("material", "poisson_ratio")),
         _f("density", "material"),
     ),
     "sun": (*_gear_keys("sun", "bore_radius", "bore radius"), *_central_keys("sun")),

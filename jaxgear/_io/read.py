@@ -22,10 +22,11 @@ from .._system.errors import ErrorModel
 from .._system.lumped_stage import LumpedStage
 from .._system.members import CentralMember, OperatingPoint, PlanetMember, StageDynamics
 from .._system.system import PlanetarySystem
-from .keys import FORMAT, KINDS, REQUIRED, DesignFileError, Key, parse_key
+from .derived import DEFAULTS, derive_bores, derive_masses
+from .keys import DERIVED, FORMAT, KINDS, REQUIRED, DesignFileError, Key, parse_key
 from .overrides import apply_overrides
 from .units import UNITS, decimal_tree
-from .write import design_document
+from .write import design_document, write_number
 
 
 def _check_rule(key: Key, value, fail) -> None:
@@ -120,7 +121,7 @@ def design_values(document: Mapping, path: str = "<design>") -> tuple[str, dict[
                     raise DesignFileError(
                         f"{_where(path, section, key.file_key())} is missing: it is required ({key.description})"
                     )
-                if key.default is not None:
+                if key.default is not None and key.default is not DERIVED:
                     values.setdefault(key.target, {})[key.attr] = key.default
     version = values["design"]["format"]
     if version != FORMAT:
@@ -150,7 +151,8 @@ def _ring_model(v: dict[str, dict[str, Any]], path: str) -> AbstractRingModel:
         raise DesignFileError(f"{path}: [ring_structure]: {e}") from None
 
 
-def _build(kind: str, v: dict[str, dict[str, Any]], path: str):
+def _build(kind: str, v: dict[str, dict[str, Any]], path: str, derived: dict[str, float]):
+    # `derived` receives every value filled in from the others (`derived.py`), by file key (SI).
     def make(cls, target, where, **extra):
         try:
             return cls(**v.get(target, {}), **extra)
@@ -159,6 +161,7 @@ def _build(kind: str, v: dict[str, dict[str, Any]], path: str):
 
     gears = None
     if kind == "planetary":
+        derive_bores(v, derived)
         gears = make(
             PlanetaryGears,
             "gears",
@@ -182,10 +185,8 @@ def _build(kind: str, v: dict[str, dict[str, Any]], path: str):
                 )
             if inertia is not None:
                 values["rotational_mass"] = inertia / float(radius) ** 2
-            elif "rotational_mass" not in values:
-                raise DesignFileError(
-                    f"{path}: [{name}] rotational_mass_kg is missing: it is required (or inertia_kg_m2)"
-                )
+        density = float(v["material"]["density"])
+        derive_masses(v, gears, density, derived)
 
     def member(cls, name):
         return make(cls, f"{name}_member", f"[{name}]")
@@ -233,8 +234,27 @@ def parse_design(text: str, path: str = "<design>") -> dict:
 
 def design_from_document(document: Mapping, path: str = "<design>") -> PlanetarySystem | LumpedStage:
     """Build the system of a parsed design document (`parse_design`); `DesignFileError` names the key."""
+    return design_and_derived(document, path)[0]
+
+
+def design_and_derived(
+    document: Mapping, path: str = "<design>"
+) -> tuple[PlanetarySystem | LumpedStage, dict[str, float]]:
+    """`design_from_document`, and what a file left out was filled in with: the values derived
+    from the others and the stated defaults taken (`derived.py`), `{"[section] key_unit":
+    value in that unit}`; empty for a file that gives them all."""
     kind, values = design_values(document, path)
-    return _build(kind, values, path)
+    derived: dict[str, float] = {}
+    system = _build(kind, values, path, derived)
+    if kind == "planetary":  # and the stated defaults taken (`derived.DEFAULTS`)
+        sections = KINDS[kind]
+        for section, name in DEFAULTS:
+            key = next(k for k in sections[section] if k.name == name)
+            table = document.get(section, {})
+            if not any(parse_key(file_key, (key,))[0] is not None for file_key in table):
+                ((file_key, value),) = write_number(key, np.asarray(key.default, dtype=float)).items()
+                derived[f"[{section}] {file_key}"] = float(value)
+    return system, derived
 
 
 def load_design(path, overrides: Mapping[str, str] | None = None) -> PlanetarySystem | LumpedStage:
@@ -254,6 +274,13 @@ def load_design(path, overrides: Mapping[str, str] | None = None) -> PlanetarySy
     the quantity does not take, a wrong type, a value that breaks a rule or
     the system's construction checks, text that is not TOML, a file not named `.toml`.
     """
+    return read_design(path, overrides)[0]
+
+
+def read_design(
+    path, overrides: Mapping[str, str] | None = None
+) -> tuple[PlanetarySystem | LumpedStage, dict[str, float]]:
+    """`load_design`, and the values it filled in from the others (`design_and_derived`)."""
     path = pathlib.Path(path)
     if path.suffix.lower() != ".toml":
         raise DesignFileError(
@@ -270,7 +297,7 @@ def load_design(path, overrides: Mapping[str, str] | None = None) -> PlanetarySy
     document = parse_design(text, str(path))
     if overrides:
         document = apply_overrides(document, overrides)
-    return design_from_document(document, str(path))
+    return design_and_derived(document, str(path))
 
 
 def override_design(

@@ -4,7 +4,7 @@ import numpy as np
 import tomli_w
 
 from .._system.registry import PARAMETERS
-from .keys import KINDS, PLANETARY_SECTIONS, REQUIRED, parse_key
+from .keys import DERIVED, KINDS, PLANETARY_SECTIONS, REQUIRED, parse_key
 from .units import UNITS
 from .write import design_document, write_number
 
@@ -14,7 +14,8 @@ def keys_table() -> list[tuple[str, str, str, str, str, str, str]]:
 
     **Returns:** rows `(kind, section, key, units, default, rule, description)`:
     the key as written, the units it takes (the first is the one written), the
-    default in the written unit (`required` if none), the rule a value must
+    default in the written unit (`required` if none, `derived` if filled in from the
+    geometry: `jaxgear/_io/derived.py`), the rule a value must
     meet and the one-line description, all from the fields' declarations.
     """
     rows = []
@@ -24,9 +25,12 @@ def keys_table() -> list[tuple[str, str, str, str, str, str, str]]:
                 units = ", ".join(UNITS[key.quantity]) if key.quantity in UNITS else key.quantity
                 if key.default is REQUIRED:
                     default = "required"
+                elif key.default is DERIVED:
+                    default = "derived"
                 elif key.default is None:
                     default = {"errors": "zeros", "ring_model": "the model's"}.get(
-                        key.target, "one of the two"
+                        key.target,
+                        "one of the two, or derived if neither" if kind == "planetary" else "one of the two",
                     )
                 elif key.rule is not None:
                     default = str(next(iter(write_number(key, np.asarray(key.default, float)).values())))
@@ -66,7 +70,13 @@ def design_template(system, name: str = "", source: str = "") -> str:
                 kind_of = {"one": "dimensionless"}.get(key.quantity, key.quantity)
                 facts = [f"units: {units}" if key.quantity in UNITS else kind_of]
                 facts += [f"rule: {rule}"] if rule else []
-                facts += ["required" if default == "required" else f"default {default}"]
+                facts += [
+                    "required"
+                    if default == "required"
+                    else "derived from the geometry if left out"
+                    if default == "derived"
+                    else f"default {default}"
+                ]
                 out.append(f"# {text} ({'; '.join(facts)})")
             out.append(tomli_w.dumps({file_key: value}).rstrip("\n"))
         out.append("")

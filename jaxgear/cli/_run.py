@@ -11,6 +11,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser as a package
     import tomli as tomllib  # type: ignore[no-redef]
 
 import jaxgear as jg
+from jaxgear._io.read import read_design
 from jaxgear._io.tables import design_template
 
 from ._common import Output, SolveFailed, setup
@@ -23,7 +24,9 @@ from ._stiffness import stiffness_report
 from ._studies import sensitivity_report, sweep_report, tolerance_report
 
 
-def build_system(args):
+def build_design(args):
+    """The design (a file's, else the paper's stage; --set and --sleeve-thickness applied) and the
+    values the file left out that were filled in from the others (`jaxgear/_io/derived.py`)."""
     overrides = {}
     for item in args.set:
         key, sep, value = item.partition("=")
@@ -36,14 +39,19 @@ def build_system(args):
         overrides["ring_structure.model"] = json.dumps(args.ring_model)
     design = args.file if args.command == "run" else args.design
     if design is not None:
-        return jg.load_design(design, overrides)
-    return jg.override_design(jg.paper_system(), overrides)
+        return read_design(design, overrides)
+    return jg.override_design(jg.paper_system(), overrides), {}
 
 
 def run_command(args, out: Output) -> dict:
-    system = build_system(args)
+    system, derived = build_design(args)
     command = args.command
     result: dict = {"command": command}
+    if derived:
+        result["filled_in"] = derived
+        print("Left out of the design file, filled in (docs/design_files.md says how):")
+        for key, value in derived.items():
+            print(f"  {key:<40} {value:.6g}")
     lumped = isinstance(system, jg.LumpedStage)
     result["inputs"] = json.loads(json.dumps(design_inputs(system), default=float))
     if lumped and command not in ("run", "modes"):
@@ -120,7 +128,7 @@ def init_command(args) -> int:
             raise ValueError(
                 f"init: {path} exists: it is never overwritten (give another FILE, or remove it)"
             )
-        system = build_system(args)
+        system = build_design(args)[0]
         path.write_text(design_template(system, name=path.stem, source="jaxgear init"))
     except ValueError as e:
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
