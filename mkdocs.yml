@@ -58,3 +58,5 @@ plugins:
             show_signature_annotations: false
 exclude_docs: |
   generate_tables.py
+  make_figures.py
+  make_notebooks.py

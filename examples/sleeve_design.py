@@ -64,7 +64,7 @@ def main():
         "objective": objective.name,
         "stress_limit_Pa": STRESS_LIMIT,
         "optimum": {
-            "status": best.status,
+            "status": jg.status_name(best.status),
             "message": best.message,
             "values": dict(zip(best.params, best.values.tolist())),
             "objective": best.objective,
@@ -73,7 +73,7 @@ def main():
             "multipliers": dict(zip(best.constraints, best.multipliers.tolist())),
             "evaluations": best.evaluations,
             "other_starts": [
-                {"values": c.values.tolist(), "objective": c.objective, "status": c.status}
+                {"values": c.values.tolist(), "objective": c.objective, "status": jg.status_name(c.status)}
                 for c in best.candidates
             ],
         },
@@ -82,7 +82,7 @@ def main():
             "sleeve_mass_kg": front.second.tolist(),
             "values": front.values.tolist(),
             "epsilon_kg": front.epsilon.tolist(),
-            "status": list(front.status),
+            "status": [jg.status_name(st) for st in front.status],
             "dominated": front.dominated.tolist(),
             "evaluations": front.evaluations,
             "rounds": front.rounds,

@@ -32,6 +32,7 @@ from ._core.cache import enable_compilation_cache as enable_compilation_cache
 from ._core.program import compiler_options as compiler_options
 from ._core.status import DESIGN_STATUS as DESIGN_STATUS
 from ._core.status import STATUS as STATUS
+from ._core.status import status_name as status_name
 from ._design.calibrate import Calibration as Calibration
 from ._design.calibrate import calibrate as calibrate
 from ._design.constrained import optimise as optimise
@@ -227,6 +228,7 @@ __all__ = [
     "simulate",
     "Simulation",
     "sleeve_study",
+    "status_name",
     "SleeveMass",
     "SleeveStress",
     "SleeveStudy",

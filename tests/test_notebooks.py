@@ -29,6 +29,20 @@ def test_a_raising_cell_fails_the_run(tmp_path):
         _execute(nb, tmp_path)
 
 
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_stored_notebooks_hold_their_outputs(path):
+    # What a reader sees before running anything (GitHub, Jupyter, the docs site): every code
+    # cell executed once, in order, top to bottom (docs/make_notebooks.py), no error output,
+    # and the notebook prints or draws something.
+    nb = nbformat.read(path, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert [c.execution_count for c in code] == list(range(1, len(code) + 1)), path.name
+    outputs = [o for c in code for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"], path.name
+    assert any(o.output_type == "stream" for o in outputs), path.name
+    assert any("image/png" in o.get("data", {}) for o in outputs), path.name
+
+
 # Notebooks take most of a minute or more on two cores: they run in the slow suite.
 PARAMS = [pytest.param(p, id=p.name, marks=[pytest.mark.slow]) for p in NOTEBOOKS]
 

@@ -74,9 +74,8 @@ class DesignResult(eqx.Module):
 
     def summary(self) -> str:
         """The design, the objective and every constraint with its multiplier, as text."""
-        rows = [
-            f"status: {status_name(self.status)} ({self.message}); KKT residual {self.kkt:.2e} (tol {self.tol:g})"
-        ]
+        kkt = "" if "KKT residual" in self.message else f"; KKT residual {self.kkt:.2e} (tol {self.tol:g})"
+        rows = [f"status: {status_name(self.status)} ({self.message}){kkt}"]
         for p, v, (lo, hi) in zip(self.params, self.values, self.bounds):
             rows.append(f"  {p:<28} {v:.6g}   bounds [{lo:.6g}, {hi:.6g}]")
         rows.append(f"  objective: {self.objective_name} = {self.objective:.6g}")

@@ -7,7 +7,6 @@ import numpy as np
 
 import jaxgear as jg
 from jaxgear import plots
-from jaxgear._core.status import status_name
 from jaxgear._io.overrides import parameter_value
 from jaxgear._system.ranges import sleeve_range
 
@@ -71,7 +70,7 @@ def optimise_report(system, out: Output, args) -> dict:
     )
     return {
         "converged": res.converged,
-        "status": status_name(res.status),
+        "status": jg.status_name(res.status),
         "convergence": res.message,
         "sleeve_thickness_mm": t * 1e3,
         "internal": res.objective,
@@ -148,7 +147,7 @@ def design_problem(system, args):
 
 def design_summary(design) -> dict:
     return {
-        "status": status_name(design.status),
+        "status": jg.status_name(design.status),
         "message": design.message,
         "values_SI": dict(zip(design.params, as_floats(design.values))),
         "bounds_SI": {p: list(b) for p, b in zip(design.params, design.bounds)},
@@ -204,7 +203,7 @@ def design_report(system, out: Output, args) -> dict:
     out.csv("design_history.csv", [*params, "objective", "largest_residual"], design.history)
     result = design_summary(design)
     if not design.converged:
-        raise SolveFailed(f"the design did not converge: {status_name(design.status)} ({design.message})")
+        raise SolveFailed(f"the design did not converge: {jg.status_name(design.status)} ({design.message})")
     if args.front is not None:
         progress_line(f"design: the front of {objective.name} against the sleeve mass, {args.front} points")
         front = jg.pareto(
@@ -234,7 +233,7 @@ def design_report(system, out: Output, args) -> dict:
             "second_kg": as_floats(front.second),
             "epsilon_kg": as_floats(front.epsilon),
             "values_SI": [as_floats(v) for v in front.values],
-            "status": [status_name(st) for st in front.status],
+            "status": [jg.status_name(st) for st in front.status],
             "evaluations": int(front.evaluations),
         }
     return result
