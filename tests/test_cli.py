@@ -221,7 +221,7 @@ def test_init_writes_a_commented_design_file_that_reads_back_bit_for_bit(tmp_pat
     for i, line in enumerate(lines):
         if "=" in line and not line.startswith("#"):
             assert lines[i - 1].startswith("# "), line
-            assert "default" in lines[i - 1] or "required" in lines[i - 1], lines[i - 1]
+            assert any(w in lines[i - 1] for w in ("default", "required", "derived")), lines[i - 1]
     expected = jg.paper_system(sleeve_thickness=9e-3)
     got = jg.load_design(path)
     for a, b in zip(jax.tree_util.tree_leaves(got), jax.tree_util.tree_leaves(expected), strict=True):

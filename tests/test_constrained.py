@@ -15,9 +15,9 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import plots
-from jaxgear._core.status import status_name
 from jaxgear._design.constrained import _value_and_jacobian, problem_of
 from jaxgear._design.terms import Context
+from jaxgear._dynamics.simulate import solve_options
 
 from helpers import paper_ring_system, rejects
 
@@ -27,7 +27,7 @@ VARIABLES = {"sleeve_thickness": T_BOUNDS, "sleeve_height": H_BOUNDS}
 
 def _values(system, terms, params, x):
     s = jg.replace(system, **dict(zip(params, x)))
-    return np.array([float(t.value(s, Context(None, ()))) for t in terms])
+    return np.array([float(t.value(s, Context(None, None))) for t in terms])
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +125,7 @@ def test_sleeve_mass_is_the_wall_annulus():
     r_o = float(s.gears.ring.rim_radius)
     t, h = float(s.ring_structure.sleeve_thickness), float(s.ring_structure.sleeve_height)
     expected = 7850.0 * math.pi * (r_o**2 - (r_o - t) ** 2) * h
-    assert float(jg.SleeveMass().value(s, Context(None, ()))) == pytest.approx(expected, rel=1e-14)
+    assert float(jg.SleeveMass().value(s, Context(None, None))) == pytest.approx(expected, rel=1e-14)
 
 
 def test_sleeve_and_rim_stress_limits_share_one_ring_solve(system, monkeypatch):
@@ -139,12 +139,12 @@ def test_sleeve_and_rim_stress_limits_share_one_ring_solve(system, monkeypatch):
     monkeypatch.setattr(terms, "ring_stress", lambda s: calls.append(1) or real(s))
     params, x = ("sleeve_thickness",), jnp.asarray([6e-3])
     pair = (jg.SleeveStress(), jg.RimStress())
-    jax.eval_shape(lambda x: constrained._evaluate(system, x, params, pair, ()), x)
+    jax.eval_shape(lambda x: constrained._evaluate(system, x, params, pair, None), x)
     assert len(calls) == 1
     calls.clear()
-    jax.eval_shape(lambda x: constrained._evaluate(system, x, params, pair[:1], ()), x)
+    jax.eval_shape(lambda x: constrained._evaluate(system, x, params, pair[:1], None), x)
     assert len(calls) == 1  # one stress term: its own solve, no shared one
-    ctx = terms.shared_context(system, pair, None, ())
+    ctx = terms.shared_context(system, pair, None, None)
     alone = jg.ring_stress(system)
     assert [float(v) for v in pair[0].value_and_smooth(system, ctx)] == [alone.sleeve, alone.sleeve_smooth]
     assert [float(v) for v in pair[1].value_and_smooth(system, ctx)] == [alone.rim, alone.rim_smooth]
@@ -167,7 +167,7 @@ def test_static_term_gradients_match_central_differences(system, term, param):
 
     @jax.jit  # one program for the value (three calls) and one for the tangent, not op by op
     def f(x):
-        return term.value(jg.replace(system, **{param: x}), Context(None, ()))
+        return term.value(jg.replace(system, **{param: x}), Context(None, None))
 
     grad = float(jax.jit(jax.jacfwd(f))(jnp.asarray(x0)))
     h = 1e-5 * x0
@@ -179,7 +179,7 @@ def test_frequency_margin_equals_modes_and_the_mesh_frequency(system):
     f_n = np.asarray(jg.modes(system).frequencies)
     f_m = system.gears.ring.n_teeth * float(jg.carrier_speed(system)) / (2 * np.pi)
     expected = min(abs(f - h * f_m) / (h * f_m) for f in f_n for h in (1, 2, 3))
-    assert float(jg.FrequencyMargin().value(system, Context(None, ()))) == pytest.approx(expected, rel=1e-9)
+    assert float(jg.FrequencyMargin().value(system, Context(None, None))) == pytest.approx(expected, rel=1e-9)
 
 
 @pytest.mark.parametrize(
@@ -290,7 +290,8 @@ def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     assert r.objective <= table.column("internal")[best] + 1e-4
 
     # Every term's gradient (the compiled program of the design) against central differences.
-    problem = problem_of(system, variables, jg.Coefficient("internal"), constraints, **SETTINGS)
+    options = solve_options(SETTINGS["method"], None, False, system)
+    problem = problem_of(system, variables, jg.Coefficient("internal"), constraints, options)
     s0 = jnp.asarray([(r.values[0] - T_BOUNDS[0]) / (T_BOUNDS[1] - T_BOUNDS[0])])
     _, jac, _, ok = _value_and_jacobian(system, s0, problem)
     assert bool(ok)
@@ -313,7 +314,7 @@ def mass_deflection_grid(system):
     def grid(xs):
         def one(x):
             s = jg.replace(system, sleeve_thickness=x[0], sleeve_height=x[1])
-            return jnp.stack([t.value(s, Context(None, ())) for t in terms])
+            return jnp.stack([t.value(s, Context(None, None)) for t in terms])
 
         return jax.vmap(one)(xs)
 
@@ -423,7 +424,7 @@ def test_a_failing_pareto_point_does_not_change_the_others(system):
     clean = jg.pareto(system, objectives, VARIABLES, PARETO_CONSTRAINTS, epsilons=[1e-5, 2e-5, 3e-5])
     bad = jg.pareto(system, objectives, VARIABLES, PARETO_CONSTRAINTS, epsilons=[1e-5, 2e-6, 3e-5])
     assert clean.ok[2:].tolist() == [True] * 3
-    assert status_name(bad.status[3]) in ("infeasible", "max_iterations") and bad.messages[3]
+    assert jg.status_name(bad.status[3]) in ("infeasible", "max_iterations") and bad.messages[3]
     assert bad.designs[3].residuals[-1] > 0.5  # 2 um missed by more than half
     for i in (0, 1, 2, 4):
         np.testing.assert_array_equal(bad.values[i], clean.values[i])

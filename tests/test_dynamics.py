@@ -209,13 +209,13 @@ def test_methods_solve_with_the_tables_they_are_given(nominal):
     # (`AbstractMethod.solve(..., tables)`); given the tables the solve computes itself, each
     # method gives its own result bit for bit (the same compiled solve, the same inputs).
     from jaxgear._analysis.coefficients import coefficients
-    from jaxgear._dynamics.simulate import solve_plan
+    from jaxgear._dynamics.simulate import SolveOptions, solve_plan, to_method
     from jaxgear._system.stiffness import stiffness_tables
 
     s = jg.paper_system()
     tables = stiffness_tables(s)
     for method, reference in (("transient", nominal), ("periodic", jg.load_sharing(s))):
-        solver, settings = solve_plan(s, method=method)
+        solver, settings = solve_plan(s, SolveOptions(to_method(method)))
         given = coefficients(solver.solve(s, settings, tables))
         for name in ("external", "internal", "per_planet_internal"):
             np.testing.assert_array_equal(

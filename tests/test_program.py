@@ -9,7 +9,7 @@ import pytest
 import jaxgear as jg
 from jaxgear._analysis import sensitivity
 from jaxgear._core import program as P
-from jaxgear._dynamics.simulate import solve_plan
+from jaxgear._dynamics.simulate import SolveOptions, solve_plan
 
 
 @pytest.fixture
@@ -195,7 +195,10 @@ def test_first_periodic_solve_compiles_its_program_once():
     with _CompileLog() as again:
         sim = jg.simulate(system, method=jg.Periodic(saves_per_period=3))
     assert "_periodic" not in again.names
-    assert P._signature((system, solve_plan(system, method=jg.Periodic(saves_per_period=3))[1])) in P._SEEN
+    assert (
+        P._signature((system, solve_plan(system, SolveOptions(jg.Periodic(saves_per_period=3)))[1]))
+        in P._SEEN
+    )
     assert float(jg.coefficients(sim).internal) == float(ls.internal)
 
 

@@ -21,7 +21,7 @@ import jaxgear as jg
 from jaxgear._core.schema import NONNEGATIVE, POSITIVE, field_specs
 from jaxgear._io import keys, overrides, read, tables, write
 from jaxgear.cli._design import parse_variables
-from jaxgear.cli._run import build_system
+from jaxgear.cli._run import build_design
 
 PAPER = jg.paper_system()
 
@@ -125,7 +125,7 @@ def test_the_command_line_set_is_override_design():
     key, text = _file_text("planet_bearing_stiffness", 5e7)
     args = argparse.Namespace(set=[f"{key}={text}"], sleeve_thickness=None, ring_model=None)
     args.command, args.design = "stiffness", None
-    assert _leaves_equal(build_system(args), jg.replace(PAPER, planet_bearing_stiffness=5e7))
+    assert _leaves_equal(build_design(args)[0], jg.replace(PAPER, planet_bearing_stiffness=5e7))
     assert parse_variables(["sleeve_thickness_mm=3:18", "pin_tangential_um=0:50"], PAPER) == {
         "sleeve_thickness": (3e-3, 18e-3),
         "pin_tangential": (0.0, 50e-6),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import jaxgear as jg
-from jaxgear._dynamics.simulate import solve_plan
+from jaxgear._dynamics.simulate import SolveOptions, solve_plan
 from jaxgear._dynamics.steps import (
     MAX_STEPS_PER_PERIOD,
     STEP_LIMIT,
@@ -42,9 +42,9 @@ def test_the_paper_stage_keeps_128_steps_at_its_speed_and_takes_more_when_slow(p
 
 def test_a_method_with_its_own_count_keeps_it(paper):
     slow = jg.replace(paper, input_speed=50 * RPM)
-    _, settings = solve_plan(slow, method=jg.Periodic(steps_per_period=64))
+    _, settings = solve_plan(slow, SolveOptions(jg.Periodic(steps_per_period=64)))
     assert settings.steps_per_period == 64
-    _, settings = solve_plan(slow)
+    _, settings = solve_plan(slow, SolveOptions(jg.Periodic()))
     assert settings.steps_per_period == 2048
 
 

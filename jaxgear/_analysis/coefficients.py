@@ -22,7 +22,7 @@ from jaxtyping import Array, Bool, Float
 from .._core.program import compile_ahead, program
 from .._core.status import STATUS
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_plan
+from .._dynamics.simulate import MethodName, SolveOptions, solve_plan, to_method
 from .._dynamics.simulation import Simulation
 from .._system.system import PlanetarySystem
 
@@ -152,9 +152,8 @@ def load_sharing(
     `system`, e.g.
     `jax.grad(lambda t: load_sharing(paper_system(sleeve_thickness=t)).internal)(6e-3)`.
     """
-    method, settings = solve_plan(
-        system, method=method, periods=periods, rigid_ring=rigid_ring, fundamental=fundamental, throw=throw
-    )
+    options = SolveOptions(to_method(method), periods, rigid_ring, fundamental)
+    method, settings = solve_plan(system, options, throw)
     # The coefficients' program compiles beside the solve's on a first call (`compile_ahead`).
     return compile_ahead(
         lambda: coefficients(method.solve(system, settings)), ("load_sharing", system, method, settings)

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core.status import STATUS
-from .._dynamics.simulate import solve_plan
+from .._dynamics.simulate import SolveOptions, solve_plan
 from .._system.registry import PARAMETERS, replace_values
 from .._system.stiffness import TABLE_PARTS, StiffnessTables, stiffness_tables, table_inputs
 from .._system.system import PlanetarySystem
@@ -41,12 +41,11 @@ def check_names(
     return params, outputs
 
 
-def design_tables(system: PlanetarySystem, values, params: tuple[str, ...], kwargs: tuple) -> StiffnessTables:
-    """The stiffness tables (pair tables and ring; the design alone) of `system` with `params` set to `values`.
-
-    `kwargs` as `evaluate`'s (its `rigid_ring` says which ring table).
-    """
-    rigid_ring = bool(dict(kwargs).get("rigid_ring", False))
+def design_tables(
+    system: PlanetarySystem, values, params: tuple[str, ...], rigid_ring: bool
+) -> StiffnessTables:
+    """The stiffness tables (pair tables and ring; the design alone) of `system` with `params` set to `values`
+    (`rigid_ring`: which ring table, as in `SolveOptions`)."""
     return stiffness_tables(replace_values(system, params, values), rigid_ring=rigid_ring)
 
 
@@ -90,18 +89,18 @@ def evaluate(
     values,
     params: tuple[str, ...],
     outputs: tuple[str, ...],
-    kwargs: tuple,
+    options: SolveOptions,
     tables: StiffnessTables | None = None,
 ) -> tuple[jnp.ndarray, STATUS]:
     """`(coefficients (outputs,), status)` of `system` with `params` set to `values` (SI).
 
-    `kwargs`: the keywords of `load_sharing` as a sorted tuple of pairs (hashable, static under jit).
+    `options`: how `load_sharing` solves (static under jit).
     `tables`: the design's `design_tables`, computed elsewhere (another program); default here.
     """
     s = replace_values(system, params, values)
     if tables is None:
-        ls = load_sharing(s, **dict(kwargs))
+        ls = load_sharing(s, **options.keywords())
     else:
-        method, settings = solve_plan(s, **dict(kwargs))
+        method, settings = solve_plan(s, options)
         ls = coefficients(method.solve(s, settings, tables))
     return jnp.stack([getattr(ls, o) for o in outputs]), ls.status

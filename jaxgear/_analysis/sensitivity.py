@@ -21,9 +21,8 @@ from jaxtyping import Array, Float
 
 from .._core.program import compile_ahead, program
 from .._core.status import STATUS
-from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
+from .._dynamics.simulate import MethodName, solve_options
 from .._system.registry import PARAMETERS, get_parameter, replace_value
 from .._system.system import PlanetarySystem
 from .coefficients import load_sharing
@@ -53,19 +52,18 @@ def coefficient_function(
     The fundamental period is read from the concrete `system` once, so `f`
     may be traced over any of the parameters.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system).with_fundamental(system)
     params, outputs = _named(params, outputs)
-    load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs = tuple(sorted(with_adjoint_in(load_sharing_kwargs, adjoint).items()))
-    return lambda values: evaluate(system, values, params, outputs, kwargs)
+    options = options.with_adjoint(adjoint)
+    return lambda values: evaluate(system, values, params, outputs, options)
 
 
 @program(xla_defaults=True)
-def _reverse_jacobian(system, values, params, outputs, kwargs):
+def _reverse_jacobian(system, values, params, outputs, options):
     # `jacrev`, vmapped over the outputs' cotangents, keeps XLA's defaults (as the several
     # forward tangents below).
     def with_aux(v):
-        c, status = evaluate(system, v, params, outputs, kwargs)
+        c, status = evaluate(system, v, params, outputs, options)
         return c, (c, status)
 
     d, (c, status) = jax.jacrev(with_aux, has_aux=True)(values)
@@ -74,14 +72,14 @@ def _reverse_jacobian(system, values, params, outputs, kwargs):
 
 def _tables_jvp(system, values, params, rigid_ring, tangent):
     def tables_at(v):
-        return design_tables(system, v, params, (("rigid_ring", rigid_ring),))
+        return design_tables(system, v, params, rigid_ring)
 
     return eqx.filter_jvp(tables_at, (values,), (tangent,))
 
 
-def _solve_jvp(system, values, params, outputs, kwargs, tables, tangent, d_tables):
+def _solve_jvp(system, values, params, outputs, options, tables, tangent, d_tables):
     def coefficients_at(v, tb):
-        return evaluate(system, v, params, outputs, kwargs, tb)
+        return evaluate(system, v, params, outputs, options, tb)
 
     (c, status), (dc, _) = eqx.filter_jvp(coefficients_at, (values, tables), (tangent, d_tables))
     return c, status, dc
@@ -94,10 +92,10 @@ def _tables_tangent(system, values, params, rigid_ring):
 
 
 @program
-def _solve_tangent(system, values, params, outputs, kwargs, tables, d_tables):
+def _solve_tangent(system, values, params, outputs, options, tables, d_tables):
     """The coefficients, their derivative along the tables' tangent and the status (one tangent)."""
     c, status, dc = _solve_jvp(
-        system, values, params, outputs, kwargs, tables, jnp.ones_like(values), d_tables
+        system, values, params, outputs, options, tables, jnp.ones_like(values), d_tables
     )
     return c, dc[:, None], status
 
@@ -112,34 +110,34 @@ def _tables_tangents(system, values, params, rigid_ring):
 # Several tangents keep XLA's defaults: with jaxgear's options, 5 forward tangents through
 # one program ran 1.53 s warm against 1.24 s.
 @program(xla_defaults=True)
-def _solve_tangents(system, values, params, outputs, kwargs, tables, d_tables):
+def _solve_tangents(system, values, params, outputs, options, tables, d_tables):
     """The coefficients, their derivatives (outputs, params) and the status, the tables' derivatives carried in."""
     basis = jnp.eye(values.shape[0], dtype=values.dtype)
 
     def one(t, dt):
-        return _solve_jvp(system, values, params, outputs, kwargs, tables, t, dt)
+        return _solve_jvp(system, values, params, outputs, options, tables, t, dt)
 
     c, status, dc = jax.vmap(one, out_axes=(None, None, 0))(basis, d_tables)
     return c, dc.T, status
 
 
-def _forward_jacobian(system, values, params, outputs, kwargs):
+def _forward_jacobian(system, values, params, outputs, options):
     # The tangents as two programs: the stiffness tables' (the pair tables and the ring,
     # which depend on the design alone) and the solve's, the tables' tangents carried in. On
     # a first call the two compile side by side (`compile_ahead`). One tangent is `jax.jvp`,
     # not a vmap of it over a batch of one (which compiled the solve's tangent batched: 27 s
     # cold against 17 s, 0.55 s warm against 0.33 s; paper stage, 2 cores); several are
     # `jax.jacfwd`'s vmap of it over the parameters.
-    rigid_ring = bool(dict(kwargs).get("rigid_ring", False))
+    rigid_ring = options.rigid_ring
     one = values.shape[0] == 1
     tables_program = _tables_tangent if one else _tables_tangents
     solve_program = _solve_tangent if one else _solve_tangents
 
     def run():
         tables, d_tables = tables_program(system, values, params, rigid_ring)
-        return solve_program(system, values, params, outputs, kwargs, tables, d_tables)
+        return solve_program(system, values, params, outputs, options, tables, d_tables)
 
-    return compile_ahead(run, (system, values, params, outputs, kwargs))
+    return compile_ahead(run, (system, values, params, outputs, options))
 
 
 class Sensitivity(eqx.Module):
@@ -206,15 +204,13 @@ def sensitivity(
 
     **Returns:** a `Sensitivity`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system).with_fundamental(system)
     params, outputs = _named(params, outputs)
     if mode not in ("forward", "reverse"):
         raise ValueError(f"mode={mode!r} is invalid: it must be 'forward' or 'reverse'.")
     values = jnp.stack([jnp.asarray(get_parameter(system, p), dtype=jnp.result_type(float)) for p in params])
-    load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs = tuple(sorted(with_adjoint_in(load_sharing_kwargs, mode).items()))
     jacobian = _forward_jacobian if mode == "forward" else _reverse_jacobian
-    coef, deriv, status = jacobian(system, values, params, outputs, kwargs)
+    coef, deriv, status = jacobian(system, values, params, outputs, options.with_adjoint(mode))
     elasticity = deriv * values[None, :] / coef[:, None]
     units = tuple(PARAMETERS[p].unit for p in params)
     return Sensitivity(params, units, outputs, values, coef, deriv, elasticity, status)
@@ -242,14 +238,13 @@ def finite_difference(
 
     **Returns:** the derivative, 1/unit of `param`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system).with_fundamental(system)
     _named((param,), (output,))
-    load_sharing_kwargs.setdefault("fundamental", fundamental_period(system))
     p0 = float(get_parameter(system, param))
     h = rel_step * (abs(p0) if p0 != 0 else 1.0)
 
     def at(value):  # the eager load_sharing: one compiled solve for every parameter and output
-        result = load_sharing(replace_value(system, param, value), **load_sharing_kwargs)
+        result = load_sharing(replace_value(system, param, value), **options.keywords())
         return float(getattr(result, output))
 
     return float(np.float64(at(p0 + h) - at(p0 - h)) / (2 * h))

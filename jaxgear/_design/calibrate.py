@@ -20,9 +20,8 @@ import optimistix as optx
 from .._analysis.evaluate import check_names, evaluate
 from .._core.program import program
 from .._core.status import STATUS
-from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
+from .._dynamics.simulate import MethodName, solve_options
 from .._system.registry import get_parameter
 from .._system.system import PlanetarySystem
 
@@ -81,7 +80,7 @@ def calibrate(
 
     **Raises:** `ValueError` for an unknown parameter or output, or an `initial` of the wrong shape.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system)
     params, outputs = check_names(tuple(params), tuple(targets))
     target = jnp.asarray([float(targets[o]) for o in outputs])
     x0 = np.array(
@@ -96,10 +95,9 @@ def calibrate(
         raise ValueError(f"max_iterations={max_iterations!r} is invalid: it must be >= 1.")
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"tol={tol!r} is invalid: it must be finite and > 0.")
-    kwargs = dict(load_sharing_kwargs)
-    kwargs.setdefault("fundamental", fundamental_period(system))
-    kwargs = with_adjoint_in(kwargs, "forward", override=False)  # few unknowns: forward mode
-    problem = (params, outputs, tuple(sorted(kwargs.items())), int(max_iterations), float(tol))
+    # Few unknowns: forward mode.
+    options = options.with_fundamental(system).with_adjoint("forward", override=False)
+    problem = (params, outputs, options, int(max_iterations), float(tol))
     z, c, status, result, steps = _fit(system, jnp.asarray(x0 / sc), jnp.asarray(sc), target, problem)
     misfit = (np.asarray(c) - np.asarray(target)) / np.asarray(target)
     return Calibration(
@@ -115,18 +113,18 @@ def calibrate(
     )
 
 
-def _misfit(system, z, scale, target, params, outputs, kwargs):
+def _misfit(system, z, scale, target, params, outputs, options):
     # The relative misfit of every output, and (coefficients, status) as aux.
-    c, status = evaluate(system, scale * z, params, outputs, kwargs)
+    c, status = evaluate(system, scale * z, params, outputs, options)
     return (c - target) / target, (c, status)
 
 
 @program  # one compiled fit per problem (parameters, outputs, solve settings, budget)
 def _fit(system, z0, scale, target, problem):
-    params, outputs, kwargs, max_steps, tol = problem
+    params, outputs, options, max_steps, tol = problem
     solver = optx.LevenbergMarquardt(rtol=tol, atol=tol)
     sol = optx.least_squares(
-        lambda z, _: _misfit(system, z, scale, target, params, outputs, kwargs),
+        lambda z, _: _misfit(system, z, scale, target, params, outputs, options),
         solver,
         z0,
         has_aux=True,

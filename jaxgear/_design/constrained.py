@@ -45,9 +45,8 @@ from .._analysis.coefficients import load_sharing
 from .._analysis.evaluate import check_names
 from .._core.program import program
 from .._core.status import DESIGN_STATUS, STATUS
-from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords, with_adjoint_in
+from .._dynamics.simulate import MethodName, SolveOptions, solve_options
 from .._system.ranges import sleeve_range
 from .._system.registry import check_value, get_parameter, replace_values
 from .._system.system import PlanetarySystem
@@ -60,11 +59,11 @@ def _terms_of(objective, constraints):
     return (objective, *(c.term for c in constraints))
 
 
-def _evaluate(system, x, params, terms, kwargs):
+def _evaluate(system, x, params, terms, options):
     # Exact values, smooth values, the status (successful unless a dynamic solve failed).
     s = replace_values(system, params, x)
-    ls = load_sharing(s, **dict(kwargs)) if any(t.dynamic for t in terms) else None
-    ctx = shared_context(s, terms, ls, kwargs)
+    ls = load_sharing(s, **options.keywords()) if any(t.dynamic for t in terms) else None
+    ctx = shared_context(s, terms, ls, options)
     pairs = [t.value_and_smooth(s, ctx) for t in terms]
     exact = jnp.stack([jnp.asarray(v) for v, _ in pairs])
     smooth = jnp.stack([jnp.asarray(w) for _, w in pairs])
@@ -75,11 +74,11 @@ def _evaluate(system, x, params, terms, kwargs):
 
 @program  # one program per problem: every evaluation of every optimise call on it
 def _value_and_jacobian(system, s, problem):
-    params, lo, hi, terms, kwargs = problem
+    params, lo, hi, terms, options = problem
     lo, hi = jnp.asarray(lo), jnp.asarray(hi)
 
     def fun(s):
-        return _evaluate(system, lo + (hi - lo) * s, params, terms, kwargs)
+        return _evaluate(system, lo + (hi - lo) * s, params, terms, options)
 
     def with_aux(s):
         smooth, aux = fun(s)
@@ -89,8 +88,8 @@ def _value_and_jacobian(system, s, problem):
     return smooth, jac, exact, ok
 
 
-def problem_of(system, variables, objective, constraints, **load_sharing_kwargs) -> tuple:
-    """The static description of a design problem: `(params, lower, upper, terms, load_sharing keywords)`.
+def problem_of(system, variables, objective, constraints, options: SolveOptions) -> tuple:
+    """The static description of a design problem: `(params, lower, upper, terms, SolveOptions)`.
 
     Equal problems give equal tuples, so every evaluation of every `optimise`
     call on the same problem runs one compiled program.
@@ -99,11 +98,9 @@ def problem_of(system, variables, objective, constraints, **load_sharing_kwargs)
     lo = tuple(float(variables[p][0]) for p in params)
     hi = tuple(float(variables[p][1]) for p in params)
     terms = _terms_of(objective, tuple(constraints))
-    kwargs = dict(load_sharing_kwargs)
     if any(t.dynamic or isinstance(t, RobustCoefficient) for t in terms):
-        kwargs = with_adjoint_in(kwargs, "forward", override=False)
-        kwargs.setdefault("fundamental", fundamental_period(system))
-    return params, lo, hi, terms, tuple(sorted(kwargs.items()))
+        options = options.with_adjoint("forward", override=False).with_fundamental(system)
+    return params, lo, hi, terms, options
 
 
 @program  # several problems' designs in one vmapped call (pareto)
@@ -227,7 +224,7 @@ def optimise(
         variables = {"sleeve_thickness": sleeve_range(system)}
     if objective is None:
         objective = Coefficient("internal")
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system)
     if choices:
         return _enumerate(
             system,
@@ -240,12 +237,12 @@ def optimise(
             max_evaluations,
             penalty,
             starts,
-            load_sharing_kwargs,
+            options,
         )
     if int(starts) < 1:
         raise ValueError(f"starts={starts!r} is invalid: it must be >= 1.")
     steps, problem = design_steps(
-        system, variables, objective, constraints, initial, tol, max_evaluations, penalty, load_sharing_kwargs
+        system, variables, objective, constraints, initial, tol, max_evaluations, penalty, options
     )
     if int(starts) == 1:
 
@@ -295,11 +292,11 @@ def best_of(runs) -> "DesignResult":
     return dataclasses.replace(best, candidates=tuple(r for r in runs if r is not best))
 
 
-def design_steps(system, variables, objective, constraints, initial, tol, max_evaluations, penalty, kwargs):
+def design_steps(system, variables, objective, constraints, initial, tol, max_evaluations, penalty, options):
     """The checked problem's `al_steps` generator and its static `problem` tuple (ValueError for bad input)."""
     bounds, x0 = start_of(system, variables, initial, tol, max_evaluations)
     objective, constraints = check_terms(objective, constraints)
-    problem = problem_of(system, dict(zip(tuple(variables), bounds)), objective, constraints, **kwargs)
+    problem = problem_of(system, dict(zip(tuple(variables), bounds)), objective, constraints, options)
     steps = al_steps(
         problem, constraints, objective, x0, bounds, float(tol), int(max_evaluations), float(penalty)
     )
@@ -355,7 +352,17 @@ def with_choice(system: PlanetarySystem, name: str, value: int) -> PlanetarySyst
 
 
 def _enumerate(
-    system, variables, objective, constraints, choices, initial, tol, max_evaluations, penalty, starts, kw
+    system,
+    variables,
+    objective,
+    constraints,
+    choices,
+    initial,
+    tol,
+    max_evaluations,
+    penalty,
+    starts,
+    options,
 ):
     names = tuple(choices)
     runs = []
@@ -373,7 +380,9 @@ def _enumerate(
             max_evaluations=max_evaluations,
             penalty=penalty,
             starts=starts,
-            **kw,
+            method=options.method,
+            periods=options.periods,
+            rigid_ring=options.rigid_ring,
         )
         runs.append(dataclasses.replace(r, choice=tuple(zip(names, combo))))
     return best_of(runs)

@@ -23,7 +23,7 @@ import numpy as np
 from .._analysis.coefficients import load_sharing
 from .._core.status import DESIGN_STATUS, status_name
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords
+from .._dynamics.simulate import MethodName, SolveOptions, solve_options
 from .._system.registry import replace_values
 from .._system.system import PlanetarySystem
 from .constrained import (
@@ -138,7 +138,7 @@ def pareto(
 
     **Raises:** `ValueError` naming a bad objective, variable, constraint, `points` or `epsilons`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system)
     if not (isinstance(objectives, (tuple, list)) and len(objectives) == 2):
         raise ValueError(f"objectives={objectives!r} is invalid: it must be a pair of design terms (a, b).")
     a, b = objectives
@@ -169,7 +169,7 @@ def pareto(
         dict(zip(tuple(variables), bounds)),
         a,
         (*constraints, Limit(b, upper=1.0)),
-        **load_sharing_kwargs,
+        options,
     )
     rows = list(range(1, n_c + 1))
 
@@ -251,11 +251,11 @@ def _beats(anchor: DesignResult, other_value: float, other: DesignResult) -> boo
     return other_value < own - 1e-4 * abs(own)
 
 
-def _term_value(design: DesignResult, system, term: Term, kwargs: tuple) -> float:
+def _term_value(design: DesignResult, system, term: Term, options: SolveOptions) -> float:
     # A term's exact value at a design (one evaluation; a dynamic term solves the stage).
     s = replace_values(system, design.params, jnp.asarray(design.values))
-    ls = load_sharing(s, **dict(kwargs)) if term.dynamic else None
-    return float(term.value(s, Context(ls, kwargs)))
+    ls = load_sharing(s, **options.keywords()) if term.dynamic else None
+    return float(term.value(s, Context(ls, options)))
 
 
 def drive_counted(steps, system, problem, chunk_size):

@@ -32,6 +32,7 @@ from .._analysis.coefficients import LoadSharing, smooth_max
 from .._analysis.evaluate import OUTPUTS
 from .._analysis.ring_response import ring_deflection, ring_mesh_stiffness, ring_stress
 from .._dynamics.matrices import stage_matrices
+from .._dynamics.simulate import SolveOptions
 from .._ring.stress import RingStress
 from .._studies.tolerance import Tolerance, robust_coefficient
 from .._system.kinematics import carrier_speed, nominal_mesh_force
@@ -40,19 +41,19 @@ from .._system.system import PlanetarySystem
 
 
 class Context(NamedTuple):
-    """What a term may read besides the system: the design's `LoadSharing` (None unless a term is dynamic), the `load_sharing` keywords (sorted pairs) and the design's `RingStress` (None unless computed once for several stress terms)."""
+    """What a term may read besides the system: the design's `LoadSharing` (None unless a term is dynamic), how it is solved (`SolveOptions`) and the design's `RingStress` (None unless computed once for several stress terms)."""
 
     load_sharing: LoadSharing | None
-    kwargs: tuple
+    options: SolveOptions | None
     ring_stress: RingStress | None = None
 
 
 def shared_context(
-    system: PlanetarySystem, terms, load_sharing: LoadSharing | None, kwargs: tuple
+    system: PlanetarySystem, terms, load_sharing: LoadSharing | None, options: SolveOptions | None
 ) -> Context:
     """The `Context` of one evaluation of `terms`: the solid ring's stresses solved once when two or more terms read them (a sleeve- and a rim-stress limit: one solve, not two)."""
     readers = sum(1 for t in terms if t.reads_ring_stress)
-    return Context(load_sharing, kwargs, ring_stress(system) if readers > 1 else None)
+    return Context(load_sharing, options, ring_stress(system) if readers > 1 else None)
 
 
 def _ring_stress(system, ctx):
@@ -65,7 +66,7 @@ class Term(eqx.Module):
     `value(system, ctx)` (SI units, `unit`); `smooth(system, ctx)`, its
     differentiable stand-in (default the value); `dynamic` says whether it
     needs the design's `LoadSharing` (`ctx.load_sharing`, else None);
-    `ctx.kwargs` holds the `load_sharing` keywords; `positive` says that the
+    `ctx.options` how the design's load sharing is solved (`SolveOptions`); `positive` says that the
     quantity is > 0 for every design (a limit on it must be too); `reads_ring_stress` says
     whether it reads `jaxgear.ring_stress` (then `ctx.ring_stress`, when the
     evaluation solved it once for several such terms).
@@ -175,7 +176,7 @@ class RobustCoefficient(Term):
             q=self.q,
             output=self.output,
             chunk_size=self.chunk_size,
-            **dict(ctx.kwargs),
+            **({} if ctx.options is None else ctx.options.keywords()),
         )
 
 

@@ -1,8 +1,7 @@
 """`simulate`: the steady-state window of a stage, by the method asked for (default the periodic orbit)."""
 
-import inspect
 import math
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from .._system.system import PlanetarySystem
 from .grid import fundamental_period
@@ -29,31 +28,52 @@ def to_method(method: AbstractMethod | MethodName | None) -> AbstractMethod:
     )
 
 
-def solve_keywords(
+class SolveOptions(NamedTuple):
+    """How an entry point solves each design's load sharing: `load_sharing`'s keywords, checked
+    once and carried as one static, hashable value (equal options: one compiled program).
+
+    **Fields:** `method` (an `AbstractMethod`; its steps per mesh period fixed from the
+    concrete design by `solve_options`); `periods`; `rigid_ring`; `fundamental` (mesh
+    periods; None: read from the system solved, which must then be concrete).
+    """
+
+    method: AbstractMethod
+    periods: int | None = None
+    rigid_ring: bool = False
+    fundamental: int | None = None
+
+    def keywords(self) -> dict:
+        """The options as `load_sharing`'s keyword arguments."""
+        return self._asdict()
+
+    def with_adjoint(self, adjoint, *, override: bool = True) -> "SolveOptions":
+        """The options with the method differentiating by `adjoint`; with `override=False` a
+        method that names its own adjoint keeps it (an entry point's preferred default)."""
+        return self._replace(method=with_adjoint(self.method, adjoint, override=override))
+
+    def with_fundamental(self, system: PlanetarySystem) -> "SolveOptions":
+        """The options with `fundamental` read from the concrete `system` where not given (so
+        that programs tracing the design keep it)."""
+        if self.fundamental is not None:
+            return self
+        return self._replace(fundamental=fundamental_period(system))
+
+
+def solve_options(
     method: AbstractMethod | MethodName | None,
     periods: int | None,
     rigid_ring: bool,
     system: PlanetarySystem | None = None,
-) -> dict:
-    """The keywords an entry point hands to `load_sharing` (the method checked now, not at the first solve).
+) -> SolveOptions:
+    """An entry point's `SolveOptions` (the method checked now, not at the first solve).
 
     With the concrete `system`, the method's steps per mesh period are fixed from it
     (`methods.with_steps`): the entry point's programs, which trace the design, keep them.
     """
     checked = to_method(method)
     if system is not None:
-        method = with_steps(checked, system)
-    return {"method": method, "periods": periods, "rigid_ring": rigid_ring}
-
-
-def with_adjoint_in(simulate_kwargs: dict, adjoint, *, override: bool = True) -> dict:
-    """`simulate`'s keywords with their method differentiating by `adjoint`.
-
-    With `override=False` a method that names its own adjoint keeps it (an
-    entry point's preferred default, e.g. forward mode for few parameters).
-    """
-    method = with_adjoint(to_method(simulate_kwargs.get("method")), adjoint, override=override)
-    return dict(simulate_kwargs, method=method)
+        checked = with_steps(checked, system)
+    return SolveOptions(checked, periods, rigid_ring)
 
 
 def simulate(
@@ -95,27 +115,23 @@ def simulate(
 
     **Raises:** `ValueError` for an unknown `method` (or a method's invalid setting).
     """
-    method, settings = _plan(dict(locals()))
+    options = SolveOptions(to_method(method), periods, rigid_ring, fundamental)
+    method, settings = solve_plan(system, options, throw)
     return method.solve(system, settings)
 
 
-def solve_plan(system: PlanetarySystem, **simulate_kwargs) -> tuple[AbstractMethod, SolveSettings]:
-    """`simulate`'s method object and `SolveSettings` from its keywords (same names, same defaults).
+def solve_plan(
+    system: PlanetarySystem, options: SolveOptions, throw: bool = False
+) -> tuple[AbstractMethod, SolveSettings]:
+    """The method object and the `SolveSettings` of `options` for `system` (as `simulate` plans them).
 
-    **Raises:** `TypeError` for a keyword `simulate` does not take; as `simulate` otherwise.
+    **Raises:** `ValueError` for an unknown method (or a method's invalid setting).
     """
-    bound = inspect.signature(simulate).bind(system, **simulate_kwargs)
-    bound.apply_defaults()
-    return _plan(bound.arguments)
-
-
-def _plan(a: dict) -> tuple[AbstractMethod, SolveSettings]:
-    # `simulate`'s arguments, every one by its name.
-    method = to_method(a["method"])
-    fundamental, periods = a["fundamental"], a["periods"]
-    tf = fundamental_period(a["system"]) if fundamental is None else int(fundamental)
+    method = to_method(options.method)
+    fundamental, periods = options.fundamental, options.periods
+    tf = fundamental_period(system) if fundamental is None else int(fundamental)
     window = tf * max(1, math.ceil((periods or tf) / tf))
-    steps = with_steps(method, a["system"]).steps_per_period
+    steps = with_steps(method, system).steps_per_period
     assert steps is not None  # fixed by with_steps
     settings = SolveSettings(
         window=window,
@@ -126,8 +142,8 @@ def _plan(a: dict) -> tuple[AbstractMethod, SolveSettings]:
         # diffrax.Tsit5, faster on the CPU, most of all on the periodic solve's large states.
         solver=method.solver if method.solver is not None else StagedTsit5(),
         tooth_separation=method.tooth_separation,
-        rigid_ring=a["rigid_ring"],
+        rigid_ring=options.rigid_ring,
         adjoint=to_adjoint(method.adjoint),
-        throw=a["throw"],
+        throw=throw,
     )
     return method, settings

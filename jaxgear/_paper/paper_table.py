@@ -34,7 +34,7 @@ import numpy as np
 
 from .._analysis.coefficients import load_sharing
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords
+from .._dynamics.simulate import MethodName, solve_options
 from .._system.errors import ErrorModel
 from .._system.presets import paper_system
 from .._system.registry import replace
@@ -180,7 +180,7 @@ def paper_table(
 
     **Raises:** `ValueError` for an unknown `hypothesis`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
+    options = solve_options(method, periods, rigid_ring)
     if hypothesis not in HYPOTHESES:
         raise ValueError(f"hypothesis={hypothesis!r} is invalid: it must be one of {list(HYPOTHESES)}.")
     if system_factory is None:
@@ -188,7 +188,7 @@ def paper_table(
     systems = {t: system_factory(sleeve_thickness=t) for t in (6e-3, 9e-3)}
 
     def internal(e: float) -> float:
-        ls = load_sharing(hypothesis_system(systems[6e-3], hypothesis, e), **load_sharing_kwargs)
+        ls = load_sharing(hypothesis_system(systems[6e-3], hypothesis, e), **options.keywords())
         return float(ls.internal)
 
     target = PAPER_TABLE_II[6e-3][1]
@@ -202,7 +202,7 @@ def paper_table(
         f1 = internal(e1) - target
     rows = []
     for t in (6e-3, 9e-3):
-        ls = load_sharing(hypothesis_system(systems[t], hypothesis, e1), **load_sharing_kwargs)
+        ls = load_sharing(hypothesis_system(systems[t], hypothesis, e1), **options.keywords())
         rows.append(
             [float(v) for v in (ls.external, ls.internal, ls.mean_based_external, ls.mean_based_internal)]
         )

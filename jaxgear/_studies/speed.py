@@ -15,7 +15,7 @@ import numpy as np
 
 from .._dynamics.campbell import LINES, Campbell, Crossing, campbell
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords
+from .._dynamics.simulate import MethodName
 from .._system.system import PlanetarySystem
 from .sweep import SweepTable, sweep
 
@@ -129,7 +129,6 @@ def speed_sweep(
 
     **Raises:** `ValueError` naming a bad `speeds`, `harmonics`, `margin` or `lines`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring)
     speeds = np.asarray(speeds, dtype=np.float64)
     if speeds.ndim != 1 or speeds.size == 0:
         raise ValueError(f"speeds: must be a non-empty 1-D sequence (rad/s), got shape {speeds.shape}.")
@@ -152,7 +151,9 @@ def speed_sweep(
         chunk_size=chunk_size,
         workers=workers,
         progress=progress,
-        **load_sharing_kwargs,
+        method=method,
+        periods=periods,
+        rigid_ring=rigid_ring,
     )
     resonances = tuple(
         c for c in diagram.crossings(lines) if c.excitable and c.mesh_energy >= min_mesh_energy

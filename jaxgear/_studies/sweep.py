@@ -55,9 +55,8 @@ from .._analysis.evaluate import (
 )
 from .._core.program import Chain, program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
-from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords, to_method
+from .._dynamics.simulate import MethodName, SolveOptions, solve_options
 from .._dynamics.steps import steps_per_period
 from .._system.registry import PARAMETERS, check_value, get_parameter, replace_values, validate
 from .._system.system import PlanetarySystem
@@ -173,23 +172,23 @@ def _batched(fn, batch, mesh):
 
 
 @program
-def _chunk_tables(system, values, params, outputs, kwargs, batch, mesh, varying):
+def _chunk_tables(system, values, params, outputs, options, batch, mesh, varying):
     """The chunk's stiffness tables, `(shared, moving)` (`split_tables`): those that do not move
     with the swept values once, the others per design (`outputs` unused: `_chunk_solve`'s arguments)."""
-    shared, _ = split_tables(design_tables(system, values[0], params, kwargs), varying)
+    shared, _ = split_tables(design_tables(system, values[0], params, options.rigid_ring), varying)
 
     def moving(_, v):
-        return split_tables(design_tables(system, v, params, kwargs), varying)[1]
+        return split_tables(design_tables(system, v, params, options.rigid_ring), varying)[1]
 
     return shared, _batched(moving, batch, mesh)((), values)
 
 
 @program
-def _chunk_solve(system, values, params, outputs, kwargs, batch, mesh, varying, tables):
+def _chunk_solve(system, values, params, outputs, options, batch, mesh, varying, tables):
     """Coefficients and status codes of every design of the chunk, its stiffness tables given."""
 
     def one(shared, v, moving):
-        c, status = evaluate(system, v, params, outputs, kwargs, join_tables(shared, moving))
+        c, status = evaluate(system, v, params, outputs, options, join_tables(shared, moving))
         ok = status == STATUS.successful
         c = jnp.where(ok & jnp.isfinite(c), c, jnp.nan)
         status = STATUS.where(jnp.all(jnp.isfinite(c)) | ~ok, status, STATUS.nonfinite)
@@ -257,7 +256,7 @@ def sweep(
             '{"sleeve_thickness": [4e-3, 6e-3]}.'
         )
     axes = dict(axes)
-    kwargs = solve_keywords(method, periods, rigid_ring)
+    options = solve_options(method, periods, rigid_ring)
     if not axes:
         raise ValueError(f"sweep: name at least one parameter to sweep, from {sorted(PARAMETERS)}.")
     params, outputs = check_names(tuple(axes), outputs)
@@ -292,7 +291,7 @@ def sweep(
     # sleeve thicker than the rim): each is built and checked, only the parts it changes.
     # Each design's steps per mesh period (`jaxgear/_dynamics/steps.py`), unless the method fixes
     # them: a chunk takes its slowest design's, so a slow speed in a sweep is resolved too.
-    method_given = to_method(kwargs["method"])
+    method_given = options.method
     steps = np.full(n_designs, method_given.steps_per_period or 0, dtype=np.int64)
     for i in range(n_designs):
         design = system
@@ -316,7 +315,7 @@ def sweep(
     n_chunks = int(np.ceil(n_designs / chunk))
     if progress is None:
         progress = n_chunks > 4
-    kwargs.setdefault("fundamental", fundamental_period(system))
+    options = options.with_fundamental(system)
     mesh = Mesh(np.array(devices), ("design",)) if n_dev > 1 else None
     sharding = NamedSharding(mesh, PartitionSpec("design")) if mesh is not None else None
 
@@ -341,11 +340,10 @@ def sweep(
         block = jnp.asarray(compute[layout[k * chunk : (k + 1) * chunk]])
         if sharding is not None:
             block = jax.device_put(block, sharding)
-        return (system, block, params, outputs, chunk_kwargs(chunk_steps[k]), kind, mesh, varying)
+        return (system, block, params, outputs, chunk_options(chunk_steps[k]), kind, mesh, varying)
 
-    def chunk_kwargs(n_steps):
-        method = dataclasses.replace(method_given, steps_per_period=n_steps)
-        return tuple(sorted(dict(kwargs, method=method).items()))
+    def chunk_options(n_steps) -> SolveOptions:
+        return options._replace(method=dataclasses.replace(method_given, steps_per_period=n_steps))
 
     # The chunk as two programs, the designs' stiffness tables and then their solves, which
     # compile side by side on a first call (`Chain`). A table the swept values leave alone

@@ -37,9 +37,8 @@ from .._analysis.coefficients import load_sharing
 from .._analysis.evaluate import check_names
 from .._core.program import program
 from .._core.status import STATUS, status_code_array, status_codes, status_from_codes
-from .._dynamics.grid import fundamental_period
 from .._dynamics.methods import AbstractMethod
-from .._dynamics.simulate import MethodName, solve_keywords
+from .._dynamics.simulate import MethodName, SolveOptions, solve_options
 from .._system.errors import AMPLITUDES, MESH_ERRORS, PER_PLANET, PINS, ErrorModel, table_shape
 from .._system.system import PlanetarySystem
 from .chunks import check_workers, fill_rows
@@ -134,7 +133,7 @@ def with_errors(system: PlanetarySystem, values: dict) -> PlanetarySystem:
     return eqx.tree_at(lambda s: tuple(getattr(s.errors, n) for n in names), system, tuple(values.values()))
 
 
-def _settings(system, tolerances, kwargs):
+def _settings(system, tolerances, options: SolveOptions) -> SolveOptions:
     # The fundamental period with every toleranced run-out present.
     probe = with_errors(
         system,
@@ -144,13 +143,11 @@ def _settings(system, tolerances, kwargs):
             if "eccentricity" in t.field
         },
     )
-    kwargs = dict(kwargs)
-    kwargs.setdefault("fundamental", fundamental_period(probe))
-    return tuple(sorted(kwargs.items()))
+    return options.with_fundamental(probe)
 
 
-def _one(system, values, outputs, kwargs):
-    ls = load_sharing(with_errors(system, values), **dict(kwargs))
+def _one(system, values, outputs, options):
+    ls = load_sharing(with_errors(system, values), **options.keywords())
     c = jnp.stack([getattr(ls, o) for o in outputs])
     ok = ls.status == STATUS.successful
     status = STATUS.where(jnp.all(jnp.isfinite(c)) | ~ok, ls.status, STATUS.nonfinite)
@@ -158,8 +155,8 @@ def _one(system, values, outputs, kwargs):
 
 
 @program
-def _chunk(system, values, outputs, kwargs):
-    return jax.vmap(lambda v: _one(system, v, outputs, kwargs))(values)
+def _chunk(system, values, outputs, options):
+    return jax.vmap(lambda v: _one(system, v, outputs, options))(values)
 
 
 class ToleranceStudy(eqx.Module):
@@ -229,7 +226,7 @@ def tolerance_study(
 
     **Returns:** a `ToleranceStudy`.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system)
     start = time.perf_counter()
     tolerances = _check_tolerances(system, tolerances)
     _, outputs = check_names((), outputs)
@@ -240,10 +237,10 @@ def tolerance_study(
         raise ValueError(f"chunk_size={chunk_size!r} is invalid: it must be >= 1.")
     chunk = min(int(chunk_size), n)
     workers = check_workers(workers, jax.local_devices())
-    kwargs = _settings(system, tolerances, load_sharing_kwargs)
+    options = _settings(system, tolerances, options)
     drawn = draw_tolerances(system, tolerances, n, key)
     progress = -(-n // chunk) > 4 if progress is None else progress
-    coef, codes = evaluate_draws(system, drawn, outputs, kwargs, chunk, progress, start, workers)
+    coef, codes = evaluate_draws(system, drawn, outputs, options, chunk, progress, start, workers)
     ok = codes == status_codes(STATUS.successful)
     good = coef[ok]
     if good.shape[0]:
@@ -272,7 +269,7 @@ def tolerance_study(
     )
 
 
-def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=None, workers=1):
+def evaluate_draws(system, drawn, outputs, options, chunk, progress=False, start=None, workers=1):
     """The coefficients `(n, outputs)` (NaN where a draw failed) and status codes `(n,)` of the draws `drawn`.
 
     Chunks of `chunk` draws (the last padded with the last draw), each one
@@ -286,7 +283,7 @@ def evaluate_draws(system, drawn, outputs, kwargs, chunk, progress=False, start=
 
     def inputs(c):
         idx = np.minimum(np.arange(c * chunk, (c + 1) * chunk), n - 1)  # pad with the last sample
-        return (system, {k: v[idx] for k, v in drawn.items()}, outputs, kwargs)
+        return (system, {k: v[idx] for k, v in drawn.items()}, outputs, options)
 
     label = ("tolerance_study", "samples") if progress else None
     return fill_rows(_chunk, inputs, (coef, codes), chunk, workers, label, start)
@@ -325,19 +322,18 @@ def robust_coefficient(
     (`adjoint="forward"` with `jax.jacfwd`) is the cheap derivative for one
     design parameter.
     """
-    load_sharing_kwargs = solve_keywords(method, periods, rigid_ring, system)
+    options = solve_options(method, periods, rigid_ring, system)
     tolerances = _check_tolerances(system, tolerances)
     _, (output,) = check_names((), (output,))
     if not 0.0 < float(q) < 1.0:
         raise ValueError(f"q={q!r} is invalid: it must be in (0, 1).")
-    kw = dict(load_sharing_kwargs)
     if fundamental is not None:
-        kw["fundamental"] = int(fundamental)
-    kwargs = _settings(system, tolerances, kw)
+        options = options._replace(fundamental=int(fundamental))
+    options = _settings(system, tolerances, options)
     drawn = draw_tolerances(system, tolerances, int(n_samples), key)
 
     def one(values):
-        ls = load_sharing(with_errors(system, values), **dict(kwargs))
+        ls = load_sharing(with_errors(system, values), **options.keywords())
         return getattr(ls, output)
 
     samples = jax.lax.map(one, drawn, batch_size=min(int(chunk_size), int(n_samples)))
