@@ -8,6 +8,7 @@ import pytest
 
 import jaxgear as jg
 from jaxgear import cli
+from jaxgear._dynamics.simulate import solve_options
 from jaxgear._studies.tolerance import _settings, draw_tolerances, evaluate_draws, harrell_davis
 
 from helpers import assert_close, paper_ring_system, rejects
@@ -113,14 +114,14 @@ def test_failed_samples_do_not_change_the_rest_of_the_study(system):
     # ring-mesh error, a NaN tooth thickness) at three places in the chunk: those three
     # samples carry STATUS.nonfinite and NaN, the other 61 equal the clean ones bit for bit.
     draws = draw_tolerances(system, TOLERANCES, 64, jax.random.key(10))
-    kwargs = _settings(system, TOLERANCES, SETTINGS)
+    options = _settings(system, TOLERANCES, solve_options(SETTINGS["method"], None, False, system))
     outputs = ("external", "internal")
-    clean, clean_codes = evaluate_draws(system, draws, outputs, kwargs, 64)
+    clean, clean_codes = evaluate_draws(system, draws, outputs, options, 64)
     bad = {k: np.array(v) for k, v in draws.items()}
     bad["pin_tangential"][3, 1] = np.nan
     bad["ring_mesh_error"][30, 2, 0] = np.inf
     bad["tooth_thickness_error"][63, 0] = np.nan
-    got, codes = evaluate_draws(system, bad, outputs, kwargs, 64)
+    got, codes = evaluate_draws(system, bad, outputs, options, 64)
     hit = [3, 30, 63]
     rest = np.setdiff1d(np.arange(64), hit)
     assert np.all(clean_codes == 0)
