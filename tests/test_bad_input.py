@@ -144,10 +144,10 @@ CATALOGUE = [
         r"pressure_angle is invalid: sun, planet and ring must share it",
     ),
     Case(
-        "shifts_not_zero_sum",
-        "profile shifts that are not zero-sum",
+        "shifts_centre_distance",
+        "profile shifts that give the two meshes of a planet different centre distances",
         lambda: jg.PlanetaryGears(_gear(48, profile_shift=0.1), _gear(57), _gear(162, True), 3),
-        r"profile_shift is invalid: .*x_s \+ x_p = 0.*x_s=0\.1",
+        r"profile_shift is invalid: .*x_r - x_p = x_s \+ x_p.*x_s=0\.1.*x_r = x_s \+ 2 x_p = 0\.1",
     ),
     Case(
         "contact_ratio",

@@ -80,7 +80,7 @@ def _linear_parts(system: PlanetarySystem, layout: Layout):
     # gyroscopic and centripetal terms), and the mesh vectors, dimensional.
     g, dyn = system.gears, system.dynamics
     omega_c = carrier_speed(system)
-    psi, alpha = g.planet_angles, g.sun.pressure_angle
+    psi, alpha = g.planet_angles, g.operating_pressure_angle
     m = mass_vector(layout, dyn)
     bs, br = mesh_vectors(layout, psi, alpha, alpha)
     bz, be = bearing_vectors(layout, psi)
@@ -229,7 +229,7 @@ class PlanetaryModel(eqx.Module):
     def _set_geometry(self, system: PlanetarySystem, span):
         # Mesh phases, planet and bolt angles and the members' turn rates in the carrier frame.
         g = system.gears
-        psi, alpha = g.planet_angles, g.sun.pressure_angle
+        psi, alpha = g.planet_angles, g.operating_pressure_angle
         self.gamma_sun, self.gamma_ring = mesh_phases(g)
         self.bolt_angle0 = system.bolt_phase + psi
         self.bolt_span = jnp.asarray(span)
@@ -252,7 +252,8 @@ class PlanetaryModel(eqx.Module):
         self.sun_error, self.ring_error = sun_amp / d_st, ring_amp / d_st
         self.ecc = err.sun_eccentricity / d_st
         self.ecc_phase = err.sun_eccentricity_phase
-        # A thicker planet tooth closes both meshes earlier by (ds/2) cos(alpha).
+        # A thicker planet tooth closes both meshes earlier by (ds/2) cos(alpha): the thickness
+        # at the reference circle, so the standard pressure angle, whatever the shifts.
         thick = per_planet(err.tooth_thickness_error, n_p)
         self.static_sun = 0.5 * thick * jnp.cos(g.sun.pressure_angle) / d_st
         self.static_ring = 0.5 * thick * jnp.cos(g.ring.pressure_angle) / d_st

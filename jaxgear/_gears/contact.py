@@ -10,6 +10,7 @@ import numpy as np
 from .._core.checks import concrete_values, namespace
 from .._core.custom_types import MeshName, Scalar
 from .gear import SpurGear, safe_sqrt
+from .operating import operating_pressure_angle, operating_ratio
 
 
 class MeshGeometry(eqx.Module):
@@ -19,7 +20,7 @@ class MeshGeometry(eqx.Module):
     tangent point of the driving member (sun for the sun mesh, planet for the
     ring mesh); contact travels towards larger distances for `length`. The
     driving member's contact radius is $\\sqrt{r_{b,d}^2 + d^2}$, the driven's
-    $\\sqrt{r_{b,n}^2 + (L_T \\mp d)^2}$ with `tangent_length` $L_T = a\\sin\\alpha$.
+    $\\sqrt{r_{b,n}^2 + (L_T \\mp d)^2}$ with `tangent_length` $L_T = a_w\\sin\\alpha_w$.
     """
 
     start: Scalar
@@ -51,12 +52,14 @@ def contact_path(sun: SpurGear, planet: SpurGear, ring: SpurGear, mesh: MeshName
     """Contact path of the sun–planet (`"sun"`) or ring–planet (`"ring"`) mesh.
 
     Sun mesh (external, sun driving):
-    $d_0 = a\\sin\\alpha - \\sqrt{r_{a,p}^2 - r_{b,p}^2}$,
+    $d_0 = a_w\\sin\\alpha_w - \\sqrt{r_{a,p}^2 - r_{b,p}^2}$,
     $d_1 = \\sqrt{r_{a,s}^2 - r_{b,s}^2}$.
     Ring mesh (internal; in the carrier frame the planet drives the ring):
-    $d_0 = \\sqrt{r_{a,r}^2 - r_{b,r}^2} - a\\sin\\alpha$,
-    $d_1 = \\sqrt{r_{a,p}^2 - r_{b,p}^2}$, with the centre distance
-    $a = r_s + r_p$ (zero-sum shifts).
+    $d_0 = \\sqrt{r_{a,r}^2 - r_{b,r}^2} - a_w\\sin\\alpha_w$,
+    $d_1 = \\sqrt{r_{a,p}^2 - r_{b,p}^2}$, with the operating pressure angle $\\alpha_w$ and
+    centre distance $a_w$ of the set's shifts (`operating.py`; $\\alpha$ and $r_s + r_p$ for
+    zero-sum shifts). The pitch point lies on the operating pitch circles
+    $r_w = r\\cos\\alpha/\\cos\\alpha_w$.
 
     **Arguments:**
 
@@ -66,19 +69,20 @@ def contact_path(sun: SpurGear, planet: SpurGear, ring: SpurGear, mesh: MeshName
     **Returns:** a `MeshGeometry`.
     """
     check_mesh_name(mesh)
-    alpha = planet.pressure_angle
-    a = sun.pitch_radius + planet.pitch_radius
+    alpha = operating_pressure_angle(sun, planet)
+    ratio = operating_ratio(sun, planet)
+    a = (sun.pitch_radius + planet.pitch_radius) * ratio
     xp = namespace(alpha, a, sun.profile_shift, planet.profile_shift, ring.profile_shift, ring.module)
     lt = a * xp.sin(alpha)
     tip_p = safe_sqrt(planet.tip_radius**2 - planet.base_radius**2)
     if mesh == "sun":
         tip_s = safe_sqrt(sun.tip_radius**2 - sun.base_radius**2)
         d0, d1 = lt - tip_p, tip_s
-        pitch = sun.pitch_radius * xp.sin(alpha)
+        pitch = sun.pitch_radius * ratio * xp.sin(alpha)
     else:
         tip_r = safe_sqrt(ring.tip_radius**2 - ring.base_radius**2)
         d0, d1 = tip_r - lt, tip_p
-        pitch = planet.pitch_radius * xp.sin(alpha)
+        pitch = planet.pitch_radius * ratio * xp.sin(alpha)
     return MeshGeometry(
         start=d0,
         length=d1 - d0,

@@ -5,10 +5,11 @@ $h_a^* = 1$, dedendum $h_f^* = 1.25$, tip radius $\\rho_f^* = 0.38$). External
 and internal (ring) gears. All lengths in metres, angles in radians.
 
 Sign convention for the profile shift $x$: positive $x$ moves the profile
-away from the gear centre by $x m$ (for the ring that thins its teeth). A
-planetary set is restricted to zero-sum ("V-zero") shifts,
-$x_s + x_p = 0$ and $x_r = x_p$, so every mesh works at the standard centre
-distance and pressure angle.
+away from the gear centre by $x m$ (for the ring that thins its teeth). In a
+planetary set the shifts set the meshes' operating pressure angle and centre
+distance (`operating.py`); both meshes of a planet share one centre distance
+when $x_r - x_p = x_s + x_p$, and zero-sum ("V-zero") shifts, $x_s + x_p = 0$
+and $x_r = x_p$, keep the standard ones.
 """
 
 import math

@@ -10,6 +10,7 @@ from .._core.checks import concrete_all, concrete_values, require_int
 from .._core.custom_types import Array, MeshName, Scalar
 from .contact import MeshGeometry, check_interference, contact_path, path_radii
 from .gear import SpurGear
+from .operating import operating_center_distance, operating_pressure_angle
 
 
 class PlanetaryGears(eqx.Module):
@@ -22,9 +23,11 @@ class PlanetaryGears(eqx.Module):
     - `n_planets`: number of equally spaced planets $N$ (static).
 
     Checks (ValueError at construction): same module and pressure angle;
-    coaxiality $z_r = z_s + 2 z_p$ with zero-sum shifts; equal-spacing
-    assembly $(z_s + z_r)/N \\in \\mathbb{Z}$; adjacent planets' tip circles
-    clear each other; both contact ratios $\\ge 1$; no involute interference.
+    coaxiality $z_r = z_s + 2 z_p$, with shifts that give both meshes of a planet one
+    centre distance, $x_r - x_p = x_s + x_p$ (`operating.py`; zero-sum shifts are the case
+    $x_s + x_p = 0$); equal-spacing assembly $(z_s + z_r)/N \\in \\mathbb{Z}$; adjacent
+    planets' tip circles clear each other; every tip clears the mating root circle; both
+    contact ratios $\\ge 1$; no involute or fillet interference.
     """
 
     sun: SpurGear
@@ -44,7 +47,7 @@ class PlanetaryGears(eqx.Module):
         if zr != zs + 2 * zp:
             raise ValueError(
                 f"ring n_teeth={zr} is invalid: coaxiality requires z_r = z_s + 2 z_p = "
-                f"{zs} + 2*{zp} = {zs + 2 * zp} (zero-sum profile shifts)."
+                f"{zs} + 2*{zp} = {zs + 2 * zp}."
             )
         if (zs + zr) % self.n_planets != 0:
             raise ValueError(
@@ -64,11 +67,11 @@ class PlanetaryGears(eqx.Module):
                 )
         xs, xp, xr = (concrete_values(g.profile_shift) for g in (self.sun, self.planet, self.ring))
         if xs is not None and xp is not None and xr is not None:
-            if abs(float(xs + xp)) > 1e-12 or abs(float(xr - xp)) > 1e-12:
+            if abs(float((xr - xp) - (xs + xp))) > 1e-12:
                 raise ValueError(
-                    f"profile_shift is invalid: a planetary set needs zero-sum shifts "
-                    f"x_s + x_p = 0 and x_r = x_p (got x_s={float(xs)}, x_p={float(xp)}, "
-                    f"x_r={float(xr)})."
+                    f"profile_shift is invalid: both meshes of a planet share one centre distance only "
+                    f"if x_r - x_p = x_s + x_p (got x_s={float(xs)}, x_p={float(xp)}, x_r={float(xr)}; "
+                    f"remedy: the ring's profile_shift x_r = x_s + 2 x_p = {float(xs + 2 * xp):.6g})."
                 )
         a = concrete_values(self.center_distance)
         rap = concrete_values(self.planet.tip_radius)
@@ -80,6 +83,8 @@ class PlanetaryGears(eqx.Module):
                     f"2 a sin(pi/N) > 2 r_a,p fails ({float(2 * a * math.sin(math.pi / self.n_planets)):.6g}"
                     f" m <= {float(2 * rap):.6g} m)."
                 )
+        if a is not None:
+            self._check_clearances(float(np.asarray(a)))
         for mesh in ("sun", "ring"):
             geo = contact_path(self.sun, self.planet, self.ring, mesh)
             eps = concrete_values(geo.contact_ratio)
@@ -90,10 +95,41 @@ class PlanetaryGears(eqx.Module):
                 )
             check_interference(self.sun, self.planet, self.ring, mesh)
 
+    def _check_clearances(self, a: float) -> None:
+        # Every tip clears the mating gear's root circle at the operating centre distance
+        # (shifts that add up raise a, shifts that cancel below zero-sum lower it).
+        radii = {
+            (g, kind): concrete_values(getattr(getattr(self, g), f"{kind}_radius"))
+            for g in ("sun", "planet", "ring")
+            for kind in ("tip", "root")
+        }
+        if any(v is None for v in radii.values()):
+            return
+        r = {k: float(np.asarray(v)) for k, v in radii.items()}
+        pairs = (
+            ("sun", "planet", a - r[("sun", "tip")] - r[("planet", "root")]),
+            ("planet", "sun", a - r[("planet", "tip")] - r[("sun", "root")]),
+            ("planet", "ring", r[("ring", "root")] - a - r[("planet", "tip")]),
+            ("ring", "planet", r[("ring", "tip")] - (a + r[("planet", "root")])),
+        )
+        for tip, root, clearance in pairs:
+            if clearance <= 0:
+                raise ValueError(
+                    f"profile_shift is invalid: the {tip}'s tip reaches the {root}'s root circle "
+                    f"(clearance {clearance * 1e3:.4g} mm at the operating centre distance {a * 1e3:.6g} mm; "
+                    f"remedy: shorten the {tip}'s addendum_coefficient, or shift the profiles apart)."
+                )
+
     @property
     def center_distance(self) -> Scalar:
-        """Sun–planet (= planet–ring) centre distance $a = m(z_s + z_p)/2$ (m)."""
-        return self.sun.pitch_radius + self.planet.pitch_radius
+        """Sun–planet (= planet–ring) operating centre distance
+        $a_w = m(z_s + z_p)/2 \\cdot \\cos\\alpha/\\cos\\alpha_w$ (m; $m(z_s + z_p)/2$ for zero-sum shifts)."""
+        return operating_center_distance(self.sun, self.planet)
+
+    @property
+    def operating_pressure_angle(self) -> Scalar:
+        """The meshes' operating pressure angle $\\alpha_w$ (rad; the standard one for zero-sum shifts)."""
+        return operating_pressure_angle(self.sun, self.planet)
 
     @property
     def planet_angles(self) -> Array:

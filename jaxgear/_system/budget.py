@@ -84,7 +84,7 @@ def compliance_budget(system: PlanetarySystem) -> ComplianceBudget:
 @program
 def _budget(system: PlanetarySystem, sun: PairTable, ring: PairTable, k_fr) -> ComplianceBudget:
     d, g, order = system.dynamics, system.gears, system.quadrature_order
-    cos2 = jnp.cos(g.sun.pressure_angle) ** 2
+    cos2 = jnp.cos(g.operating_pressure_angle) ** 2
     compliance = jnp.stack(
         [
             1.0 / table_mean(g, "sun", sun, None, order),

@@ -66,8 +66,8 @@ def _lumped_stage(system, sun, ring, k_fr, carrier_at_rest) -> LumpedStage:
         system.dynamics,
         table_mean(g, "sun", sun, None, order),
         table_mean(g, "ring", ring, k_fr, order),
-        g.sun.pressure_angle,
-        g.ring.pressure_angle,
+        g.operating_pressure_angle,
+        g.operating_pressure_angle,
         system.n_planets,
         0.0 if carrier_at_rest else carrier_speed(system),
     )

@@ -38,6 +38,15 @@ def operating_report(system) -> dict:
     print(
         f"mesh frequency {f_mesh:.1f} Hz; nominal mesh force {force:.1f} N per sun mesh (torque / (N r_b,sun))"
     )
+    g = system.gears
+    alpha, alpha_w = float(g.sun.pressure_angle), float(g.operating_pressure_angle)
+    a_w = float(g.center_distance)
+    if alpha_w != alpha:  # shifts that do not cancel: the meshes work elsewhere
+        a = float(g.sun.pitch_radius + g.planet.pitch_radius)
+        print(
+            f"the shifts move the meshes: operating pressure angle {np.degrees(alpha_w):.4f} deg "
+            f"(standard {np.degrees(alpha):.4f}), centre distance {a_w * 1e3:.4f} mm (standard {a * 1e3:.4f})"
+        )
     nearest = []
     for h in (1, 2, 3):
         j = int(np.argmin(np.abs(freqs - h * f_mesh)))
@@ -55,6 +64,8 @@ def operating_report(system) -> dict:
         "input_torque_Nm": torque,
         "mesh_frequency_Hz": f_mesh,
         "nominal_mesh_force_N": force,
+        "operating_pressure_angle_deg": float(np.degrees(alpha_w)),
+        "center_distance_mm": a_w * 1e3,
         "modes_nearest_mesh_harmonics": nearest,
         "ring_deflection_m": deflection,
         "ring_sleeve_stress_Pa": float(stress.sleeve),
