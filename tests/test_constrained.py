@@ -251,7 +251,9 @@ def test_bad_design_problems_are_rejected(system, call, match, name, value):
 SETTINGS = dict(method=jg.Periodic(steps_per_period=64, saves_per_period=8))
 
 
-@pytest.mark.slow  # ~25 s for the design (35 forward-mode solves), ~15 s for the grid
+# ~70 s on two cores. The one-variable dynamic design against a grid is also in the slow tier
+# (tests/test_design.py, under a stiffness limit); this one, under stress limits, is extended.
+@pytest.mark.extended
 def test_one_variable_dynamic_design_matches_a_64_point_grid(system):
     # The best-sharing sleeve (internal coefficient, smooth stand-in for the gradient) whose peak
     # sleeve stress under the nominal mesh force stays below 40 MPa (a nominal-stress limit;

@@ -15,7 +15,7 @@ SETTINGS = dict(
 )  # the same objective for optimiser and sweep
 
 
-@pytest.mark.slow  # ~60 s on 2 cores: four starts of forward-mode design solves + a 31-point sweep
+@pytest.mark.slow  # ~30 s on 2 cores: four starts of forward-mode design solves + a 31-point sweep
 def test_optimiser_matches_brute_force_sweep():
     # The most flexible sleeve whose ring-planet mesh stiffness stays above a limit (the
     # defaults: the sleeve thickness, the internal coefficient): the limit is the stiffness
@@ -45,7 +45,7 @@ def test_optimiser_matches_brute_force_sweep():
     assert res.objective == pytest.approx(float(ref.internal), rel=1e-10)
 
 
-@pytest.mark.slow  # ~25 s: Levenberg-Marquardt with forward-mode Jacobians, one compiled fit
+@pytest.mark.slow  # ~40 s: Levenberg-Marquardt with forward-mode Jacobians, one compiled fit
 def test_calibration_recovers_a_known_error():
     # Synthetic targets from a known pin-hole error of 45 um; start at 20 um.
     s = paper_ring_system()
@@ -61,7 +61,7 @@ def test_calibration_recovers_a_known_error():
     np.testing.assert_allclose(cal.coefficients, [fitted.external, fitted.internal], rtol=1e-10)
 
 
-@pytest.mark.slow  # after the optimiser test: its compiled program (same ring, settings and limit), in this process
+@pytest.mark.slow  # after the optimiser test: its compiled four-start program (same ring, settings, limit)
 def test_optimise_command(tmp_path, capsys):
     common = ["--ring-model", "paper", "--steps-per-period", "64", "--saves-per-period", "8"]
     args = [
@@ -83,13 +83,12 @@ def test_optimise_command(tmp_path, capsys):
     assert "NOT converged" in captured.err and "optimum t" not in captured.err
     assert len(result["history_sleeve_thickness_mm"]) == 3
     assert all(3.0 <= t <= 18.0 for t in result["history_sleeve_thickness_mm"])
-    # The command is jg.optimise with the limit of a 10.3 mm sleeve (the same compiled program).
+    # The command is jg.optimise from four starts with the limit of a 10.3 mm sleeve.
     s = jg.paper_system(ring_model="paper")
     k_min = float(jg.ring_mesh_stiffness(jg.replace(s, sleeve_thickness=10.3e-3)))
     limit = jg.Limit(jg.RingMeshStiffness(), lower=k_min)
-    res = jg.optimise(
-        s, {"sleeve_thickness": (3e-3, 18e-3)}, constraints=[limit], max_evaluations=3, **SETTINGS
-    )
+    variables = {"sleeve_thickness": (3e-3, 18e-3)}
+    res = jg.optimise(s, variables, constraints=[limit], max_evaluations=3, starts=4, **SETTINGS)
     assert result["min_stiffness_N_per_m"] == pytest.approx(k_min, rel=1e-12)
     assert result["sleeve_thickness_mm"] == pytest.approx(res.values[0] * 1e3, rel=1e-12)
     assert result["internal"] == pytest.approx(res.objective, rel=1e-12)

@@ -415,10 +415,19 @@ def test_a_minimal_file_derives_masses_and_inertias_from_the_geometry(tmp_path):
 
 
 def test_the_command_line_reports_what_a_minimal_file_left_out(tmp_path, capsys):
-    path = tmp_path / "four.toml"
-    path.write_text(MINIMAL)
+    # The paper's file without its masses, inertias and bearing stiffness (the paper's gears, so
+    # the modes' programs are the preset's): the command reports each value it filled in.
+    kept = [
+        line
+        for line in (EXAMPLES / "paper.toml").read_text().splitlines()
+        if not line.startswith(("mass_kg", "rotational_mass_kg", "bearing_stiffness"))
+    ]
+    path = tmp_path / "bare.toml"
+    path.write_text("\n".join(kept) + "\n")
     assert cli.main(["modes", "--design", str(path), "--json", "--out", str(tmp_path / "out")]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["filled_in"]["[planet] bearing_stiffness_N_per_m"] == 4.5e7
-    assert result["filled_in"]["[carrier] mass_kg"] > 0
-    assert len(result["modes"]["frequencies_Hz"]) == 3 * (3 + 4) - 1  # the ring's rotation held
+    filled = result["filled_in"]
+    assert filled["[planet] bearing_stiffness_N_per_m"] == 4.5e7
+    assert {f"[{m}] mass_kg" for m in ("sun", "planet", "ring", "carrier")} <= set(filled)
+    assert "[sun] bore_radius_mm" not in filled  # given in the file
+    assert len(result["modes"]["frequencies_Hz"]) == 3 * (3 + 3) - 1  # the ring's rotation held

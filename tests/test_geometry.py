@@ -142,7 +142,7 @@ def test_a_tip_that_reaches_the_mating_root_is_refused(paper):
         g._check_clearances(a - 0.3 * M)
 
 
-@pytest.mark.slow  # ~30 s: a periodic solve, its forward tangent and two more solves of a new stage
+@pytest.mark.extended  # ~25 s: a periodic solve, its forward tangent and two more solves of a new stage
 def test_a_shifted_stage_runs_and_its_gradient_matches_finite_differences(paper):
     # The shifted stage on the paper's in-plane rings: a periodic solve, and d(internal)/d(module)
     # through the operating geometry against central differences (float64).

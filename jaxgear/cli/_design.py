@@ -13,6 +13,10 @@ from jaxgear._system.ranges import sleeve_range
 from ._common import Output, SolveFailed, as_floats, mm_to_m, progress_line
 from ._studies import parse_tolerances
 
+#: Start points of `jaxgear optimise` by default: the coefficient is not convex in the sleeve
+#: thickness (docs/validation.md M), so the stage's own thickness and three points of the range.
+OPTIMISE_STARTS = 4
+
 
 def optimise_report(system, out: Output, args) -> dict:
 
@@ -24,8 +28,11 @@ def optimise_report(system, out: Output, args) -> dict:
             jg.ring_mesh_stiffness(jg.replace(system, sleeve_thickness=mm_to_m(args.min_stiffness_at)))
         )
         constraints.append(jg.Limit(jg.RingMeshStiffness(), lower=k_min))
-    if args.max_evaluations < 1:
-        raise ValueError(f"--max-evaluations {args.max_evaluations} is invalid: it must be >= 1")
+    starts = OPTIMISE_STARTS if args.starts is None else args.starts
+    if args.max_evaluations < 1 or starts < 1:
+        raise ValueError(
+            f"--starts {starts} --max-evaluations {args.max_evaluations} is invalid: both must be >= 1"
+        )
     progress_line(
         f"optimise the sleeve thickness in [{lo * 1e3:g}, {hi * 1e3:g}] mm, at most {args.max_evaluations} evaluations"
     )
@@ -36,6 +43,7 @@ def optimise_report(system, out: Output, args) -> dict:
         jg.Coefficient("internal"),
         constraints,
         max_evaluations=args.max_evaluations,
+        starts=starts,
         method=method,
     )
     if bool(res.status == jg.DESIGN_STATUS.solve_failed):
@@ -46,7 +54,10 @@ def optimise_report(system, out: Output, args) -> dict:
         if k_min is not None
         else float(jg.ring_mesh_stiffness(jg.replace(system, sleeve_thickness=t)))
     )
-    print("Sleeve design (augmented Lagrangian, optax L-BFGS inside; objective: internal coefficient)")
+    print(
+        f"Sleeve design (augmented Lagrangian, optax L-BFGS inside, best of {starts} start(s); "
+        "objective: internal coefficient)"
+    )
     name = (
         "optimum"
         if res.converged
@@ -180,12 +191,10 @@ def design_report(system, out: Output, args) -> dict:
         raise ValueError(
             "--front is invalid with --objective sleeve_mass: the front is against the sleeve mass"
         )
-    if args.starts < 1 or args.max_evaluations < 1:
-        raise ValueError(
-            f"--starts {args.starts} --max-evaluations {args.max_evaluations} is invalid: both must be >= 1"
-        )
+    starts, evaluations = (1 if args.starts is None else args.starts), args.max_evaluations
+    if starts < 1 or evaluations < 1:
+        raise ValueError(f"--starts {starts} --max-evaluations {evaluations} is invalid: both must be >= 1")
     method = jg.Periodic(steps_per_period=args.steps_per_period, saves_per_period=args.saves_per_period)
-    starts, evaluations = args.starts, args.max_evaluations
     names = ", ".join(f"{p} in [{lo:g}, {hi:g}]" for p, (lo, hi) in variables.items())
     progress_line(f"design: minimise {objective.name} over {names} (SI), {len(constraints)} limit(s)")
     design = jg.optimise(

@@ -54,7 +54,7 @@ TAKES: dict[str, tuple[str, ...]] = {
     "sweep": ("--points", *SOLVER),
     "campbell": ("--rpm", "--points", "--harmonics"),
     "speed": ("--rpm", "--points", "--harmonics"),
-    "optimise": ("--bounds", "--min-stiffness-at", "--max-evaluations", *SOLVER),
+    "optimise": ("--bounds", "--min-stiffness-at", "--starts", "--max-evaluations", *SOLVER),
     "tolerance": ("--tolerance", "--samples", "--seed", *SOLVER),
     "design": (
         "--vary",
@@ -277,7 +277,11 @@ def option_parser(flags: tuple[str, ...], top: bool) -> argparse.ArgumentParser:
     flag = "--starts"
     if flag in flags:
         common.add_argument(
-            "--starts", type=int, default=d(1), help="design: start points of each solve (the best is kept)"
+            "--starts",
+            type=int,
+            default=d(None),
+            help="optimise, design: start points of each solve, solved side by side, the best kept "
+            "(default: 4 for optimise, whose coefficient has local minima in the thickness; 1 for design)",
         )
     flag = "--max-evaluations"
     if flag in flags:
