@@ -47,6 +47,7 @@ def sharing(err):
 COEFFS = ("external", "internal", "mean_based_external", "mean_based_internal")
 
 
+@pytest.mark.slow  # ~25 s: solves of every general error shape
 def test_general_shapes_reproduce_the_scalar_error_model():
     # The preset's scalar mesh errors (first harmonic, all planets) and its pin error,
     # given as per-planet two-harmonic tables with the second harmonic zero.

@@ -43,8 +43,33 @@ def test_stored_notebooks_hold_their_outputs(path):
     assert any("image/png" in o.get("data", {}) for o in outputs), path.name
 
 
-# Notebooks take most of a minute or more on two cores: they run in the slow suite.
-PARAMS = [pytest.param(p, id=p.name, marks=[pytest.mark.slow]) for p in NOTEBOOKS]
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_notebooks_name_only_what_jaxgear_has(path):
+    # Every code cell compiles, and every `jg.NAME` it uses is a public name of jaxgear (what a
+    # rename would break), for the notebooks that only the extended tier executes too.
+    import ast
+    import re
+
+    import jaxgear as jg
+
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            ast.parse(cell.source)
+            for name in re.findall(r"\bjg\.([A-Za-z_]\w*)", cell.source):
+                assert name in jg.__all__ or hasattr(jg, name) and name.startswith("__"), (
+                    f"{path.name}: jg.{name}"
+                )
+
+
+# Notebooks take most of a minute or more on two cores: they run in the slow suite, the two
+# design notebooks (a minute or more each: the optimiser's and the Pareto front's solves, which
+# tests/test_design.py and tests/test_constrained.py check) in the extended tier.
+EXTENDED = ("05_design_optimisation.ipynb", "06_sleeve_design.ipynb")
+PARAMS = [
+    pytest.param(p, id=p.name, marks=[pytest.mark.extended if p.name in EXTENDED else pytest.mark.slow])
+    for p in NOTEBOOKS
+]
 
 
 @pytest.mark.parametrize("path", PARAMS)

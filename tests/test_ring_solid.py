@@ -198,6 +198,7 @@ def test_sleeve_stress_is_continuous_where_its_region_edge_passes_a_grid_point()
 
 # d K_fr / dt through the solid model is checked against central differences in
 # tests/test_ring.py::test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness (slow).
+@pytest.mark.slow  # ~25 s: the stress's tangent through the solid ring and its central differences
 def test_ring_stress_gradient_matches_finite_differences():
     def sleeve(t):
         return jg.ring_stress(jg.paper_system(sleeve_thickness=t)).sleeve
