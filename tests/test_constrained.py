@@ -158,8 +158,9 @@ def test_sleeve_and_rim_stress_limits_share_one_ring_solve(system, monkeypatch):
         (jg.RingDeflection(), "sleeve_thickness"),
         (jg.RingDeflection(), "sleeve_height"),
         (jg.RingMeshStiffness(), "sleeve_height"),
-        (jg.FrequencyMargin(), "planet_bearing_stiffness"),
-        (jg.FrequencyMargin(), "sleeve_thickness"),
+        # The frequency margin's two (~30 s: the stage's modes and their tangents) in the slow tier.
+        pytest.param(jg.FrequencyMargin(), "planet_bearing_stiffness", marks=pytest.mark.slow),
+        pytest.param(jg.FrequencyMargin(), "sleeve_thickness", marks=pytest.mark.slow),
     ],
 )
 def test_static_term_gradients_match_central_differences(system, term, param):

@@ -166,6 +166,7 @@ def sun_mean_and_gradient():
     return lambda **changes: program({k: jnp.asarray(changes.get(k, v)) for k, v in SUN_DESIGN.items()})
 
 
+@pytest.mark.slow  # ~25 s: the mean stiffness's gradient program through the generated tooth
 @pytest.mark.parametrize("name", ["face_width", "pressure_angle"])
 def test_grad_of_sun_mean_stiffness_matches_finite_difference(sun_mean_and_gradient, name):
     x0 = SUN_DESIGN[name]
