@@ -32,6 +32,7 @@ coefficient), counted in the result.
 """
 
 import dataclasses
+import functools
 import itertools
 from collections.abc import Mapping, Sequence
 
@@ -226,19 +227,22 @@ def optimise(
         objective = Coefficient("internal")
     options = solve_options(method, periods, rigid_ring, system)
     if choices:
-        return _enumerate(
-            system,
-            variables,
-            objective,
-            constraints,
-            choices,
-            initial,
-            tol,
-            max_evaluations,
-            penalty,
-            starts,
-            options,
+        # Each combination of the integer choices solved as its own continuous problem.
+        solve = functools.partial(
+            optimise,
+            variables=variables,
+            objective=objective,
+            constraints=constraints,
+            initial=initial,
+            tol=tol,
+            max_evaluations=max_evaluations,
+            penalty=penalty,
+            starts=starts,
+            method=options.method,
+            periods=options.periods,
+            rigid_ring=options.rigid_ring,
         )
+        return _enumerate(system, choices, solve)
     if int(starts) < 1:
         raise ValueError(f"starts={starts!r} is invalid: it must be >= 1.")
     steps, problem = design_steps(
@@ -351,38 +355,14 @@ def with_choice(system: PlanetarySystem, name: str, value: int) -> PlanetarySyst
     return eqx.tree_at(lambda s: s.ring_structure, system, structure)
 
 
-def _enumerate(
-    system,
-    variables,
-    objective,
-    constraints,
-    choices,
-    initial,
-    tol,
-    max_evaluations,
-    penalty,
-    starts,
-    options,
-):
+def _enumerate(system, choices, solve):
+    # `solve(system)` for every combination of the integer `choices`; the best kept.
     names = tuple(choices)
     runs = []
     for combo in itertools.product(*(tuple(choices[n]) for n in names)):
         s = system
         for name, value in zip(names, combo):
             s = with_choice(s, name, value)
-        r = optimise(
-            s,
-            variables,
-            objective,
-            constraints,
-            initial=initial,
-            tol=tol,
-            max_evaluations=max_evaluations,
-            penalty=penalty,
-            starts=starts,
-            method=options.method,
-            periods=options.periods,
-            rigid_ring=options.rigid_ring,
-        )
+        r = solve(s)
         runs.append(dataclasses.replace(r, choice=tuple(zip(names, combo))))
     return best_of(runs)
