@@ -190,7 +190,7 @@ def plot_speed_sweep(result, title=None):
 
     Speeds whose solve failed are marked with a cross on the speed axis of both panels (their
     values are NaN, not left out silently); the flagged resonances are vertical lines, labelled
-    once above the top panel (staggered where they are close). Returns the figure.
+    once above the top panel (raised to a level of their own where they would meet). Returns the figure.
     """
     plt = _plt()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True)
@@ -226,25 +226,45 @@ def plot_speed_sweep(result, title=None):
     shown = [
         r for r in sorted(result.resonances, key=lambda r: r.speed_rpm) if rpm[0] <= r.speed_rpm <= rpm[-1]
     ]
-    for k, r in enumerate(shown):
+    tags = []
+    for r in shown:
         for ax in (top, bottom):
             ax.axvline(r.speed_rpm, color="0.5", lw=0.8, ls=":")
-        top.annotate(
-            f"{r.line} ×{r.harmonic}: {r.frequency:.0f} Hz",
-            (r.speed_rpm, 1.0),
-            xytext=(0, 3 + 10 * (k % 2)),  # neighbours on two levels: their labels never meet
-            textcoords="offset points",
-            xycoords=("data", "axes fraction"),
-            fontsize=6.5,
-            ha="center",
-            va="bottom",
+        tags.append(
+            top.annotate(
+                f"{r.line} ×{r.harmonic}: {r.frequency:.0f} Hz",
+                (r.speed_rpm, 1.0),
+                xytext=(0, 3),
+                textcoords="offset points",
+                xycoords=("data", "axes fraction"),
+                fontsize=6.5,
+                ha="center",
+                va="bottom",
+            )
         )
     bottom.set_xlabel("input (sun) speed (rpm)")
     handles, labels = bottom.get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
     fig.suptitle(title or "Speed sweep: dynamic factors and load sharing (resonances dotted)", fontsize=10)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
+    if tags:
+        _stack_labels(fig, tags)
+        fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
+
+
+def _stack_labels(fig, labels, gap: float = 6.0, step: float = 9.0) -> None:
+    """Raise each of `labels` (annotations above an axes, in order along x) to the lowest level
+    where it clears the labels already there by `gap` pixels; levels `step` points apart."""
+    fig.draw_without_rendering()
+    right_edges: list[float] = []  # per level, the right edge of its last label (pixels)
+    for label in labels:
+        box = label.get_window_extent()
+        level = next((k for k, edge in enumerate(right_edges) if box.x0 > edge + gap), len(right_edges))
+        if level == len(right_edges):
+            right_edges.append(box.x1)
+        right_edges[level] = box.x1
+        label.xyann = (0, 3 + step * level)
 
 
 def plot_pareto(front, ax=None, xscale: float = 1.0, yscale: float = 1.0, xlabel=None, ylabel=None):

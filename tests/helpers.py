@@ -1,6 +1,7 @@
 """Shared test helpers: one way to compare numbers (after diffrax's `tree_allclose`), one way to expect a rejection."""
 
 import contextlib
+import itertools
 import re
 
 import numpy as np
@@ -61,3 +62,49 @@ def paper_ring_system(**overrides):
     import jaxgear as jg
 
     return jg.paper_system(**{"ring_model": "paper", **overrides})
+
+
+# Figures read back (tests/test_figures.py and the figure of a speed sweep with failed rows).
+
+
+def _tick_labels(ax):
+    # The tick labels drawn: those of ticks inside the axes' view limits.
+    out = []
+    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        lo, hi = min(lo, hi), max(lo, hi)
+        for loc, label in zip(axis.get_ticklocs(), axis.get_ticklabels()):
+            if lo - 1e-9 * (hi - lo) <= loc <= hi + 1e-9 * (hi - lo) and label.get_visible():
+                out.append(label)
+    return out
+
+
+def texts(fig):
+    """Every drawn, non-empty text of `fig` with its box in display units: titles, axis and
+    tick labels, legends, annotations."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    artists = [fig._suptitle] if fig._suptitle is not None else []
+    for legend in fig.legends:
+        artists += legend.get_texts()
+    for ax in fig.axes:
+        artists += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label]
+        artists += _tick_labels(ax) + list(ax.texts)
+        if ax.get_legend() is not None:
+            artists += ax.get_legend().get_texts()
+    return [
+        (a.get_text(), a.get_window_extent(renderer))
+        for a in artists
+        if a.get_visible() and a.get_text().strip()
+    ]
+
+
+def overlapping(fig):
+    """Pairs of texts whose boxes overlap (by more than a pixel each way)."""
+    boxes = texts(fig)
+    pairs = []
+    for (a, box_a), (b, box_b) in itertools.combinations(boxes, 2):
+        dx = min(box_a.x1, box_b.x1) - max(box_a.x0, box_b.x0)
+        dy = min(box_a.y1, box_b.y1) - max(box_a.y0, box_b.y0)
+        if dx > 1 and dy > 1:
+            pairs.append((a, b))
+    return pairs

@@ -1,7 +1,5 @@
 """The figures read back: their size, the artists they name, and no text over other text."""
 
-import itertools
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -14,48 +12,7 @@ import pytest  # noqa: E402
 import jaxgear as jg  # noqa: E402
 from jaxgear import plots  # noqa: E402
 
-
-def _tick_labels(ax):
-    # The tick labels drawn: those of ticks inside the axes' view limits.
-    out = []
-    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
-        lo, hi = min(lo, hi), max(lo, hi)
-        for loc, label in zip(axis.get_ticklocs(), axis.get_ticklabels()):
-            if lo - 1e-9 * (hi - lo) <= loc <= hi + 1e-9 * (hi - lo) and label.get_visible():
-                out.append(label)
-    return out
-
-
-def texts(fig):
-    """Every drawn, non-empty text of `fig` with its box in display units: titles, axis and
-    tick labels, legends, annotations."""
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    artists = [fig._suptitle] if fig._suptitle is not None else []
-    for legend in fig.legends:
-        artists += legend.get_texts()
-    for ax in fig.axes:
-        artists += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label]
-        artists += _tick_labels(ax) + list(ax.texts)
-        if ax.get_legend() is not None:
-            artists += ax.get_legend().get_texts()
-    return [
-        (a.get_text(), a.get_window_extent(renderer))
-        for a in artists
-        if a.get_visible() and a.get_text().strip()
-    ]
-
-
-def overlapping(fig):
-    """Pairs of texts whose boxes overlap (by more than a pixel each way)."""
-    boxes = texts(fig)
-    pairs = []
-    for (a, box_a), (b, box_b) in itertools.combinations(boxes, 2):
-        dx = min(box_a.x1, box_b.x1) - max(box_a.x0, box_b.x0)
-        dy = min(box_a.y1, box_b.y1) - max(box_a.y0, box_b.y0)
-        if dx > 1 and dy > 1:
-            pairs.append((a, b))
-    return pairs
+from helpers import overlapping  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -104,20 +61,6 @@ def test_the_campbell_figure_colours_each_harmonic_and_marks_the_printed_crossin
     top = max(float(np.max(diagram.line("mesh", h))) for h in range(1, diagram.harmonics + 1))
     assert ax.get_ylim()[1] == pytest.approx(1.15 * max(top, max(c.frequency for c in printed)))
     assert overlapping(ax.figure) == []
-    plt.close("all")
-
-
-@pytest.mark.slow  # a sweep with a failing speed (4 rpm: past the step rule's most)
-def test_the_speed_sweep_figure_marks_failed_speeds_and_keeps_labels_apart(paper):
-    rpm = np.array([4.0, 800.0, 1000.0, 1212.0, 1500.0, 2424.0, 3048.0, 3100.0])
-    result = jg.speed_sweep(paper, rpm * np.pi / 30.0)
-    assert not result.ok[0] and result.ok[1:].all()
-    fig = plots.plot_speed_sweep(result, title="Speed sweep")
-    top, bottom = fig.axes[:2]
-    crosses = [line for line in top.get_lines() if line.get_label().startswith("solve failed")]
-    assert len(crosses) == 1 and list(crosses[0].get_xdata()) == [4.0]  # marked, not left out
-    assert len(top.texts) == len([r for r in result.resonances if 4.0 <= r.speed_rpm <= 3100.0])
-    assert overlapping(fig) == []
     plt.close("all")
 
 

@@ -8,7 +8,7 @@ import pytest
 import jaxgear as jg
 from jaxgear._dynamics.campbell import _quadratic_modes, phasing_excites
 
-from helpers import assert_close, paper_ring_system, rejects
+from helpers import assert_close, overlapping, paper_ring_system, rejects
 
 RPM = math.pi / 30.0  # rad/s per rpm
 
@@ -162,7 +162,7 @@ def test_a_speed_sweep_point_equals_load_sharing(stage, speed_range):
 
 
 @pytest.mark.slow  # the speed_range chunk again, twice
-def test_failed_speeds_do_not_change_the_rest_of_the_sweep(stage, speed_range):
+def test_failed_speeds_do_not_change_the_rest_of_the_sweep(stage, speed_range, tmp_path):
     # The two lowest speeds replaced by 4 and 5 rpm: there even the step rule's most, 4096
     # steps per mesh period (jaxgear/_dynamics/steps.py), is too coarse for the stiffest modes
     # (omega_max h about 3.5 and 2.8) and the orbit's state overflows. Those two rows carry STATUS.nonfinite and NaN; the other
@@ -177,6 +177,25 @@ def test_failed_speeds_do_not_change_the_rest_of_the_sweep(stage, speed_range):
     assert got.table.messages[:2] == (jg.STATUS[jg.STATUS.nonfinite],) * 2
     assert np.all(np.isnan(got.table.coefficients[:2]))
     np.testing.assert_array_equal(got.speeds, speeds)  # the user's speeds kept
+    # Its figure marks the failed speeds (not left out), labels each resonance in the range
+    # once, and no text lies over another.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from jaxgear import plots
+
+    fig = plots.plot_speed_sweep(got, title="Speed sweep")
+    top = fig.axes[0]
+    crosses = [line for line in top.get_lines() if line.get_label().startswith("solve failed")]
+    assert len(crosses) == 1
+    np.testing.assert_allclose(crosses[0].get_xdata(), [4.0, 5.0], rtol=1e-12)
+    lo, hi = 4.0, float(speeds[-1] / RPM)
+    assert len(top.texts) == len([r for r in got.resonances if lo <= r.speed_rpm <= hi])
+    assert overlapping(fig) == []
+    fig.savefig(tmp_path / "speed_sweep.png")
+    plt.close("all")
 
 
 @pytest.mark.slow
