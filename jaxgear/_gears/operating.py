@@ -17,6 +17,9 @@ then work at the same $\\alpha_w$. Zero-sum shifts ($x_s + x_p = 0$, $x_r = x_p$
 $\\alpha_w = \\alpha$ and $a_w = a$ exactly.
 """
 
+import jax
+import numpy as np
+
 from .._core.checks import namespace
 from .._core.custom_types import Scalar
 from .gear import SpurGear
@@ -36,10 +39,17 @@ def operating_pressure_angle(sun: SpurGear, planet: SpurGear) -> Scalar:
     xp = namespace(alpha, sun.profile_shift, planet.profile_shift)
     t = xp.tan(alpha)
     target = (t - alpha) + 2 * t * (sun.profile_shift + planet.profile_shift) / (sun.n_teeth + planet.n_teeth)
-    a = alpha
-    for _ in range(NEWTON_STEPS):
-        a = a - ((xp.tan(a) - a) - target) / xp.tan(a) ** 2
-    return a
+
+    def step(_, a):
+        return a - ((xp.tan(a) - a) - target) / xp.tan(a) ** 2
+
+    if xp is np:
+        a = alpha
+        for _ in range(NEWTON_STEPS):
+            a = step(None, a)
+        return a
+    # One loop in the program, not its steps unrolled (a smaller program to trace and compile).
+    return jax.lax.fori_loop(0, NEWTON_STEPS, step, xp.asarray(alpha, dtype=xp.result_type(alpha, target)))
 
 
 def operating_ratio(sun: SpurGear, planet: SpurGear) -> Scalar:
