@@ -2,6 +2,7 @@
 
 import json
 import os
+import pathlib
 import re
 import subprocess
 import sys
@@ -124,35 +125,60 @@ def test_speed_command(tmp_path, capsys):
     assert (tmp_path / "speed_sweep.png").stat().st_size > 1000
 
 
-@pytest.mark.slow  # ~40 s: a command-line process compiling into an empty user cache
-def test_the_command_line_keeps_its_solves_in_the_user_cache(tmp_path):
+@pytest.mark.slow  # ~15 s: the `modes` command compiling into an empty user cache
+def test_the_command_line_keeps_its_programs_in_the_user_cache(tmp_path):
     # The CLI turns JAX's persistent cache on in the user's cache folder (platformdirs, so
-    # XDG_CACHE_HOME on Linux) and makes its solves storable: the periodic solve is stored
-    # (it held diffrax's step-grid checks as host callbacks, which JAX does not store,
-    # until the command line set equinox's error mode itself). `--no-cache` stores nothing
-    # (shown on the cheaper `stiffness` command: with the cache on, every program is stored).
+    # XDG_CACHE_HOME on Linux) and stores every program there; `--no-cache` makes no folder
+    # (shown on a design the command refuses, which stops before anything compiles). That the
+    # periodic solve is stored too, which needs the equinox error mode the command line sets:
+    # the next test, and the extended one below on a command-line process.
+    env = _fresh_cache_env(tmp_path / "xdg")
+    r = subprocess.run(
+        [*_CLI, "modes", "--ring-model", "paper", "--json", "--out", str(tmp_path / "a")], **_run(env)
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert any((tmp_path / "xdg" / "jaxgear" / "jax").iterdir())
+    refused = ["modes", "--set", "sleeve_thickness_mm=-1", "--json", "--out", str(tmp_path / "b")]
+    for xdg, flags, made in (("none", ["--no-cache"], False), ("some", [], True)):
+        r = subprocess.run([*_CLI, *refused, *flags], **_run(_fresh_cache_env(tmp_path / xdg)))
+        assert r.returncode == 2, r.stderr[-3000:]
+        assert (tmp_path / xdg / "jaxgear").exists() == made
+
+
+@pytest.mark.slow  # after the default suite, which compiles and stores this solve
+def test_the_periodic_solve_is_storable(paper):
+    # Under EQX_ON_ERROR=nan (the suite's, as the command line's) the periodic solve holds no
+    # host callback, so JAX's persistent cache stores it (this suite's cache: tests/conftest.py).
+    jg.load_sharing(paper)
+    folder = pathlib.Path(jax.config.jax_compilation_cache_dir)
+    assert any(p.name.startswith("jit__periodic") for p in folder.iterdir())
+
+
+_CLI = [sys.executable, "-c", "import sys; from jaxgear.cli import main; sys.exit(main(sys.argv[1:]))"]
+
+
+def _fresh_cache_env(xdg) -> dict:
     drop = ("JAXGEAR_NO_CACHE", "EQX_ON_ERROR", "JAX_COMPILATION_CACHE_DIR")
     env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("JAX_PERSISTENT")}
-    env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
-    main = "import sys; from jaxgear.cli import main; sys.exit(main(sys.argv[1:]))"
-    run = [sys.executable, "-c", main, "simulate", "--ring-model", "paper", "--json"]
+    env["XDG_CACHE_HOME"] = str(xdg)
+    return env
+
+
+def _run(env) -> dict:
+    return dict(env=env, capture_output=True, text=True, timeout=900)
+
+
+@pytest.mark.extended  # ~60 s: a command-line process compiling a periodic solve into an empty cache
+def test_the_command_line_keeps_its_solves_in_the_user_cache(tmp_path):
+    # The periodic solve is stored (it held diffrax's step-grid checks as host callbacks, which
+    # JAX does not store, until the command line set equinox's error mode itself).
+    env = _fresh_cache_env(tmp_path / "xdg")
     r = subprocess.run(
-        [*run, "--out", str(tmp_path / "a")], env=env, capture_output=True, text=True, timeout=900
+        [*_CLI, "simulate", "--ring-model", "paper", "--json", "--out", str(tmp_path / "a")], **_run(env)
     )
     assert r.returncode == 0, r.stderr[-3000:]
-    folder = tmp_path / "xdg" / "jaxgear" / "jax"
-    stored = {p.name.split("-")[0] for p in folder.iterdir()}
+    stored = {p.name.split("-")[0] for p in (tmp_path / "xdg" / "jaxgear" / "jax").iterdir()}
     assert "jit__periodic" in stored, sorted(stored)
-    env["XDG_CACHE_HOME"] = str(tmp_path / "none")
-    r = subprocess.run(
-        [sys.executable, "-c", main, "stiffness", "--json", "--out", str(tmp_path / "b"), "--no-cache"],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert not (tmp_path / "none" / "jaxgear").exists()
 
 
 @pytest.mark.slow  # ~20 s: the solid ring's stress and its tangent, compiled for the design loop

@@ -62,10 +62,11 @@ def test_notebooks_name_only_what_jaxgear_has(path):
                 )
 
 
-# Notebooks take most of a minute or more on two cores: they run in the slow suite, the two
-# design notebooks (a minute or more each: the optimiser's and the Pareto front's solves, which
+# Notebooks take most of a minute or more on two cores: the first three run in the slow suite,
+# the gradients-and-sweeps notebook and the two design notebooks (a minute or more each: the
+# sweeps', the optimiser's and the Pareto front's solves, which tests/test_sweep.py,
 # tests/test_design.py and tests/test_constrained.py check) in the extended tier.
-EXTENDED = ("05_design_optimisation.ipynb", "06_sleeve_design.ipynb")
+EXTENDED = ("04_gradients_and_sweeps.ipynb", "05_design_optimisation.ipynb", "06_sleeve_design.ipynb")
 PARAMS = [
     pytest.param(p, id=p.name, marks=[pytest.mark.extended if p.name in EXTENDED else pytest.mark.slow])
     for p in NOTEBOOKS

@@ -18,7 +18,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.mark.slow
+@pytest.mark.extended  # ~90 s; the chunks split across devices in one process: test_sweep.py
 def test_two_process_batches_equal_the_one_process_batches_bit_for_bit(tmp_path):
     # The same script, run once alone and once as two processes of JAX's multi-controller
     # runtime (gloo collectives on the CPU): an 18-design sweep in chunks of 8 (one design

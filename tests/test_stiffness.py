@@ -176,6 +176,13 @@ def test_grad_of_sun_mean_stiffness_matches_finite_difference(sun_mean_and_gradi
     assert g == pytest.approx((up - down) / (2 * h), rel=1e-6)
 
 
+@pytest.mark.slow  # the gradient program of the test above
+def test_tooth_stiffness_gradient_in_the_module_is_zero(sun_mean_and_gradient):
+    # The size invariance below as a derivative: d ln k / d ln m = 0.
+    k, grads = sun_mean_and_gradient()
+    assert abs(float(grads["module"]) * SUN_DESIGN["module"] / float(k)) < 1e-9
+
+
 @pytest.mark.extended  # ~50 s each
 @pytest.mark.parametrize("name", ["module", "pressure_angle"])
 def test_grad_of_ring_mean_stiffness_matches_finite_difference(name):
@@ -195,12 +202,12 @@ def test_grad_of_ring_mean_stiffness_matches_finite_difference(name):
     assert g == pytest.approx(fd, rel=1e-6)
 
 
-def test_tooth_stiffness_is_size_invariant(sun_mean_and_gradient):
-    # k/B depends on the tooth shape only: scaling the module (bores scale with
-    # it in the preset) leaves the sun mesh unchanged, d ln k / d ln m = 0.
-    k, grads = sun_mean_and_gradient()
-    elasticity = float(grads["module"]) * SUN_DESIGN["module"] / float(k)
-    assert abs(elasticity) < 1e-9
+def test_tooth_stiffness_is_size_invariant():
+    # k/B depends on the tooth shape only: scaling the module (bores scale with it in the
+    # preset) leaves the sun mesh unchanged, to rounding, over a factor of 2.3 in size.
+    f = jax.jit(lambda m: jg.mean_mesh_stiffness(paper_ring_system(module=m), "sun"))
+    k = [float(f(jnp.asarray(m))) for m in (2.5e-3, SUN_DESIGN["module"], 5.75e-3)]
+    assert k[0] == pytest.approx(k[1], rel=1e-12) and k[2] == pytest.approx(k[1], rel=1e-12)
 
 
 def test_vmap_over_face_widths_equals_loop():

@@ -73,7 +73,7 @@ def test_default_chunk_is_the_size_whose_calls_end_soonest():
     assert default_chunk(64, 1, "map", devices=4) == 32  # 2 calls of 8 a device (18) against 8 of 2 (24)
 
 
-@pytest.mark.slow  # ~10 s: the vmapped chunk's own compile (on 4 devices: the sharded test)
+@pytest.mark.extended  # the vmapped chunks against the table in one process (the sharded test checks them too)
 def test_vmapped_chunks_equal_the_mapped_ones(table):
     # The CPU's default batch (`batch="auto"`, the table's) maps the designs inside the
     # program; the side-by-side batch (the default on a GPU) gives the same coefficients.

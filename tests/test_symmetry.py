@@ -147,7 +147,7 @@ def test_second_order_tsit5_running_integral_is_tsit5():
     assert float(jnp.max(jnp.abs(b[2]))) > 0.1  # the integral is not trivially zero
 
 
-@pytest.mark.slow  # ~20 s: the segment inputs evaluated both ways
+@pytest.mark.extended  # ~20 s: the segment inputs evaluated both ways
 def test_tabulated_segment_inputs_equal_direct_evaluation(model):
     # With a Tsit5 solver the periodic solve looks the mesh inputs up in a
     # table made at every stage time of its grid; another solver evaluates
@@ -166,7 +166,7 @@ def test_tabulated_segment_inputs_equal_direct_evaluation(model):
                 np.testing.assert_allclose(np.asarray(u), np.asarray(w), rtol=1e-13, atol=1e-13)
 
 
-@pytest.mark.slow  # ~20 s: two compiles of the segment maps
+@pytest.mark.extended  # ~20 s: two compiles of the segment maps
 def test_maps_with_second_order_tsit5_equal_diffrax_tsit5(model):
     # The default (StagedTsit5, integrated as SecondOrderTsit5) against
     # diffrax's own Tsit5 on the same (positions, velocities) state.
