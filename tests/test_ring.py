@@ -105,7 +105,7 @@ def test_flexible_ring_is_in_series(paper):
     np.testing.assert_allclose(np.asarray(1 / k), np.asarray(1 / k_rigid + 1 / k_fr), rtol=1e-13)
 
 
-@pytest.mark.slow  # ~60 s on 2 cores
+@pytest.mark.extended  # ~30-60 s on 2 cores; reverse mode through K_fr: tests/test_budget.py (slow)
 def test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness():
     # Through the default solid ring model (jg.paper_system, not this file's fixture).
     def f(t):

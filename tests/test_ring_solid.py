@@ -196,8 +196,9 @@ def test_sleeve_stress_is_continuous_where_its_region_edge_passes_a_grid_point()
     assert np.all(np.diff(vals) < 0)  # thicker, less stressed, all the way
 
 
-# d K_fr / dt through the solid model is checked against central differences in
-# tests/test_ring.py::test_grad_of_mean_ring_stiffness_wrt_sleeve_thickness (slow).
+# d K_fr / dt through the solid model is checked against central differences in reverse mode
+# by tests/test_budget.py (the ring's compliance share, slow), in forward mode end to end by
+# tests/test_sensitivity.py, and on its own in tests/test_ring.py (extended).
 @pytest.mark.slow  # ~25 s: the stress's tangent through the solid ring and its central differences
 def test_ring_stress_gradient_matches_finite_differences():
     def sleeve(t):
