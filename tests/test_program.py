@@ -45,34 +45,45 @@ def test_unknown_option_falls_back_to_xla_defaults(fresh_options, monkeypatch):
     assert float(_toy()(0.5)) == pytest.approx(np.sin(0.5) * 0.5, rel=1e-15)
 
 
+TUNED, DEFAULTS, REFUSED = "tuned", "defaults", "refused"
+
+
 @pytest.mark.parametrize(
-    ("name", "call", "tuned"),
+    ("name", "call", "runs"),
     [
-        ("eager", lambda f: f(0.7), True),
-        ("vmap", lambda f: jax.vmap(f)(jnp.full(3, 0.7))[0], True),
-        ("jvp", lambda f: jax.jvp(f, (0.7,), (1.0,))[0], True),
-        ("jit", lambda f: jax.jit(f)(0.7), False),
-        ("grad", lambda f: jax.grad(f)(0.7), False),
-        ("jacrev", lambda f: jax.jacrev(f)(jnp.full(2, 0.7))[0, 0], False),
-        ("jit of grad", lambda f: jax.jit(jax.grad(f))(0.7), False),
-        ("vmap of grad", lambda f: jax.vmap(jax.grad(f))(jnp.full(2, 0.7))[0], False),
-        ("lax.map", lambda f: jax.lax.map(f, jnp.full(2, 0.7))[0], False),
-        ("checkpoint", lambda f: jax.grad(jax.checkpoint(f))(0.7), False),
+        ("eager", lambda f: f(0.7), TUNED),
+        ("vmap", lambda f: jax.vmap(f)(jnp.full(3, 0.7))[0], TUNED),
+        ("jvp", lambda f: jax.jvp(f, (0.7,), (1.0,))[0], TUNED),
+        ("jit", lambda f: jax.jit(f)(0.7), DEFAULTS),
+        ("grad", lambda f: jax.grad(f)(0.7), REFUSED),
+        ("jacrev", lambda f: jax.jacrev(f)(jnp.full(2, 0.7))[0, 0], REFUSED),
+        ("jit of grad", lambda f: jax.jit(jax.grad(f))(0.7), DEFAULTS),
+        ("vmap of grad", lambda f: jax.vmap(jax.grad(f))(jnp.full(2, 0.7))[0], REFUSED),
+        ("lax.map", lambda f: jax.lax.map(f, jnp.full(2, 0.7))[0], DEFAULTS),
+        ("checkpoint", lambda f: jax.grad(jax.checkpoint(f))(0.7), DEFAULTS),
     ],
 )
-def test_options_only_where_jax_takes_them(fresh_options, name, call, tuned):
+def test_options_only_where_jax_takes_them(fresh_options, name, call, runs):
     # JAX accepts compile options on a top-level program only (a staged one raises
-    # ValueError); under eager vmap / jvp the program still runs on its own.
+    # ValueError). Under a staging trace (jit, lax.map) the program takes XLA's defaults at
+    # once (checkpoint stages too); eager vmap and jvp still dispatch it on its own, with the
+    # options; under grad's linearisation JAX refuses them, and the same call runs with the
+    # defaults.
     f = _toy()
-    seen = []
-    pick = f._jit
+    chosen, ran_default = [], []
+    pick, default = f._jit, f._default
 
-    def spy():
-        chosen = pick()
-        seen.append(chosen is f._tuned)
-        return chosen
+    def spy(*a):
+        jitted = pick(*a)
+        chosen.append(jitted is f._tuned)
+        return jitted
+
+    def counted(*a, **k):
+        ran_default.append(True)
+        return default(*a, **k)
 
     f._jit = spy
+    f._default = counted
     plain = lambda x: jnp.sin(x) * x  # noqa: E731
     expected = {
         "grad": jax.grad(plain)(0.7),
@@ -82,7 +93,21 @@ def test_options_only_where_jax_takes_them(fresh_options, name, call, tuned):
         "checkpoint": jax.grad(plain)(0.7),
     }.get(name, plain(0.7))
     assert float(call(f)) == pytest.approx(float(expected), rel=1e-14)
-    assert seen and all(s == tuned for s in seen), (name, seen)
+    assert chosen, name
+    if runs == TUNED:
+        assert all(chosen) and not ran_default, (name, chosen, ran_default)
+    elif runs == DEFAULTS:
+        assert not any(chosen), (name, chosen)
+    else:
+        assert all(chosen) and ran_default, (name, chosen, ran_default)
+
+
+def test_concrete_arguments_inside_a_callers_trace_run_with_the_defaults(fresh_options):
+    # No tracer among the arguments, but a caller's jit traces the call: JAX refuses the
+    # options, and the program runs staged into the caller's, with XLA's defaults.
+    f = _toy()
+    assert float(jax.jit(lambda: f(0.7))()) == pytest.approx(np.sin(0.7) * 0.7, rel=1e-14)
+    assert float(jax.jit(lambda x: f(0.7) + x)(1.0)) == pytest.approx(np.sin(0.7) * 0.7 + 1.0, rel=1e-14)
 
 
 def test_a_jaxgear_program_gives_the_same_numbers_either_way(fresh_options, monkeypatch, paper):

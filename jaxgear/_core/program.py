@@ -17,9 +17,11 @@ So every jaxgear program is compiled with `COMPILER_OPTIONS`
 touched, and the user's own programs are compiled as XLA chooses. XLA's
 defaults are kept:
 
-- under a trace that stages the program into a larger one (the caller's
-  `jax.jit`, `jax.grad`'s linearisation, `lax.map`, ...): JAX takes compile
-  options on the top-level program only, and that program is the caller's;
+- where an argument is a tracer (under the caller's `jax.jit`, `jax.grad`,
+  `jax.vmap`, `lax.map`, ...): JAX takes compile options on the top-level
+  program only, and under a staging trace that program is the caller's (a
+  program called with concrete arguments inside a caller's trace is refused
+  them by JAX, and runs with the defaults);
 - off the CPU (the options are the CPU code generator's);
 - where the installed jaxlib does not know the options (probed once per
   process by compiling an identity);
@@ -43,19 +45,11 @@ import jax
 import numpy as np
 from jax.core import Tracer
 
-try:  # JAX's trace context: no public API says whether a jit is staged into a larger program
-    from jax._src.core import trace_ctx as _trace_ctx
-except ImportError:  # pragma: no cover - a JAX without it: XLA's defaults everywhere
-    _trace_ctx = None
-
 #: XLA options of every top-level jaxgear program on the CPU.
 COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
 
 #: Set to 1 to compile jaxgear's programs with XLA's default options.
 XLA_DEFAULTS_ENV = "JAXGEAR_XLA_DEFAULTS"
-
-# Traces under which a jit is called and run as its own program, not staged into another.
-_EAGER_TRACES = ("EvalTrace", "JVPTrace", "BatchTrace")
 
 
 def compiler_options() -> dict[str, Any]:
@@ -83,20 +77,22 @@ def _compiler_options() -> dict[str, Any]:
     return dict(COMPILER_OPTIONS)
 
 
-def _runs_on_its_own() -> bool:
-    # True unless some trace in the current stack stages a jit into a larger program. Reads
-    # JAX's trace context; if that ever fails, the defaults are used.
-    if _trace_ctx is None:
-        return False
-    try:
-        trace = _trace_ctx.trace
-        while trace is not None:
-            if type(trace).__name__ not in _EAGER_TRACES:
-                return False
-            trace = getattr(trace, "parent_trace", None)
-        return True
-    except Exception:
-        return False
+def _has_tracer(tree) -> bool:
+    """True where a leaf of `tree` is a tracer: the call is under some transformation or trace."""
+    return any(isinstance(x, Tracer) for x in jax.tree_util.tree_leaves(tree))
+
+
+def _staged() -> bool:
+    """True under a trace that stages the call into a larger program (`jax.jit`, `lax.map`,
+    `lax.scan`, ...): there even a new constant is a tracer. Eager `vmap` and `jvp` do not stage
+    (the program is still dispatched on its own); `grad`'s linearisation does, and is caught by
+    JAX's refusal of the options instead (`_refused_options`)."""
+    return isinstance(jax.numpy.zeros(()), Tracer)
+
+
+def _refused_options(err: Exception) -> bool:
+    # JAX's refusal of compile options on a jit staged into a larger program.
+    return isinstance(err, ValueError) and "compiler_options" in str(err)
 
 
 class Program:
@@ -116,11 +112,11 @@ class Program:
         self._default = eqx.filter_jit(fun, **jit_kwargs)
         self._tuned = None
 
-    def _jit(self):
+    def _jit(self, args=(), kwargs=None):
         if self._xla_defaults:
             return self._default
         options = _compiler_options()
-        if not options or not _runs_on_its_own():
+        if not options or _staged():
             return self._default
         if self._tuned is None:
             # eqx.filter_jit passes unknown keywords on to jax.jit (its overloads do not list them).
@@ -129,13 +125,24 @@ class Program:
 
     def __call__(self, *args, **kwargs):
         __tracebackhide__ = True
+        jitted = self._jit(args, kwargs)
         threads = getattr(_AHEAD, "threads", None)
-        if threads is not None and _runs_on_its_own():  # `compile_ahead`'s first pass
-            return _lower_ahead(self._jit(), args, kwargs, threads)
-        return self._jit()(*args, **kwargs)
+        if threads is not None and not _staged():  # `compile_ahead`'s first pass
+            try:
+                return _lower_ahead(jitted, args, kwargs, threads)
+            except ValueError as err:
+                if jitted is self._default or not _refused_options(err):
+                    raise
+                return _lower_ahead(self._default, args, kwargs, threads)
+        try:
+            return jitted(*args, **kwargs)
+        except ValueError as err:
+            if jitted is self._default or not _refused_options(err):
+                raise
+        return self._default(*args, **kwargs)  # inside a caller's trace, with concrete arguments
 
     def lower(self, *args, **kwargs):
-        return self._jit().lower(*args, **kwargs)
+        return self._jit(args, kwargs).lower(*args, **kwargs)
 
     def executable(self, *args):
         """The program compiled ahead of time for `args`: a callable that never traces nor compiles."""
@@ -190,12 +197,18 @@ def _zeros(shape, dtype, weak_type: bool):
 
 
 def _output_zeros(lowered):
-    """Zeros in the place of a lowered `eqx.filter_jit` program's outputs."""
+    """Zeros in the place of a lowered `eqx.filter_jit` program's outputs, with their weak types.
+
+    JAX's public `Lowered.out_info` drops the weak types, and a strongly typed zero where the
+    program gives a weakly typed value makes the next program's first-pass signature another
+    than its real one (measured: two more compilations and a first forward sensitivity twice
+    as long); so the weak types are read from the lowering's own output avals, and where that
+    ever fails, the public shapes are used without them.
+    """
     stage = lowered.lowered
-    try:  # the output avals with their weak types (`Lowered.out_info` drops them)
+    try:
         avals = stage._lowering.compile_args["global_out_avals"]
-        leaves = [_zeros(a.shape, a.dtype, a.weak_type) for a in avals]
-        out = stage.out_tree.unflatten(leaves)
+        out = stage.out_tree.unflatten([_zeros(a.shape, a.dtype, a.weak_type) for a in avals])
     except Exception:  # noqa: BLE001 - another JAX: the shapes without weak types
         out = jax.tree_util.tree_map(lambda a: _zeros(a.shape, a.dtype, False), stage.out_info)
     return lowered.postprocess(out)
@@ -243,10 +256,8 @@ def compile_ahead(fn: Callable[[], Any], key) -> Any:
     It shortens a first periodic `load_sharing` by about a tenth
     (docs/benchmarks.md, cold start).
     """
-    if not _runs_on_its_own():
-        return fn()
-    if any(isinstance(x, Tracer) for x in jax.tree_util.tree_leaves(key)):
-        return fn()  # under an eager jvp or vmap: the programs cannot be lowered for these values
+    if _staged() or _has_tracer(key):
+        return fn()  # staged into a caller's program, or under a transformation of these values
     signature = _signature(key)
     try:
         seen = signature in _SEEN
