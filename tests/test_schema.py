@@ -183,3 +183,29 @@ def test_docs_tables_are_generated_from_the_schema():
     docs = pathlib.Path(__file__).resolve().parent.parent / "docs"
     assert tables.keys_markdown() in (docs / "design_files.md").read_text()
     assert tables.parameters_markdown() in (docs / "parameters.md").read_text()
+
+
+def test_checks_pass_once_per_set_of_numbers_and_refuse_every_time():
+    # A parameter set rebuilt from numbers that passed its checks is not checked again
+    # (`check_once`); a bad value is refused each time it is given, after good ones too, and a
+    # value one ulp away is checked afresh.
+    from jaxgear._core import checks
+
+    calls = []
+    gear = PAPER.gears.sun
+    checks.check_once(gear, lambda: calls.append(1), "probe")
+    checks.check_once(
+        eqx.tree_at(lambda g: g.face_width, gear, np.float64(gear.face_width)),
+        lambda: calls.append(2),
+        "probe",
+    )
+    assert calls == [1]
+    nudged = eqx.tree_at(lambda g: g.face_width, gear, np.nextafter(np.float64(gear.face_width), 1.0))
+    checks.check_once(nudged, lambda: calls.append(3), "probe")
+    assert calls == [1, 3]
+    for _ in range(2):
+        with pytest.raises(ValueError, match=r"face_width=-0\.088 is invalid: it must be > 0"):
+            jg.replace(PAPER, face_width=-0.088)
+    jg.replace(PAPER, face_width=0.088)
+    with pytest.raises(ValueError, match=r"face_width=-0\.088 is invalid: it must be > 0"):
+        jg.replace(PAPER, face_width=-0.088)

@@ -100,3 +100,47 @@ def as_float(x):
 def default_float() -> type:
     """JAX's default float type now: float64 with `jax_enable_x64`, else float32."""
     return np.float64 if jax.config.read("jax_enable_x64") else np.float32
+
+
+# Host values of parameter sets whose construction checks passed: the same numbers again (a
+# design rebuilt with one field changed keeps its gears, say) are not checked twice.
+_PASSED: dict[tuple, None] = {}
+_PASSED_MOST = 4096
+
+
+def _host_key(obj) -> tuple | None:
+    """`obj`'s class, static fields and every leaf's exact value; None where a leaf is a JAX array
+    (a tracer, or a value on a device): host numbers only, as `as_float` keeps them."""
+    leaves, treedef = jax.tree_util.tree_flatten(obj)
+    values = []
+    for leaf in leaves:
+        if isinstance(leaf, jax.Array):  # a tracer, or a device array (no transfer to key it)
+            return None
+        if isinstance(leaf, (np.ndarray, np.generic)):
+            values.append((leaf.dtype.str, leaf.shape, leaf.tobytes()))
+        else:
+            values.append(leaf)
+    return (type(obj), treedef, tuple(values))
+
+
+def check_once(obj, check, tag: str = "") -> None:
+    """Run `check()` (which raises on a bad value) unless `obj`'s exact host values passed it
+    (the check named `tag`) before.
+
+    Construction checks run on host numbers and raise `ValueError`; a parameter set rebuilt from
+    the same numbers (every `replace` rebuilds the whole tree) passes them again, so the key of
+    those numbers is kept and the checks are skipped for it. Traced values are always checked.
+    """
+    try:
+        key = _host_key(obj)
+        key = None if key is None else (tag, *key)
+        seen = key is not None and key in _PASSED
+    except TypeError:  # a static field that cannot be hashed: check every time
+        key, seen = None, False
+    if seen:
+        return
+    check()
+    if key is not None:
+        if len(_PASSED) >= _PASSED_MOST:
+            _PASSED.clear()
+        _PASSED[key] = None

@@ -25,7 +25,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .checks import concrete_values, fmt
+from .checks import check_once, concrete_values, fmt
 
 #: SI unit of each quantity a parameter may have.
 SI_UNITS: dict[str, str] = {
@@ -164,9 +164,14 @@ def check_value(name: str, value, rule: Rule) -> None:
 
 
 def check_fields(module: eqx.Module) -> None:
-    """Every declared field of `module` against its rule (the construction checks' first part)."""
-    for name, spec in field_specs(module).items():
-        check_value(spec.label or name, getattr(module, name), spec.rule)
+    """Every declared field of `module` against its rule (the construction checks' first part;
+    once for a set of host values, `check_once`)."""
+
+    def check():
+        for name, spec in field_specs(module).items():
+            check_value(spec.label or name, getattr(module, name), spec.rule)
+
+    check_once(module, check, "fields")
 
 
 def traced_check(name: str, value, rule: Rule):

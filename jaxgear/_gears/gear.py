@@ -18,7 +18,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import as_float, concrete_all, namespace, require_int
+from .._core.checks import as_float, check_once, concrete_all, namespace, require_int
 from .._core.custom_types import Array, Scalar
 from .._core.schema import NONNEGATIVE, POSITIVE, below_abs, between, check_fields, declare
 from .cutters import ShaperCutter, involute, shaper_cutter, shaper_form_radius
@@ -95,6 +95,9 @@ class SpurGear(eqx.Module):
     cutter_teeth: int = eqx.field(static=True, default=28)
 
     def __check_init__(self):
+        check_once(self, self._check)
+
+    def _check(self):
         kind = "internal" if self.internal else "external"
         require_int(f"n_teeth ({kind} gear)", self.n_teeth, 3)
         check_fields(self)

@@ -6,7 +6,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._core.checks import concrete_all, concrete_values, require_int
+from .._core.checks import check_once, concrete_all, concrete_values, require_int
 from .._core.custom_types import Array, MeshName, Scalar
 from .contact import MeshGeometry, check_interference, contact_path, path_radii
 from .gear import SpurGear
@@ -36,6 +36,9 @@ class PlanetaryGears(eqx.Module):
     n_planets: int = eqx.field(static=True)
 
     def __check_init__(self):
+        check_once(self, self._check)
+
+    def _check(self):
         require_int("n_planets", self.n_planets, 1)
         if self.sun.internal or self.planet.internal or not self.ring.internal:
             raise ValueError(
