@@ -125,7 +125,7 @@ def test_speed_command(tmp_path, capsys):
     assert (tmp_path / "speed_sweep.png").stat().st_size > 1000
 
 
-@pytest.mark.slow  # ~15 s: the `modes` command compiling into an empty user cache
+@pytest.mark.extended  # ~20 s: three command-line processes, one compiling into an empty user cache
 def test_the_command_line_keeps_its_programs_in_the_user_cache(tmp_path):
     # The CLI turns JAX's persistent cache on in the user's cache folder (platformdirs, so
     # XDG_CACHE_HOME on Linux) and stores every program there; `--no-cache` makes no folder

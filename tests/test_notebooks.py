@@ -62,15 +62,11 @@ def test_notebooks_name_only_what_jaxgear_has(path):
                 )
 
 
-# Notebooks take most of a minute or more on two cores: the first three run in the slow suite,
-# the gradients-and-sweeps notebook and the two design notebooks (a minute or more each: the
-# sweeps', the optimiser's and the Pareto front's solves, which tests/test_sweep.py,
-# tests/test_design.py and tests/test_constrained.py check) in the extended tier.
-EXTENDED = ("04_gradients_and_sweeps.ipynb", "05_design_optimisation.ipynb", "06_sleeve_design.ipynb")
-PARAMS = [
-    pytest.param(p, id=p.name, marks=[pytest.mark.extended if p.name in EXTENDED else pytest.mark.slow])
-    for p in NOTEBOOKS
-]
+# Notebooks take 15 s to a minute or more each on two cores (a kernel of their own, and the
+# solves that the tests check: tests/test_stiffness.py, test_ring.py, test_dynamics.py,
+# test_sweep.py, test_design.py, test_constrained.py): they execute in the extended tier; the
+# default suite checks what they store and every name they use.
+PARAMS = [pytest.param(p, id=p.name, marks=[pytest.mark.extended]) for p in NOTEBOOKS]
 
 
 @pytest.mark.parametrize("path", PARAMS)

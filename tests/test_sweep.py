@@ -168,7 +168,7 @@ def test_tables_a_chunk_shares_are_those_its_values_leave_alone(paper):
     assert varying_tables(paper, ("pin_tangential", "sleeve_thickness")) == (False, False, True)
 
 
-@pytest.mark.slow  # ~20 s: its chunk's programs and a solve's compile
+@pytest.mark.extended  # ~30 s: its chunk's programs and a solve's compile (sweep = loop: the default suite)
 def test_pin_error_sweep_equals_single_solves():
     # Over a parameter no table depends on, the chunk's designs share all three tables: the
     # same coefficients as one solve each (paper ring model, lighter settings).
