@@ -2,13 +2,19 @@
 
 import math
 
-import numpy as np
-import pytest
+import matplotlib
 
-import jaxgear as jg
-from jaxgear._dynamics.campbell import _quadratic_modes, phasing_excites
+matplotlib.use("Agg")
 
-from helpers import assert_close, overlapping, paper_ring_system, rejects
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import jaxgear as jg  # noqa: E402
+from jaxgear import plots  # noqa: E402
+from jaxgear._dynamics.campbell import _quadratic_modes, phasing_excites  # noqa: E402
+
+from helpers import assert_close, overlapping, paper_ring_system, rejects  # noqa: E402
 
 RPM = math.pi / 30.0  # rad/s per rpm
 
@@ -179,13 +185,6 @@ def test_failed_speeds_do_not_change_the_rest_of_the_sweep(stage, speed_range, t
     np.testing.assert_array_equal(got.speeds, speeds)  # the user's speeds kept
     # Its figure marks the failed speeds (not left out), labels each resonance in the range
     # once, and no text lies over another.
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from jaxgear import plots
-
     fig = plots.plot_speed_sweep(got, title="Speed sweep")
     top = fig.axes[0]
     crosses = [line for line in top.get_lines() if line.get_label().startswith("solve failed")]

@@ -17,11 +17,12 @@ So every jaxgear program is compiled with `COMPILER_OPTIONS`
 touched, and the user's own programs are compiled as XLA chooses. XLA's
 defaults are kept:
 
-- where an argument is a tracer (under the caller's `jax.jit`, `jax.grad`,
-  `jax.vmap`, `lax.map`, ...): JAX takes compile options on the top-level
-  program only, and under a staging trace that program is the caller's (a
-  program called with concrete arguments inside a caller's trace is refused
-  them by JAX, and runs with the defaults);
+- where the call is staged into a caller's program: JAX takes compile options
+  on the top-level program only. Under a staging trace (the caller's `jax.jit`,
+  `lax.map`, `jax.checkpoint`, ...) the defaults are chosen at once (`_staged`);
+  under `jax.grad`'s linearisation JAX refuses the options and the same call
+  runs with the defaults. Eager `jax.vmap` and `jax.jvp` still dispatch the
+  program on its own, with the options;
 - off the CPU (the options are the CPU code generator's);
 - where the installed jaxlib does not know the options (probed once per
   process by compiling an identity);
