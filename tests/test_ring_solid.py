@@ -7,10 +7,12 @@ every K_fr, so the tests hold it to 4 % (a change that loses accuracy shows).
 """
 
 import dataclasses
+import functools
 import math
 
 import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -95,8 +97,41 @@ def test_compliance_path_equals_the_full_solve(paper):
 
     fused, full = both()
     for name, a, b in zip(fused._fields, fused, full):
+        # The fused path solves each harmonic without its weight w_n and scales after
+        # (C_n^T G(n) C_n / w_n), which rounds differently through the stiffest-conditioned
+        # harmonic (n = 2): 4e-11 of the largest entry.
         scale = float(np.max(np.abs(np.asarray(b))))
-        assert_close(a, b, atol=1e-12 * scale, name=f"HarmonicGram.{name}")
+        assert_close(a, b, atol=2e-10 * scale, name=f"HarmonicGram.{name}")
+
+
+def test_interpolated_harmonic_tail_equals_every_harmonic_solved():
+    # The harmonics above 12 interpolated through 24 Chebyshev points in log n (36 solves
+    # instead of 97): K_fr within 1e-10 of every harmonic solved, elastic and with a rigid rim,
+    # at the thick sleeve where the tail matters most (measured 3e-12 and 4e-12).
+    from jaxgear._ring import solid, solid_ring
+
+    system = jg.paper_system(sleeve_thickness=18e-3)
+    angles = jnp.linspace(0.0, math.pi / 12, 3)
+
+    @functools.partial(jax.jit, static_argnums=1)
+    def compliance(scale, interpolate):
+        ring, structure = system.gears.ring, system.ring_structure
+        problem = solid_ring.solid_problem(ring, system.material, structure, 96, scale)
+        g = solid.harmonic_gram(problem, interpolate)
+        beta = solid_ring.bolt_half_angle(ring, structure)
+        flex = solid.bolt_flexibility(g, structure.n_bolts, beta)
+        return jax.vmap(lambda a: solid.bolted(g, flex, a, structure.n_bolts, beta).compliance)(angles)
+
+    points, _ = solid.harmonic_points(96)
+    assert len(points) == 36
+    for rigid_rim in (False, True):
+        scale = jnp.asarray(solid_ring.element_scale(rigid_rim, False))
+        assert_close(
+            compliance(scale, True),
+            compliance(scale, False),
+            rtol=1e-10,
+            name=f"1/K_fr, rigid rim {rigid_rim}",
+        )
 
 
 @pytest.mark.parametrize("elements", [(1, 3, 6), (2, 4, 8), (4, 12, 24), (8, 2, 3)])

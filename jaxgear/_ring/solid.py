@@ -52,6 +52,17 @@ The compliance and the bolt flexibility need only the work-conjugate
 products $B^\\top K_n^{-1} B$ of each harmonic's right-hand sides
 (`harmonic_gram`, no displacement fields); the stresses keep the fields
 (`solve_harmonics`, `gram_of`).
+
+The right-hand sides are fixed vectors (the root-surface load's radial and
+tangential patterns, the bolt-strip dofs) times each harmonic's patch
+coefficients, so the products need $\\hat G(\\nu) = F^\\top (K_0 + \\nu K_1 +
+\\nu^2 K_2)^{-1} F$ only: a rational function of $\\nu$, smooth on the real
+axis, whose poles lie near $\\nu = 0, \\pm 1$ (the rigid-body modes) and off the
+real axis. `harmonic_gram` solves the harmonics $0 \\dots$ `EXACT_HARMONICS`
+exactly and, above, interpolates $\\nu \\hat G(\\nu)$ in $\\log\\nu$ through
+`TAIL_NODES` Chebyshev points up to $N$ (`harmonic_points`): 36 solves
+instead of 97 for the default 96 harmonics, the compliance within 1e-11 of
+every harmonic solved (`tests/test_ring_solid.py`; docs/validation.md, G).
 """
 
 import math
@@ -471,14 +482,57 @@ class SolidProblem(NamedTuple):
     scale: Array
 
 
-def _harmonic_systems(problem: SolidProblem):
-    """The harmonics' systems: `(loads, system, inputs, strip_dofs)`.
+#: Harmonics $0 \dots$ this solved exactly by `harmonic_gram`; the tail above is interpolated.
+EXACT_HARMONICS = 12
+#: Chebyshev points in $\log\nu$ on [`EXACT_HARMONICS`, N] through which the tail is interpolated.
+# The compliance's largest error against every harmonic solved (96 harmonics; paper stage at
+# t = 3, 6, 18 mm and a 20 mm sleeve, elastic and with a rigid rim): 4e-12 with (12, 24),
+# 7e-10 with (12, 20), 3e-9 with (12, 16); in 1/nu instead of log nu, (12, 20) gave 1e-9.
+TAIL_NODES = 24
 
-    `system(*inputs_n)`, for one harmonic's entries of `inputs`, is its
+
+def harmonic_points(n_harmonics: int, interpolate: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The harmonic numbers $\\nu_k$ `harmonic_gram` solves at and the matrix $P$ that gives every harmonic from them.
+
+    $\\hat G(n) = \\sum_k P_{nk} \\hat G(\\nu_k)$ for $n = 0 \\dots N$: the identity
+    where every harmonic is solved (`interpolate=False`, or $N$ too small for the
+    tail to save a solve); else the exact harmonics $0 \\dots$ `EXACT_HARMONICS`
+    and `TAIL_NODES` Chebyshev points (second kind) in $x = \\log\\nu$ on
+    $[n_0, N]$, $P$ the barycentric interpolation of $\\nu\\hat G(\\nu)$ (which
+    tends to a constant) divided by $n$. Static (NumPy): (points,), (N + 1, points).
+    """
+    n0, m = EXACT_HARMONICS, TAIL_NODES
+    every = np.arange(n_harmonics + 1, dtype=float)
+    if not interpolate or n_harmonics - n0 + 1 <= m:
+        return every, np.eye(n_harmonics + 1)
+    j = np.arange(m)
+    lo, hi = math.log(n0), math.log(n_harmonics)
+    x_nodes = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * j[::-1] / (m - 1))  # ascending, ends exact
+    nu_tail = np.exp(x_nodes)
+    nu_tail[0], nu_tail[-1] = n0, n_harmonics
+    weights = np.where((j == 0) | (j == m - 1), 0.5, 1.0) * (-1.0) ** j
+    n = every[n0 + 1 :]
+    d = np.log(n)[:, None] - x_nodes[None, :]
+    hit = np.abs(d) < 1e-13
+    c = np.where(hit.any(axis=1, keepdims=True), hit.astype(float), weights / np.where(hit, 1.0, d))
+    c = c / c.sum(axis=1, keepdims=True) * nu_tail[None, :] / n[:, None]
+    points = np.concatenate([every[:n0], nu_tail])
+    matrix = np.zeros((n_harmonics + 1, len(points)))
+    matrix[: n0 + 1, : n0 + 1] = np.eye(n0 + 1)
+    matrix[n0 + 1 :, n0:] = c
+    return points, matrix
+
+
+def _harmonic_systems(problem: SolidProblem):
+    """The harmonics' systems: `(loads, system, inputs, strip_dofs, basis, coef)`.
+
+    `system(n, w, rhs, hold)`, for one harmonic's entries of `inputs`, is its
     supported stiffness band (dofs, p + 1) and right-hand sides (dofs, 11:
     the two sets' mesh loads, then a unit load on each bolt-strip dof);
     `loads` (N + 1, 2, dofs). The bands are formed inside each group of
     `grouped_vmap` (not all N + 1 at once: 11 MB for the default mesh).
+    `system` also takes a real `n` with `w` = 1 and the load's two patterns
+    `basis` (2, dofs) as `rhs`: `loads[n]` is `coef[n]` (N + 1, 2 patterns, 2 sets) of them.
     """
     mesh, geom, youngs_modulus, poisson_ratio, unit_load, half_angle, n_harmonics, scale = problem
     f = element_fields(mesh, geom)
@@ -495,15 +549,20 @@ def _harmonic_systems(problem: SolidProblem):
     n = jnp.arange(n_harmonics + 1)
     zero = n == 0
 
-    def vec(dofs, coef):
-        return jnp.zeros((n.size, size), dtype).at[:, dofs].set(coef[:, None] * ends[None, :])
-
-    # Symmetric set (cos, sin, cos): radial cosine load; at n = 0 it also carries the torsion
-    # (u_theta = V, the mean tangential shear). Antisymmetric set (sin, -cos, sin): radial sine
-    # load and the tangential cosine load (with the set's minus sign).
-    sym = vec(u_dofs, wn * a_n) + vec(v_dofs, jnp.where(zero, wn * d_n, 0.0))
-    anti = vec(u_dofs, wn * b_n) + vec(v_dofs, jnp.where(zero, 0.0, -wn * d_n))
-    loads = jnp.stack([sym, anti], axis=1)  # (N+1, 2, dofs)
+    # The load's two spatial patterns on the root surface (radial, tangential) and each harmonic's
+    # coefficients of them: coef[n, pattern, set]. Symmetric set (cos, sin, cos): radial cosine
+    # load; at n = 0 it also carries the torsion (u_theta = V, the mean tangential shear).
+    # Antisymmetric set (sin, -cos, sin): radial sine load and the tangential cosine load (with
+    # the set's minus sign).
+    basis = jnp.zeros((2, size), dtype).at[0, u_dofs].set(ends).at[1, v_dofs].set(ends)
+    coef = jnp.stack(
+        [
+            jnp.stack([wn * a_n, wn * b_n], axis=-1),
+            jnp.stack([jnp.where(zero, wn * d_n, 0.0), jnp.where(zero, 0.0, -wn * d_n)], axis=-1),
+        ],
+        axis=1,
+    )  # (N+1, 2, 2)
+    loads = jnp.einsum("nbs,bd->nsd", coef, basis)  # (N+1, 2, dofs)
 
     strip_dofs = (3 * mesh.strip[:, None] + np.arange(3)).ravel()  # (9,): node-major, (U, V, W)
     mid = 3 * int(mesh.strip[1])
@@ -524,7 +583,7 @@ def _harmonic_systems(problem: SolidProblem):
         rhs = jnp.where(hold[:, None], 0.0, jnp.concatenate([rhs_load.T, unit_strip], axis=1))
         return band, rhs  # (dofs, p + 1), (dofs, 11)
 
-    return loads, one, (n.astype(dtype), wn, loads, jnp.asarray(held)), strip_dofs
+    return loads, one, (n.astype(dtype), wn, loads, jnp.asarray(held)), strip_dofs, basis, coef
 
 
 def solve_harmonics(problem: SolidProblem) -> Harmonics:
@@ -536,7 +595,7 @@ def solve_harmonics(problem: SolidProblem) -> Harmonics:
     rigid-body amplitudes as unknowns with the equilibrium of all loads as
     their equations, so the support carries nothing and the result is exact.
     """
-    loads, system, inputs, strip_dofs = _harmonic_systems(problem)
+    loads, system, inputs, strip_dofs, _, _ = _harmonic_systems(problem)
     x = grouped_vmap(lambda *a: banded_spd_solve(*system(*a)), *inputs)
     return Harmonics(
         loads,
@@ -571,19 +630,39 @@ def _gram(loads, modes, strip_dofs, load_work, strip_load, strip_strip) -> Harmo
     return HarmonicGram(load_work, strip_load, strip_strip, load_modes, modes[:, strip_dofs])
 
 
-def harmonic_gram(problem: SolidProblem) -> HarmonicGram:
+def harmonic_gram(problem: SolidProblem, interpolate: bool = True) -> HarmonicGram:
     """`gram_of(solve_harmonics(...))`, computed without the displacement fields.
 
-    Each harmonic's $B^\\top K_n^{-1} B$ for its 11 right-hand sides $B$
+    Each harmonic's $B^\\top K_n^{-1} B$ for its 11 right-hand sides $B$, from
+    $\\hat G(\\nu) = F^\\top (K_0 + \\nu K_1 + \\nu^2 K_2)^{-1} F$ of the load's two
+    patterns and the 9 bolt-strip dofs $F$ at the points of `harmonic_points`
     (`jaxgear._core.linalg.banded_spd_gram`: the forward substitution fused
-    into the Cholesky sweep, no back substitution); the compliance and the
-    bolt flexibility need nothing else.
+    into the Cholesky sweep, no back substitution), then $B = F\\,C_n$ with the
+    harmonic's patch coefficients $C_n$ and $K_n = w_n(\\dots)$:
+    $B^\\top K_n^{-1} B = C_n^\\top \\hat G(n) C_n / w_n$. The compliance and the
+    bolt flexibility need nothing else. `interpolate=False`: every harmonic solved.
     """
-    loads, system, inputs, strip_dofs = _harmonic_systems(problem)
-    g = grouped_vmap(lambda *a: banded_spd_gram(*system(*a)), *inputs)  # (N + 1, 11, 11)
-    load_work = jnp.stack([g[:, 0, 0], g[:, 1, 1]], axis=1)
+    loads, system, inputs, strip_dofs, basis, coef = _harmonic_systems(problem)
+    points, interp = harmonic_points(problem.n_harmonics, interpolate)
+    dtype, k = basis.dtype, len(points)
+    # Only the harmonics 0 and 1 (the first two points) hold support dofs.
+    held = jnp.zeros((k, basis.shape[1]), bool).at[:2].set(inputs[3][:2])
+    rhs = jnp.broadcast_to(basis, (k, *basis.shape))
+    g_hat = grouped_vmap(
+        lambda *a: banded_spd_gram(*system(*a)), jnp.asarray(points, dtype), jnp.ones(k, dtype), rhs, held
+    )  # (points, 11, 11)
+    g_hat = jnp.einsum("nk,kij->nij", jnp.asarray(interp, dtype), g_hat)  # (N + 1, 11, 11)
+    wn = inputs[1][:, None, None]
+    load_load = jnp.einsum("nbs,nbc,nct->nst", coef, g_hat[:, :2, :2], coef) / wn
+    strip_load = jnp.einsum("nbs,nbj->nsj", coef, g_hat[:, :2, 2:]) / wn
+    load_work = jnp.stack([load_load[:, 0, 0], load_load[:, 1, 1]], axis=1)
     return _gram(
-        loads, rigid_modes(problem.mesh, problem.geom), strip_dofs, load_work, g[:, :2, 2:], g[:, 2:, 2:]
+        loads,
+        rigid_modes(problem.mesh, problem.geom),
+        strip_dofs,
+        load_work,
+        strip_load,
+        g_hat[:, 2:, 2:] / wn,
     )
 
 
