@@ -5,7 +5,10 @@ Anchors: the Lin & Parker (1999) mesh deflections (`jaxgear/_dynamics/model.py`,
 consequences of the model's kinematics, each computed along a different path.
 """
 
+import warnings
+
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -175,6 +178,19 @@ def test_run_outs_set_the_fundamental_period():
         err = jg.ErrorModel.none(P)
         err = jg.ErrorModel(**{**{f: getattr(err, f) for f in err.__dataclass_fields__}, field: 1e-6})
         assert jg.fundamental_period(paper_ring_system(errors=err)) == period, field
+
+
+def test_traced_run_outs_warn_that_they_lengthen_the_fundamental_period():
+    # Inside jit over the whole system the run-outs cannot be read: assumed present, the
+    # period grows from 27 to lcm(6.75, 48, 57, 162) = 24624 mesh periods, and a warning says so.
+    s = paper_ring_system(errors=False)
+    with pytest.warns(
+        UserWarning, match=r"sun_eccentricity, planet_eccentricity, ring_eccentricity traced.*24624"
+    ):
+        jax.eval_shape(lambda s: jnp.float64(jg.fundamental_period(s)), s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # concrete: no warning
+        assert jg.fundamental_period(s) == 27
 
 
 @pytest.mark.parametrize(

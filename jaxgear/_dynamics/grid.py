@@ -11,6 +11,7 @@ passings (kinks of the ring stiffness) are put on the grid too.
 
 import fractions
 import math
+import warnings
 
 import jax.numpy as jnp
 import numpy as np
@@ -30,19 +31,41 @@ def fundamental_period(system: PlanetarySystem) -> int:
     $z_r/n_b$ and, for each member with run-out, its turn relative to the
     carrier ($z_s$, $z_p$, $z_r$ mesh periods for sun, planets, ring; the
     carrier's run-out is static in its own frame). Computed from integers only.
+
+    A run-out that is traced (the system inside `jax.jit` or `jax.vmap` as a whole) cannot be
+    read, so it is assumed present; where that lengthens the period a `UserWarning` says so
+    (the window, and so the solve, grows with it): pass `fundamental=` to the entry point.
     """
     g = system.gears
     periods = [fractions.Fraction(1), fractions.Fraction(g.ring.n_teeth, system.ring_structure.n_bolts)]
+    base = _least_common_multiple(periods)
     err = system.errors
+    assumed = []
     # A run-out repeats once per turn of its member relative to the carrier (traced: assume present).
-    for ecc, teeth in (
-        (err.sun_eccentricity, g.sun.n_teeth),
-        (err.planet_eccentricity, g.planet.n_teeth),
-        (err.ring_eccentricity, g.ring.n_teeth),
+    for name, ecc, teeth in (
+        ("sun_eccentricity", err.sun_eccentricity, g.sun.n_teeth),
+        ("planet_eccentricity", err.planet_eccentricity, g.planet.n_teeth),
+        ("ring_eccentricity", err.ring_eccentricity, g.ring.n_teeth),
     ):
         value = concrete_values(ecc)
         if value is None or np.any(value != 0.0):
             periods.append(fractions.Fraction(teeth))
+        if value is None:
+            assumed.append(name)
+    period = _least_common_multiple(periods)
+    if assumed and period > base:
+        warnings.warn(
+            f"fundamental period: {', '.join(assumed)} traced, so assumed non-zero: {period} mesh "
+            f"periods ({base} without run-outs), and the solve's window grows with it; pass "
+            "fundamental=jaxgear.fundamental_period(system) of the concrete system to the entry "
+            "point (load_sharing, simulate).",
+            stacklevel=2,
+        )
+    return period
+
+
+def _least_common_multiple(periods: list[fractions.Fraction]) -> int:
+    # The fundamental period (mesh periods) of excitations of these periods.
     num = 1
     den = 0
     for p in periods:
