@@ -42,8 +42,10 @@ The bolts are discrete: each holds the patch mean of the flange's bolt
 strip (width `bolt_patch`) at zero over its own arc, with the bolt forces as
 Lagrange multipliers and the six rigid-body modes (harmonics 0 and 1) as
 unknowns closed by equilibrium (`bolted`); the bolt flexibility matrix
-depends on the bolts' angle differences only, so one factor of it serves
-every mesh-point angle. The mesh force is a traction on
+depends on the bolts' angle differences only, so one inverse of it serves
+every mesh-point angle, and with the bolts equally spaced it is block-circulant:
+a discrete Fourier transform over the bolts splits it into one 9 x 9 block per
+wavenumber (`bolt_flexibility`). The mesh force is a traction on
 the root surface over one tooth pitch and the face width, with the force's
 resultant and its moment about the root point (radial pressure linear across
 the patch), as in the 3-D reference; the line-of-action compliance is the
@@ -68,6 +70,7 @@ every harmonic solved (`tests/test_ring_solid.py`; docs/validation.md, G).
 import math
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -75,13 +78,10 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .._core.custom_types import Array, ScalarLike
 from .._core.linalg import (
-    SPDFactor,
     band_of,
     banded_spd_gram,
     banded_spd_solve,
-    factored_solve,
     grouped_vmap,
-    spd_factor,
 )
 from .._core.linalg import solve as small_solve
 
@@ -709,18 +709,45 @@ class Bolted(NamedTuple):
     rigid: Array
 
 
-def bolt_flexibility(g: HarmonicGram, n_bolts: int, bolt_half_angle) -> SPDFactor:
-    """$H$, factorised: the patch-mean strip displacement at each bolt per unit force at each bolt, (9 n_b)^2.
+class BoltFlexibility(NamedTuple):
+    """$H$ in the bolts' discrete Fourier basis (`bolt_flexibility`).
 
-    It depends on the bolts' angle differences only, so one factor serves every mesh-point angle.
+    - `inverse`: (n_b, 9, 9) complex, $\\hat H_k^{-1}$ for $k = 0 \\dots n_b - 1$.
+    - `dft`: (n_b, n_b) complex, $e^{-2\\pi i k j/n_b}$.
+    """
+
+    inverse: Array
+    dft: Array
+
+    def solve(self, b: Array) -> Array:
+        """$H^{-1} b$ for `b` (9 n_b, k): the transform, one 9 x 9 product per wavenumber, the inverse transform."""
+        n_bolts = self.dft.shape[0]
+        b_hat = jnp.einsum("kj,jac->kac", self.dft, b.reshape(n_bolts, 9, -1))
+        x_hat = jnp.einsum("kab,kbc->kac", self.inverse, b_hat)
+        x = jnp.einsum("kj,kac->jac", jnp.conj(self.dft), x_hat) / n_bolts
+        return jnp.real(x).reshape(b.shape)
+
+
+def bolt_flexibility(g: HarmonicGram, n_bolts: int, bolt_half_angle) -> BoltFlexibility:
+    """$H$, inverted: the patch-mean strip displacement at each bolt per unit force at each bolt, (9 n_b)^2.
+
+    It depends on the bolts' angle differences only, so one inverse serves every mesh-point
+    angle; and, the bolts being equally spaced, $H$ is block-circulant,
+    $H_{ji} = H_{(j - i) \\bmod n_b}$ (9 x 9 blocks): the discrete Fourier transform over
+    the bolts turns it into $n_b$ Hermitian blocks $\\hat H_k = \\sum_d H_d e^{-2\\pi i k d/n_b}$,
+    each inverted on its own (9 unknowns, not $9 n_b$).
     """
     n_harmonics = g.load_work.shape[0] - 1
     ops = _bolt_operators(n_harmonics, 2 * jnp.pi * jnp.arange(n_bolts) / n_bolts, bolt_half_angle)
-    matrix = jnp.einsum("nsja,nab,nsib->jaib", ops, g.strip_strip, ops).reshape(9 * n_bolts, 9 * n_bolts)
-    return spd_factor(band_of(matrix, 9 * n_bolts - 1))
+    column = jnp.einsum("nsja,nab,nsb->jab", ops, g.strip_strip, ops[:, :, 0])  # H_d = H[d, 0]
+    phase = 2 * np.pi * np.outer(np.arange(n_bolts), np.arange(n_bolts)) / n_bolts
+    dft = jax.lax.complex(jnp.asarray(np.cos(phase), column.dtype), jnp.asarray(-np.sin(phase), column.dtype))
+    blocks = jnp.einsum("kd,dab->kab", dft, column)
+    eye = jnp.eye(9, dtype=blocks.dtype)
+    return BoltFlexibility(jax.vmap(lambda h: small_solve(h, eye))(blocks), dft)
 
 
-def bolted(g: HarmonicGram, flexibility: SPDFactor, angle, n_bolts: int, bolt_half_angle) -> Bolted:
+def bolted(g: HarmonicGram, flexibility: BoltFlexibility, angle, n_bolts: int, bolt_half_angle) -> Bolted:
     """Hold each bolt patch's mean strip displacement at zero, the bolts at $2\\pi j/n_b$ - `angle`.
 
     `flexibility` is `bolt_flexibility(g, n_bolts, bolt_half_angle)`. The bolt
@@ -738,7 +765,7 @@ def bolted(g: HarmonicGram, flexibility: SPDFactor, angle, n_bolts: int, bolt_ha
     )  # (9 n_b, 6)
     r_load = g.load_modes
     # H is SPD: eliminate rho, then the 6 x 6 Schur complement gives alpha.
-    x = factored_solve(flexibility, jnp.concatenate([u_bar.reshape(-1, 1), phi], axis=1))
+    x = flexibility.solve(jnp.concatenate([u_bar.reshape(-1, 1), phi], axis=1))
     h_u, h_phi = x[:, 0], x[:, 1:]
     alpha = small_solve(phi.T @ h_phi, r_load - phi.T @ h_u)
     rho = (-(h_u + h_phi @ alpha)).reshape(n_bolts, 9)
