@@ -104,6 +104,7 @@ def test_compliance_path_equals_the_full_solve(paper):
         assert_close(a, b, atol=2e-10 * scale, name=f"HarmonicGram.{name}")
 
 
+@pytest.mark.slow  # ~12 s: the ring's program with every harmonic solved and with the tail interpolated
 def test_interpolated_harmonic_tail_equals_every_harmonic_solved():
     # The harmonics above 12 interpolated through 24 Chebyshev points in log n (36 solves
     # instead of 97): K_fr within 1e-10 of every harmonic solved, elastic and with a rigid rim,
