@@ -484,11 +484,15 @@ class SolidProblem(NamedTuple):
 
 #: Harmonics $0 \dots$ this solved exactly by `harmonic_gram`; the tail above is interpolated.
 EXACT_HARMONICS = 12
-#: Chebyshev points in $\log\nu$ on [`EXACT_HARMONICS`, N] through which the tail is interpolated.
+#: Chebyshev points in $\log\nu$ on [`EXACT_HARMONICS`, 96] through which the tail is
+#: interpolated; above 96 harmonics as many per unit of $\log\nu$ as on [12, 96].
 # The compliance's largest error against every harmonic solved (96 harmonics; paper stage at
 # t = 3, 6, 18 mm and a 20 mm sleeve, elastic and with a rigid rim): 4e-12 with (12, 24),
 # 7e-10 with (12, 20), 3e-9 with (12, 16); in 1/nu instead of log nu, (12, 20) gave 1e-9.
+# 24 points at every N gave 5.6e-10 at N = 256; 24 per log(96/12) there, 6e-13. Fewer than 24
+# below 96 (the same density) gave 1.8e-10 at N = 40, 24 points 1.3e-12.
 TAIL_NODES = 24
+_TAIL_REFERENCE = 96  # the harmonic count TAIL_NODES was measured at (the default's)
 
 
 def harmonic_points(n_harmonics: int, interpolate: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -497,13 +501,19 @@ def harmonic_points(n_harmonics: int, interpolate: bool = True) -> tuple[np.ndar
     $\\hat G(n) = \\sum_k P_{nk} \\hat G(\\nu_k)$ for $n = 0 \\dots N$: the identity
     where every harmonic is solved (`interpolate=False`, or $N$ too small for the
     tail to save a solve); else the exact harmonics $0 \\dots$ `EXACT_HARMONICS`
-    and `TAIL_NODES` Chebyshev points (second kind) in $x = \\log\\nu$ on
-    $[n_0, N]$, $P$ the barycentric interpolation of $\\nu\\hat G(\\nu)$ (which
-    tends to a constant) divided by $n$. Static (NumPy): (points,), (N + 1, points).
+    and Chebyshev points (second kind) in $x = \\log\\nu$ on $[n_0, N]$ (`TAIL_NODES`
+    up to N = 96, as many per unit of $\\log\\nu$ above), $P$ the barycentric
+    interpolation of $\\nu\\hat G(\\nu)$ (which tends to a constant) divided by $n$.
+    Static (NumPy): (points,), (N + 1, points).
     """
-    n0, m = EXACT_HARMONICS, TAIL_NODES
+    n0 = EXACT_HARMONICS
     every = np.arange(n_harmonics + 1, dtype=float)
-    if not interpolate or n_harmonics - n0 + 1 <= m:
+    if not interpolate or n_harmonics <= n0:
+        return every, np.eye(n_harmonics + 1)
+    m = max(
+        TAIL_NODES, math.ceil(TAIL_NODES * math.log(n_harmonics / n0) / math.log(_TAIL_REFERENCE / n0) - 1e-9)
+    )
+    if n_harmonics - n0 + 1 <= m:  # the tail would take as many solves as it has harmonics
         return every, np.eye(n_harmonics + 1)
     j = np.arange(m)
     lo, hi = math.log(n0), math.log(n_harmonics)
