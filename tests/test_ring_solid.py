@@ -117,11 +117,7 @@ def test_interpolated_harmonic_tail_equals_every_harmonic_solved():
     @functools.partial(jax.jit, static_argnums=1)
     def compliance(scale, interpolate):
         ring, structure = system.gears.ring, system.ring_structure
-        problem = solid_ring.solid_problem(ring, system.material, structure, 96, scale)
-        g = solid.harmonic_gram(problem, interpolate)
-        beta = solid_ring.bolt_half_angle(ring, structure)
-        flex = solid.bolt_flexibility(g, structure.n_bolts, beta)
-        return jax.vmap(lambda a: solid.bolted(g, flex, a, structure.n_bolts, beta).compliance)(angles)
+        return solid_ring.solid_compliance(ring, system.material, structure, angles, 96, scale, interpolate)
 
     points, _ = solid.harmonic_points(96)
     assert len(points) == 36

@@ -94,15 +94,22 @@ def bolt_half_angle(ring_gear: SpurGear, structure: "RingStructure") -> Array:
 
 
 def solid_compliance(
-    ring_gear: SpurGear, material: Material, structure: "RingStructure", angle, n_harmonics: int, scale
+    ring_gear: SpurGear,
+    material: Material,
+    structure: "RingStructure",
+    angle,
+    n_harmonics: int,
+    scale,
+    interpolate: bool = True,
 ) -> Array:
     """$1/K_{fr}$ of the solid model (m/N) at each mesh-point `angle` from a bolt (rad, any shape).
 
     `n_harmonics` (static); `scale`, each element's modulus factor (`element_scale`): as an
-    array it lets one compiled program serve every rigid part but the whole ring.
+    array it lets one compiled program serve every rigid part but the whole ring;
+    `interpolate=False`: every harmonic solved (`solid.harmonic_points`).
     """
     angle = jnp.asarray(angle, dtype=jnp.result_type(float))
-    g = solid.harmonic_gram(solid_problem(ring_gear, material, structure, n_harmonics, scale))
+    g = solid.harmonic_gram(solid_problem(ring_gear, material, structure, n_harmonics, scale), interpolate)
     beta = bolt_half_angle(ring_gear, structure)
     flex = solid.bolt_flexibility(g, structure.n_bolts, beta)
     flat = jnp.ravel(angle)
